@@ -1,0 +1,551 @@
+//! Emission: traced DAGs to flat, branch-free, loop-free Rust source.
+//!
+//! Per function: dead-code elimination from the outputs, sin/cos of each used joint computed once
+//! at the top, one `let` per node that is used more than once, everything else inlined, literals
+//! as `T::lit(..)`. Tokens are built with `quote!`, parsed as a `syn::File` and formatted with
+//! `prettyplease`. The result is deterministic: node order is the arena order, which depends only
+//! on the robot file.
+
+use std::fmt;
+
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::expr::{ExprId, Graph, Input, Node};
+use crate::model::Model;
+use crate::robot::{DOF, Robot};
+use crate::terms::{MassMatrixMethod, Param, Shape, TracedFunction};
+
+/// Operation counts of one generated function after dead-code elimination.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OperationCounts {
+    /// Multiplications.
+    pub mul: usize,
+    /// Additions and subtractions.
+    pub add: usize,
+    /// Negations that are not folded into a subtraction.
+    pub neg: usize,
+    /// Divisions and reciprocals.
+    pub div: usize,
+    /// sin_cos calls (one per joint whose angle is used).
+    pub sincos: usize,
+    /// `let` bindings (shared subexpressions).
+    pub lets: usize,
+}
+
+impl OperationCounts {
+    /// Arithmetic operations in total (trig calls not included).
+    pub fn total(&self) -> usize {
+        self.mul + self.add + self.neg + self.div
+    }
+}
+
+impl fmt::Display for OperationCounts {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{:>5} mul {:>5} add {:>4} neg {:>3} div {:>2} sincos {:>5} lets",
+            self.mul, self.add, self.neg, self.div, self.sincos, self.lets
+        )
+    }
+}
+
+/// Reachability, use counts and the let-binding decision for one function.
+struct Plan {
+    nodes: Vec<Node>,
+    reachable: Vec<bool>,
+    bound: Vec<bool>,
+}
+
+impl Plan {
+    fn new(graph: &Graph, outputs: &[ExprId]) -> Plan {
+        let nodes = graph.nodes();
+        let n = nodes.len();
+        let mut reachable = vec![false; n];
+        let mut uses = vec![0usize; n];
+        for o in outputs {
+            reachable[o.0 as usize] = true;
+        }
+        for i in (0..n).rev() {
+            if !reachable[i] {
+                continue;
+            }
+            for c in children(&nodes[i]) {
+                reachable[c.0 as usize] = true;
+                uses[c.0 as usize] += 1;
+            }
+        }
+        let bound = (0..n)
+            .map(|i| {
+                reachable[i]
+                    && !matches!(nodes[i], Node::Const(_) | Node::Var(_))
+                    && uses[i] >= 2
+            })
+            .collect();
+        Plan {
+            nodes,
+            reachable,
+            bound,
+        }
+    }
+
+    fn is_unbound(&self, id: ExprId, pred: impl Fn(&Node) -> bool) -> bool {
+        !self.bound[id.0 as usize] && pred(&self.nodes[id.0 as usize])
+    }
+
+    fn counts(&self, outputs: &[ExprId]) -> OperationCounts {
+        let mut c = OperationCounts::default();
+        let mut joints = [false; DOF];
+        for (i, node) in self.nodes.iter().enumerate() {
+            if !self.reachable[i] {
+                continue;
+            }
+            if self.bound[i] {
+                c.lets += 1;
+            }
+            match *node {
+                Node::Var(Input::Sin(j) | Input::Cos(j)) => joints[j as usize] = true,
+                Node::Add(..) => c.add += 1,
+                // a · (1/b) with an unshared reciprocal is emitted as one division (counted there)
+                Node::Mul(_, b) if self.is_unbound(b, |n| matches!(n, Node::Recip(_))) => {}
+                Node::Mul(..) => c.mul += 1,
+                Node::Recip(_) => c.div += 1,
+                // an unshared negation under a sum becomes a subtraction and costs nothing;
+                // canonical products and reciprocals never have a negated operand
+                Node::Neg(_) if self.bound[i] || outputs.contains(&ExprId(i as u32)) => c.neg += 1,
+                Node::Neg(_) | Node::Const(_) | Node::Var(_) => {}
+            }
+        }
+        c.sincos = joints.iter().filter(|&&u| u).count();
+        c
+    }
+}
+
+fn children(node: &Node) -> Vec<ExprId> {
+    match *node {
+        Node::Const(_) | Node::Var(_) => vec![],
+        Node::Neg(a) | Node::Recip(a) => vec![a],
+        Node::Add(a, b) | Node::Mul(a, b) => vec![a, b],
+    }
+}
+
+/// Operation counts of the outputs of `graph` after dead-code elimination.
+pub fn operation_counts(graph: &Graph, outputs: &[ExprId]) -> OperationCounts {
+    Plan::new(graph, outputs).counts(outputs)
+}
+
+/// Precedence of an emitted expression.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Prec {
+    Sum,
+    Product,
+    Unary,
+    Atom,
+}
+
+struct Renderer<'p> {
+    plan: &'p Plan,
+    names: Vec<Option<Ident>>,
+}
+
+fn float_literal(v: f64) -> Literal {
+    Literal::f64_unsuffixed(v)
+}
+
+impl Renderer<'_> {
+    fn wrap(&self, id: ExprId, min: Prec) -> TokenStream {
+        let (ts, p) = self.render(id);
+        if p < min { quote!((#ts)) } else { ts }
+    }
+
+    fn render(&self, id: ExprId) -> (TokenStream, Prec) {
+        let i = id.0 as usize;
+        if let Some(name) = &self.names[i] {
+            return (quote!(#name), Prec::Atom);
+        }
+        match self.plan.nodes[i] {
+            Node::Const(bits) => {
+                let lit = float_literal(f64::from_bits(bits));
+                (quote!(T::lit(#lit)), Prec::Atom)
+            }
+            Node::Var(input) => (input_tokens(input), Prec::Atom),
+            Node::Add(a, b) => {
+                let neg_of = |x: ExprId| match self.plan.nodes[x.0 as usize] {
+                    Node::Neg(y) if !self.plan.bound[x.0 as usize] => Some(y),
+                    _ => None,
+                };
+                if let Some(y) = neg_of(b) {
+                    let l = self.wrap(a, Prec::Sum);
+                    let r = self.wrap(y, Prec::Product);
+                    (quote!(#l - #r), Prec::Sum)
+                } else if let Some(x) = neg_of(a) {
+                    let l = self.wrap(b, Prec::Sum);
+                    let r = self.wrap(x, Prec::Product);
+                    (quote!(#l - #r), Prec::Sum)
+                } else {
+                    let l = self.wrap(a, Prec::Sum);
+                    let r = self.wrap(b, Prec::Product);
+                    (quote!(#l + #r), Prec::Sum)
+                }
+            }
+            Node::Mul(a, b) => {
+                if let Node::Recip(y) = self.plan.nodes[b.0 as usize] {
+                    if !self.plan.bound[b.0 as usize] {
+                        let l = self.wrap(a, Prec::Product);
+                        let r = self.wrap(y, Prec::Unary);
+                        return (quote!(#l / #r), Prec::Product);
+                    }
+                }
+                let l = self.wrap(a, Prec::Product);
+                let r = self.wrap(b, Prec::Unary);
+                (quote!(#l * #r), Prec::Product)
+            }
+            Node::Neg(a) => {
+                let x = self.wrap(a, Prec::Unary);
+                (quote!(-#x), Prec::Unary)
+            }
+            Node::Recip(a) => {
+                let x = self.wrap(a, Prec::Unary);
+                (quote!(T::lit(1.0) / #x), Prec::Product)
+            }
+        }
+    }
+}
+
+fn input_tokens(input: Input) -> TokenStream {
+    match input {
+        Input::Sin(j) => {
+            let s = format_ident!("s{}", j as usize + 1);
+            quote!(#s)
+        }
+        Input::Cos(j) => {
+            let c = format_ident!("c{}", j as usize + 1);
+            quote!(#c)
+        }
+        Input::Qd(j) => {
+            let j = Literal::usize_unsuffixed(j as usize);
+            quote!(qd[#j])
+        }
+        Input::Qdd(j) => {
+            let j = Literal::usize_unsuffixed(j as usize);
+            quote!(qdd[#j])
+        }
+        Input::Tau(j) => {
+            let j = Literal::usize_unsuffixed(j as usize);
+            quote!(tau[#j])
+        }
+    }
+}
+
+fn emit_function(f: &TracedFunction) -> TokenStream {
+    let plan = Plan::new(&f.graph, &f.outputs);
+    let mut sin_used = [false; DOF];
+    let mut cos_used = [false; DOF];
+    for (i, node) in plan.nodes.iter().enumerate() {
+        if !plan.reachable[i] {
+            continue;
+        }
+        match *node {
+            Node::Var(Input::Sin(j)) => sin_used[j as usize] = true,
+            Node::Var(Input::Cos(j)) => cos_used[j as usize] = true,
+            _ => {}
+        }
+    }
+    let mut body = TokenStream::new();
+    for j in 0..DOF {
+        if !(sin_used[j] || cos_used[j]) {
+            continue;
+        }
+        let s = if sin_used[j] { format_ident!("s{}", j + 1) } else { format_ident!("_") };
+        let c = if cos_used[j] { format_ident!("c{}", j + 1) } else { format_ident!("_") };
+        let jl = Literal::usize_unsuffixed(j);
+        body.extend(quote!(let (#s, #c) = q[#jl].sin_cos();));
+    }
+    let mut renderer = Renderer {
+        plan: &plan,
+        names: vec![None; plan.nodes.len()],
+    };
+    let mut counter = 0usize;
+    for i in 0..plan.nodes.len() {
+        if plan.bound[i] {
+            let (value, _) = renderer.render(ExprId(i as u32));
+            let name = format_ident!("t{}", counter);
+            counter += 1;
+            body.extend(quote!(let #name = #value;));
+            renderer.names[i] = Some(name);
+        }
+    }
+    let out: Vec<TokenStream> = f.outputs.iter().map(|&o| renderer.render(o).0).collect();
+    let (ret_ty, ret) = match f.shape {
+        Shape::Vector => (quote!([T; 6]), quote!([#(#out),*])),
+        Shape::Matrix => {
+            let rows = out.chunks(DOF).map(|r| quote!([#(#r),*]));
+            (quote!([[T; 6]; 6]), quote!([#(#rows),*]))
+        }
+        Shape::MatrixAndVector => {
+            let rows = out[..36].chunks(DOF).map(|r| quote!([#(#r),*]));
+            let v = &out[36..];
+            (quote!(([[T; 6]; 6], [T; 6])), quote!(([#(#rows),*], [#(#v),*])))
+        }
+        Shape::Pose => {
+            let rows = out[..9].chunks(3).map(|r| quote!([#(#r),*]));
+            let p = &out[9..];
+            (quote!(([[T; 3]; 3], [T; 3])), quote!(([#(#rows),*], [#(#p),*])))
+        }
+    };
+    let name = format_ident!("{}", f.name);
+    let doc = f.doc;
+    let params = f.params.iter().map(|p| {
+        let n = Ident::new(p.name(), Span::call_site());
+        quote!(#n: &[T; 6])
+    });
+    quote! {
+        #[doc = #doc]
+        #[inline]
+        #[allow(clippy::too_many_lines, clippy::similar_names, unused_variables)]
+        pub fn #name<T: Real>(#(#params),*) -> #ret_ty {
+            #body
+            #ret
+        }
+    }
+}
+
+fn emit_friction(model: &Model) -> TokenStream {
+    let inv_vs = float_literal(1.0 / model.coulomb_velocity_scale);
+    let terms = (0..DOF).map(|i| {
+        let il = Literal::usize_unsuffixed(i);
+        let fv = model.viscous_friction[i];
+        let fc = model.coulomb_friction[i];
+        let fvl = float_literal(fv);
+        let fcl = float_literal(fc);
+        match (fv != 0.0, fc != 0.0) {
+            (false, false) => quote!(T::lit(0.0)),
+            (true, false) => quote!(T::lit(#fvl) * qd[#il]),
+            (false, true) => quote!(T::lit(#fcl) * (qd[#il] * T::lit(#inv_vs)).tanh()),
+            (true, true) => {
+                quote!(T::lit(#fvl) * qd[#il] + T::lit(#fcl) * (qd[#il] * T::lit(#inv_vs)).tanh())
+            }
+        }
+    });
+    quote! {
+        /// Joint friction τ_f(q̇) = F_v q̇ + F_c tanh(q̇ / v_s) (N·m), from the robot file.
+        /// Not part of the rigid-body functions above.
+        #[inline]
+        #[allow(unused_variables)]
+        pub fn friction<T: Real>(qd: &[T; 6]) -> [T; 6] {
+            [#(#terms),*]
+        }
+    }
+}
+
+fn emit_constants(robot: &Robot, robot_toml: &str) -> TokenStream {
+    let name = &robot.name;
+    let effort = robot.joints.iter().map(|j| float_literal(j.effort_limit));
+    let velocity = robot.joints.iter().map(|j| float_literal(j.velocity_limit));
+    let position = robot.joints.iter().map(|j| match j.position_limit {
+        Some([lo, hi]) => {
+            let lo = float_literal(lo);
+            let hi = float_literal(hi);
+            quote!(Some([#lo, #hi]))
+        }
+        None => quote!(None),
+    });
+    let gravity = robot.gravity.iter().map(|&g| float_literal(g));
+    quote! {
+        /// Name of the robot this module was generated from.
+        pub const NAME: &str = #name;
+        /// The robot description file this module was generated from, verbatim.
+        pub const ROBOT_TOML: &str = #robot_toml;
+        /// Joint effort limits (N·m).
+        #[allow(clippy::approx_constant)]
+        pub const EFFORT_LIMIT: [f64; 6] = [#(#effort),*];
+        /// Joint velocity limits (rad/s).
+        #[allow(clippy::approx_constant)]
+        pub const VELOCITY_LIMIT: [f64; 6] = [#(#velocity),*];
+        /// Joint position limits [lo, hi] (rad); `None` for a continuous joint.
+        #[allow(clippy::approx_constant)]
+        pub const POSITION_LIMIT: [Option<[f64; 2]>; 6] = [#(#position),*];
+        /// Gravitational acceleration in the base frame (m/s²).
+        pub const GRAVITY: [f64; 3] = [#(#gravity),*];
+    }
+}
+
+/// Where the generated module finds the `Real` trait.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RuntimeLocation {
+    /// Emit the trait and its f32/f64 implementations into the same file (standalone module).
+    Inline,
+    /// `use super::Real;` (the including crate defines it, e.g. from [`emit_runtime`]).
+    Parent,
+}
+
+/// Source of the `Real` trait: the arithmetic the generated code needs, implemented for `f64`
+/// and `f32`, with a branch-free sin/cos (Cody–Waite reduction by π/2, minimax polynomials on
+/// [−π/4, π/4], quadrant selection by bit masks) and `tanh` from `libm` (works with and without std).
+pub fn emit_runtime() -> TokenStream {
+    quote! {
+        /// Floating-point type the generated dynamics are generic over (`f64`, `f32`).
+        pub trait Real:
+            Copy
+            + core::ops::Add<Output = Self>
+            + core::ops::Sub<Output = Self>
+            + core::ops::Mul<Output = Self>
+            + core::ops::Div<Output = Self>
+            + core::ops::Neg<Output = Self>
+        {
+            /// The literal `x` in this type.
+            fn lit(x: f64) -> Self;
+            /// (sin x, cos x), branch-free.
+            fn sin_cos(self) -> (Self, Self);
+            /// Hyperbolic tangent.
+            fn tanh(self) -> Self;
+        }
+
+        /// Branch-free (sin x, cos x) for f64, accurate to about 1 ulp for |x| < 2²⁰·π/2.
+        #[inline(always)]
+        #[allow(clippy::excessive_precision, clippy::unreadable_literal)]
+        pub fn sin_cos_f64(x: f64) -> (f64, f64) {
+            const FRAC_2_PI: f64 = 6.36619772367581382433e-01;
+            const PIO2_1: f64 = 1.57079632673412561417e+00;
+            const PIO2_2: f64 = 6.07710050630396597660e-11;
+            const PIO2_3: f64 = 2.02226624871116645580e-21;
+            const ROUND: f64 = 6755399441055744.0;
+            const S1: f64 = -1.66666666666666324348e-01;
+            const S2: f64 = 8.33333333332248946124e-03;
+            const S3: f64 = -1.98412698298579493134e-04;
+            const S4: f64 = 2.75573137070700676789e-06;
+            const S5: f64 = -2.50507602534068634195e-08;
+            const S6: f64 = 1.58969099521155010221e-10;
+            const C1: f64 = 4.16666666666666019037e-02;
+            const C2: f64 = -1.38888888888741095749e-03;
+            const C3: f64 = 2.48015872894767294178e-05;
+            const C4: f64 = -2.75573143513906633035e-07;
+            const C5: f64 = 2.08757232129817482790e-09;
+            const C6: f64 = -1.13596475577881948265e-11;
+            let shifted = x * FRAC_2_PI + ROUND;
+            let quadrant = shifted.to_bits();
+            let k = shifted - ROUND;
+            let y = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+            let z = y * y;
+            let sin_y = y + y * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+            let cos_y = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+            let swap = 0u64.wrapping_sub(quadrant & 1);
+            let (sb, cb) = (sin_y.to_bits(), cos_y.to_bits());
+            let sin_bits = ((sb & !swap) | (cb & swap)) ^ ((quadrant & 2) << 62);
+            let cos_bits = ((cb & !swap) | (sb & swap)) ^ (((quadrant + 1) & 2) << 62);
+            (f64::from_bits(sin_bits), f64::from_bits(cos_bits))
+        }
+
+        impl Real for f64 {
+            #[inline(always)]
+            fn lit(x: f64) -> Self {
+                x
+            }
+            #[inline(always)]
+            fn sin_cos(self) -> (Self, Self) {
+                sin_cos_f64(self)
+            }
+            #[inline(always)]
+            fn tanh(self) -> Self {
+                libm::tanh(self)
+            }
+        }
+
+        impl Real for f32 {
+            #[inline(always)]
+            #[allow(clippy::cast_possible_truncation)]
+            fn lit(x: f64) -> Self {
+                x as f32
+            }
+            #[inline(always)]
+            #[allow(clippy::cast_possible_truncation)]
+            fn sin_cos(self) -> (Self, Self) {
+                let (s, c) = sin_cos_f64(f64::from(self));
+                (s as f32, c as f32)
+            }
+            #[inline(always)]
+            fn tanh(self) -> Self {
+                libm::tanhf(self)
+            }
+        }
+    }
+}
+
+/// Statistics of one generation run.
+#[derive(Clone, Debug)]
+pub struct GenerationStats {
+    /// How M(q) was expanded.
+    pub mass_matrix_method: MassMatrixMethod,
+    /// Per function: name and operation counts.
+    pub functions: Vec<(&'static str, OperationCounts)>,
+}
+
+/// A generated module: formatted source plus statistics.
+#[derive(Clone, Debug)]
+pub struct GeneratedModule {
+    /// Formatted Rust source.
+    pub source: String,
+    /// Operation counts.
+    pub stats: GenerationStats,
+}
+
+/// Formats tokens as a Rust file with prettyplease.
+pub fn format_tokens(tokens: TokenStream) -> Result<String, syn::Error> {
+    let file: syn::File = syn::parse2(tokens)?;
+    Ok(prettyplease::unparse(&file))
+}
+
+/// Generates the module for `robot`. `robot_file` names the description in the header
+/// (use a path relative to the workspace for reproducible output) and `robot_toml` is its text.
+pub fn generate_module(
+    robot: &Robot,
+    robot_file: &str,
+    robot_toml: &str,
+    runtime: RuntimeLocation,
+) -> Result<GeneratedModule, syn::Error> {
+    let model = Model::new(robot);
+    let method = crate::terms::best_mass_matrix_method(&model);
+    let functions = crate::terms::trace_all(&model, method);
+    let mut tokens = match runtime {
+        RuntimeLocation::Inline => emit_runtime(),
+        RuntimeLocation::Parent => quote!(
+            #[allow(unused_imports)]
+            use super::Real;
+        ),
+    };
+    tokens.extend(emit_constants(robot, robot_toml));
+    let mut stats = Vec::new();
+    for f in &functions {
+        tokens.extend(emit_function(f));
+        stats.push((f.name, operation_counts(&f.graph, &f.outputs)));
+    }
+    tokens.extend(emit_friction(&model));
+    let body = format_tokens(tokens)?;
+    let header = format!(
+        "// @generated by the `codegen` crate from `{robot_file}` ({}). Do not edit.\n\
+         // Regenerate: `cargo run -p codegen -- {robot_file} -o FILE.rs` (the `ur5-dyn-generated`\n\
+         // crate does this in its build script whenever the robot file changes).\n\
+         // Needs the `libm` crate (tanh in friction); no std, no allocation, no branches, no loops.\n\n",
+        robot.name
+    );
+    Ok(GeneratedModule {
+        source: header + &body,
+        stats: GenerationStats {
+            mass_matrix_method: method,
+            functions: stats,
+        },
+    })
+}
+
+/// Generates only the `Real` runtime (for crates that include several models).
+pub fn generate_runtime() -> Result<String, syn::Error> {
+    let body = format_tokens(emit_runtime())?;
+    Ok(format!(
+        "// @generated by the `codegen` crate: the `Real` trait the generated dynamics use.\n\n{body}"
+    ))
+}
+
+/// Writes `Param` names for documentation tables.
+pub fn describe_params(params: &[Param]) -> String {
+    params.iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
+}

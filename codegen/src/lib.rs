@@ -1,0 +1,26 @@
+//! Symbolic recursive Newton–Euler code generator for serial arms described by DH tables.
+//!
+//! Data flow: a robot file (`robots/*.toml`) is validated into a [`Robot`]; [`Model`] holds its
+//! precomputed constants; the algorithms ([`rnea`], [`crba`], [`kinematics`], [`solve`]) are
+//! written once over [`Scalar`], so with `f64` they are the numeric reference ([`NumericModel`])
+//! and with [`expr::Sym`] they trace an expression DAG ([`terms`]) that [`emit`] turns into flat,
+//! branch-free Rust.
+
+pub mod crba;
+pub mod diff;
+pub mod emit;
+pub mod expr;
+pub mod kinematics;
+pub mod model;
+pub mod numeric;
+pub mod rnea;
+pub mod robot;
+pub mod scalar;
+pub mod solve;
+pub mod terms;
+
+pub use emit::{GeneratedModule, OperationCounts, RuntimeLocation, generate_module, generate_runtime};
+pub use model::Model;
+pub use numeric::NumericModel;
+pub use robot::{DOF, DhConvention, Joint, Link, Robot, RobotError};
+pub use scalar::Scalar;

@@ -1,0 +1,44 @@
+//! `codegen ROBOT.toml -o FILE.rs [--stats]`: writes the generated dynamics module of any robot file.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+
+/// Generate flat, branch-free Rust dynamics (M, C, g, τ, forward dynamics, FK) from a robot file.
+#[derive(Parser)]
+#[command(version, about)]
+struct Args {
+    /// Robot description file (TOML), e.g. robots/ur10.toml.
+    robot: PathBuf,
+    /// Output file; the module is standalone (it contains the `Real` trait) and needs `libm`.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Print multiplications, additions, negations, divisions and sin/cos calls per function.
+    #[arg(long)]
+    stats: bool,
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let robot = codegen::Robot::from_file(&args.robot)?;
+    let text = std::fs::read_to_string(&args.robot)
+        .with_context(|| format!("cannot read {}", args.robot.display()))?;
+    let label = args.robot.display().to_string();
+    let module = codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Inline)
+        .context("internal error: the generated tokens do not parse as Rust")?;
+    if args.stats {
+        println!("{} ({}), M(q) by {:?}", robot.name, label, module.stats.mass_matrix_method);
+        println!("{:<22} {}", "function", "operation counts");
+        for (name, counts) in &module.stats.functions {
+            println!("{name:<22} {counts}   total {}", counts.total());
+        }
+    }
+    match &args.output {
+        Some(path) => std::fs::write(path, &module.source)
+            .with_context(|| format!("cannot write {}", path.display()))?,
+        None if !args.stats => print!("{}", module.source),
+        None => {}
+    }
+    Ok(())
+}

@@ -1,0 +1,111 @@
+//! Recursive Newton–Euler inverse dynamics, written once for any [`Scalar`].
+//!
+//! τ = M(q)q̈ + C(q,q̇)q̇ + g(q) (+ armature·q̈). Velocities and accelerations are propagated from
+//! the base outwards in link frames, then link wrenches are accumulated inwards (Luh, Walker and
+//! Paul 1980, in the frame conventions of [`crate::model`]). Per link the force and the moment
+//! about the frame origin are
+//! `F = m·a_O + ω̇ × h + ω × (ω × h)` and `n_O = I_O ω̇ + ω × (I_O ω) + h × a_O`,
+//! with `h = m·c` the first moment and `I_O` the inertia about the origin. Gravity enters as a
+//! base acceleration −g.
+
+use crate::model::Model;
+use crate::robot::DOF;
+use crate::scalar::{Mat3, Scalar, Vec3, add3, cross, dot, lift3, lift33, mat_t_vec, mat_vec, scale3};
+
+/// Sine and cosine of each joint coordinate q_i (not of q_i + offset_i).
+#[derive(Clone, Copy, Debug)]
+pub struct JointTrig<T> {
+    /// sin q_i.
+    pub sin: [T; DOF],
+    /// cos q_i.
+    pub cos: [T; DOF],
+}
+
+impl JointTrig<f64> {
+    /// Evaluates sin and cos of every joint with the standard library.
+    pub fn of(q: &[f64; DOF]) -> JointTrig<f64> {
+        let mut sin = [0.0; DOF];
+        let mut cos = [0.0; DOF];
+        for i in 0..DOF {
+            (sin[i], cos[i]) = q[i].sin_cos();
+        }
+        JointTrig { sin, cos }
+    }
+}
+
+/// Orientation ^{i−1}R_i and origin position (frame i−1 coordinates, m) of every link frame.
+pub fn link_transforms<T: Scalar>(
+    model: &Model,
+    ctx: T::Context,
+    trig: &JointTrig<T>,
+) -> ([Mat3<T>; DOF], [Vec3<T>; DOF]) {
+    let rot: [Mat3<T>; DOF] = std::array::from_fn(|i| {
+        let (st, ct) = model.joint_angle(ctx, i, trig.sin[i], trig.cos[i]);
+        model.rotation(ctx, i, st, ct)
+    });
+    let pos = std::array::from_fn(|i| model.origin_in_parent(ctx, i, &rot[i]));
+    (rot, pos)
+}
+
+/// Joint torques τ (N·m) for joint rates `qd` (rad/s) and accelerations `qdd` (rad/s²).
+/// With `with_gravity = false` the base is not accelerated (gravity-free dynamics).
+pub fn inverse_dynamics<T: Scalar>(
+    model: &Model,
+    ctx: T::Context,
+    trig: &JointTrig<T>,
+    qd: &[T; DOF],
+    qdd: &[T; DOF],
+    with_gravity: bool,
+) -> [T; DOF] {
+    let zero = T::constant(ctx, 0.0);
+    let (rot, pos) = link_transforms(model, ctx, trig);
+    let mut w: Vec3<T> = [zero; 3];
+    let mut wd: Vec3<T> = [zero; 3];
+    let g = model.gravity;
+    let mut acc: Vec3<T> = if with_gravity {
+        lift3(ctx, [-g[0], -g[1], -g[2]])
+    } else {
+        [zero; 3]
+    };
+    let mut force: [Vec3<T>; DOF] = [[zero; 3]; DOF];
+    let mut moment: [Vec3<T>; DOF] = [[zero; 3]; DOF];
+    for i in 0..DOF {
+        let r = &rot[i];
+        let u = lift3(ctx, model.axis[i]);
+        // acceleration of the joint-axis point, a point of link i−1
+        let x = lift3(ctx, model.axis_point_parent[i]);
+        let acc_axis_parent = add3(acc, add3(cross(wd, x), cross(w, cross(w, x))));
+        let acc_axis = mat_t_vec(r, acc_axis_parent);
+        let w_parent = mat_t_vec(r, w);
+        let wd_parent = mat_t_vec(r, wd);
+        let w_rel = scale3(qd[i], u);
+        w = add3(w_parent, w_rel);
+        wd = add3(add3(wd_parent, scale3(qdd[i], u)), cross(w_parent, w_rel));
+        let rho = lift3(ctx, model.axis_to_origin[i]);
+        acc = add3(acc_axis, add3(cross(wd, rho), cross(w, cross(w, rho))));
+        let m = T::constant(ctx, model.mass[i]);
+        let h = lift3(ctx, model.first_moment[i]);
+        let inertia = lift33(ctx, &model.inertia_origin[i]);
+        force[i] = add3(scale3(m, acc), add3(cross(wd, h), cross(w, cross(w, h))));
+        moment[i] = add3(
+            add3(mat_vec(&inertia, wd), cross(w, mat_vec(&inertia, w))),
+            cross(h, acc),
+        );
+    }
+    let mut tau = [zero; DOF];
+    let mut f: Vec3<T> = [zero; 3];
+    let mut n: Vec3<T> = [zero; 3];
+    for i in (0..DOF).rev() {
+        if i + 1 < DOF {
+            let f_child = mat_vec(&rot[i + 1], f);
+            n = add3(mat_vec(&rot[i + 1], n), cross(pos[i + 1], f_child));
+            f = f_child;
+        }
+        f = add3(f, force[i]);
+        n = add3(n, moment[i]);
+        let u = lift3(ctx, model.axis[i]);
+        let rho = lift3(ctx, model.axis_to_origin[i]);
+        tau[i] = dot(u, add3(n, cross(rho, f))) + T::constant(ctx, model.armature[i]) * qdd[i];
+    }
+    tau
+}

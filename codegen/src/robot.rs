@@ -1,0 +1,424 @@
+//! Robot description files: the raw TOML format and the validated [`Robot`].
+//!
+//! A file describes a serial arm of [`DOF`] revolute joints with Denavit–Hartenberg kinematics
+//! and per-link rigid-body inertia. Raw (as written) and validated types are different: only
+//! [`Robot::from_toml_str`] / [`Robot::from_file`] produce a `Robot`, and every error names the
+//! file, the joint or link index and the field.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+/// Number of joints every robot file must describe.
+pub const DOF: usize = 6;
+
+/// Denavit–Hartenberg convention of a robot file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DhConvention {
+    /// Standard (distal) DH: `T_i = Rz(q_i + offset_i)·Tz(d_i)·Tx(a_i)·Rx(α_i)`; joint i turns
+    /// about z of frame i−1, link i carries frame i at its distal end.
+    Standard,
+    /// Modified (proximal, Craig) DH: `T_i = Rx(α_i)·Tx(a_i)·Rz(q_i + offset_i)·Tz(d_i)`; joint i
+    /// turns about z of frame i, which link i carries.
+    Modified,
+}
+
+/// One validated joint: DH parameters, limits, rotor inertia and friction.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// DH link offset d (m).
+    pub d: f64,
+    /// DH link length a (m).
+    pub a: f64,
+    /// DH link twist α (rad).
+    pub alpha: f64,
+    /// Constant added to the joint angle, θ = q + offset (rad).
+    pub offset: f64,
+    /// Position limits [lo, hi] (rad), `None` for a continuous joint.
+    pub position_limit: Option<[f64; 2]>,
+    /// Velocity limit (rad/s), > 0.
+    pub velocity_limit: f64,
+    /// Effort (torque) limit (N·m), > 0.
+    pub effort_limit: f64,
+    /// Reflected rotor inertia added to M's diagonal (kg·m²), ≥ 0.
+    pub armature: f64,
+    /// Viscous friction coefficient F_v (N·m·s/rad), ≥ 0.
+    pub viscous_friction: f64,
+    /// Coulomb friction level F_c (N·m), ≥ 0.
+    pub coulomb_friction: f64,
+}
+
+/// One validated link: mass, centre of mass and inertia about the centre of mass.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    /// Mass m (kg), > 0.
+    pub mass: f64,
+    /// Centre of mass in the link's DH frame (m).
+    pub com: [f64; 3],
+    /// Inertia tensor about the centre of mass, in the axes of the link's DH frame (kg·m²);
+    /// symmetric positive definite and satisfying the triangle inequality.
+    pub inertia: [[f64; 3]; 3],
+}
+
+/// A validated robot description.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Robot {
+    /// Human-readable name.
+    pub name: String,
+    /// Citation of the numbers.
+    pub source: String,
+    /// Where the description was read from (file path or a caller-given label).
+    pub origin: String,
+    /// DH convention of `joints`.
+    pub convention: DhConvention,
+    /// Gravitational acceleration in the base frame (m/s²), e.g. `[0, 0, −9.81]`.
+    pub gravity: [f64; 3],
+    /// Coulomb friction smoothing velocity v_s (rad/s): τ_c = F_c·tanh(q̇/v_s).
+    pub coulomb_velocity_scale: f64,
+    /// Joints 1..6, base to flange.
+    pub joints: [Joint; DOF],
+    /// Links 1..6, base to flange.
+    pub links: [Link; DOF],
+}
+
+/// Everything that can be wrong with a robot description.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    /// The file could not be read.
+    #[error("{origin}: cannot read the robot file: {source}")]
+    Io {
+        /// File path.
+        origin: String,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed, has an unknown key, a missing key or a wrong type or length.
+    #[error("{origin}: {message}")]
+    Parse {
+        /// File path or label.
+        origin: String,
+        /// The parser's message, which names the key and position.
+        message: String,
+    },
+    /// A value is syntactically fine but physically or logically invalid.
+    #[error("{origin}: {location}: field `{field}` = {value}: {reason}")]
+    Invalid {
+        /// File path or label.
+        origin: String,
+        /// `joint N`, `link N` (1-based) or `robot`.
+        location: String,
+        /// Field name as written in the file.
+        field: String,
+        /// The offending value, printed.
+        value: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+struct RawRobot {
+    name: String,
+    #[serde(default)]
+    source: String,
+    convention: String,
+    gravity: [f64; 3],
+    #[serde(default)]
+    coulomb_velocity_scale: Option<f64>,
+    joint: Vec<RawJoint>,
+    link: Vec<RawLink>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+struct RawJoint {
+    d: f64,
+    a: f64,
+    alpha: f64,
+    #[serde(default)]
+    offset: f64,
+    #[serde(default)]
+    position_limit: Option<[f64; 2]>,
+    velocity_limit: f64,
+    effort_limit: f64,
+    #[serde(default)]
+    armature: f64,
+    #[serde(default)]
+    viscous_friction: f64,
+    #[serde(default)]
+    coulomb_friction: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+struct RawLink {
+    mass: f64,
+    com: [f64; 3],
+    inertia: [[f64; 3]; 3],
+}
+
+/// Default Coulomb smoothing velocity (rad/s).
+pub const DEFAULT_COULOMB_VELOCITY_SCALE: f64 = 0.01;
+
+struct Checker<'a> {
+    origin: &'a str,
+}
+
+impl Checker<'_> {
+    fn invalid(&self, location: &str, field: &str, value: String, reason: &str) -> RobotError {
+        RobotError::Invalid {
+            origin: self.origin.to_string(),
+            location: location.to_string(),
+            field: field.to_string(),
+            value,
+            reason: reason.to_string(),
+        }
+    }
+
+    fn finite(&self, location: &str, field: &str, values: &[f64]) -> Result<(), RobotError> {
+        match values.iter().find(|v| !v.is_finite()) {
+            Some(v) => Err(self.invalid(location, field, format!("{v}"), "must be a finite number")),
+            None => Ok(()),
+        }
+    }
+
+    fn positive(&self, location: &str, field: &str, v: f64) -> Result<(), RobotError> {
+        self.finite(location, field, &[v])?;
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.invalid(location, field, format!("{v}"), "must be > 0"))
+        }
+    }
+
+    fn non_negative(&self, location: &str, field: &str, v: f64) -> Result<(), RobotError> {
+        self.finite(location, field, &[v])?;
+        if v >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.invalid(location, field, format!("{v}"), "must be ≥ 0"))
+        }
+    }
+}
+
+/// Checks that `inertia` is a physically valid rotational inertia about a centre of mass:
+/// symmetric, positive definite, and its principal moments satisfy the triangle inequality
+/// `I_a + I_b ≥ I_c`. Returns a reason on failure.
+pub fn check_inertia(inertia: &[[f64; 3]; 3]) -> Result<(), String> {
+    let scale = inertia.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    if scale == 0.0 {
+        return Err("inertia is zero; a rigid link needs a positive definite inertia".into());
+    }
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        if (inertia[i][j] - inertia[j][i]).abs() > 1e-9 * scale {
+            return Err(format!(
+                "inertia is not symmetric: I[{i}][{j}] = {} but I[{j}][{i}] = {}",
+                inertia[i][j], inertia[j][i]
+            ));
+        }
+    }
+    let m = nalgebra::Matrix3::from_fn(|i, j| 0.5 * (inertia[i][j] + inertia[j][i]));
+    let mut eig: Vec<f64> = m.symmetric_eigenvalues().iter().copied().collect();
+    eig.sort_by(f64::total_cmp);
+    if eig[0] <= 0.0 {
+        return Err(format!(
+            "inertia is not positive definite (principal moments {:.6e}, {:.6e}, {:.6e})",
+            eig[0], eig[1], eig[2]
+        ));
+    }
+    if eig[0] + eig[1] < eig[2] * (1.0 - 1e-9) {
+        return Err(format!(
+            "principal moments {:.6e} + {:.6e} < {:.6e} violate the triangle inequality",
+            eig[0], eig[1], eig[2]
+        ));
+    }
+    Ok(())
+}
+
+impl Robot {
+    /// Reads and validates a robot file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Robot, RobotError> {
+        let path = path.as_ref();
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+            origin: origin.clone(),
+            source,
+        })?;
+        Robot::from_toml_str(&text, &origin)
+    }
+
+    /// Parses and validates a robot description held in memory; `origin` names it in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Robot, RobotError> {
+        let raw: RawRobot = toml::from_str(text).map_err(|e| RobotError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        validate(raw, origin)
+    }
+
+    /// Returns a copy with link i's mass × `mass_scale[i]` and its inertia about the centre of
+    /// mass × `inertia_scale[i]` (centres of mass unchanged): the non-uniform model mismatch of
+    /// the design note §5 (U1).
+    pub fn with_link_scaling(
+        &self,
+        mass_scale: &[f64; DOF],
+        inertia_scale: &[f64; DOF],
+    ) -> Result<Robot, RobotError> {
+        let check = Checker { origin: &self.origin };
+        let mut out = self.clone();
+        for (i, link) in out.links.iter_mut().enumerate() {
+            let loc = format!("link {}", i + 1);
+            check.positive(&loc, "mass-scale", mass_scale[i])?;
+            check.positive(&loc, "inertia-scale", inertia_scale[i])?;
+            link.mass *= mass_scale[i];
+            for row in link.inertia.iter_mut() {
+                for v in row.iter_mut() {
+                    *v *= inertia_scale[i];
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Returns a copy with a point mass `mass` (kg) rigidly fixed to the flange (link 6) at
+    /// `com_in_flange` (m, flange frame = DH frame 6). Link 6's mass, centre of mass and inertia
+    /// about the new centre of mass are combined by the parallel-axis theorem.
+    pub fn with_payload(&self, mass: f64, com_in_flange: [f64; 3]) -> Result<Robot, RobotError> {
+        let check = Checker { origin: &self.origin };
+        check.non_negative("payload", "mass", mass)?;
+        check.finite("payload", "com", &com_in_flange)?;
+        let mut out = self.clone();
+        if mass == 0.0 {
+            return Ok(out);
+        }
+        let link = &mut out.links[DOF - 1];
+        let m1 = link.mass;
+        let total = m1 + mass;
+        let c: [f64; 3] = std::array::from_fn(|k| (m1 * link.com[k] + mass * com_in_flange[k]) / total);
+        // Parallel axis: I_c = I_1 + m1 (|r1|²E − r1 r1ᵀ) + m2 (|r2|²E − r2 r2ᵀ), r = body com − c.
+        let r1: [f64; 3] = std::array::from_fn(|k| link.com[k] - c[k]);
+        let r2: [f64; 3] = std::array::from_fn(|k| com_in_flange[k] - c[k]);
+        let mut inertia = link.inertia;
+        for (m, r) in [(m1, r1), (mass, r2)] {
+            let rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            for (i, row) in inertia.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    let delta = if i == j { rr } else { 0.0 };
+                    *v += m * (delta - r[i] * r[j]);
+                }
+            }
+        }
+        link.mass = total;
+        link.com = c;
+        link.inertia = inertia;
+        Ok(out)
+    }
+
+    /// Effort limits of all joints (N·m).
+    pub fn effort_limits(&self) -> [f64; DOF] {
+        std::array::from_fn(|i| self.joints[i].effort_limit)
+    }
+
+    /// Velocity limits of all joints (rad/s).
+    pub fn velocity_limits(&self) -> [f64; DOF] {
+        std::array::from_fn(|i| self.joints[i].velocity_limit)
+    }
+}
+
+fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
+    let check = Checker { origin };
+    let convention = match raw.convention.as_str() {
+        "standard" => DhConvention::Standard,
+        "modified" => DhConvention::Modified,
+        other => {
+            return Err(check.invalid(
+                "robot",
+                "convention",
+                format!("{other:?}"),
+                "unknown DH convention; expected \"standard\" or \"modified\"",
+            ));
+        }
+    };
+    check.finite("robot", "gravity", &raw.gravity)?;
+    let coulomb_velocity_scale = raw
+        .coulomb_velocity_scale
+        .unwrap_or(DEFAULT_COULOMB_VELOCITY_SCALE);
+    check.positive("robot", "coulomb-velocity-scale", coulomb_velocity_scale)?;
+    if raw.joint.len() != DOF {
+        return Err(check.invalid(
+            "robot",
+            "joint",
+            format!("{} entries", raw.joint.len()),
+            "exactly 6 [[joint]] tables are required",
+        ));
+    }
+    if raw.link.len() != DOF {
+        return Err(check.invalid(
+            "robot",
+            "link",
+            format!("{} entries", raw.link.len()),
+            "exactly 6 [[link]] tables are required",
+        ));
+    }
+    let mut joints = Vec::with_capacity(DOF);
+    for (i, j) in raw.joint.into_iter().enumerate() {
+        let loc = format!("joint {}", i + 1);
+        check.finite(&loc, "d", &[j.d])?;
+        check.finite(&loc, "a", &[j.a])?;
+        check.finite(&loc, "alpha", &[j.alpha])?;
+        check.finite(&loc, "offset", &[j.offset])?;
+        if let Some(p) = j.position_limit {
+            check.finite(&loc, "position-limit", &p)?;
+            if p[0] >= p[1] {
+                return Err(check.invalid(
+                    &loc,
+                    "position-limit",
+                    format!("{p:?}"),
+                    "lower limit must be below upper limit",
+                ));
+            }
+        }
+        check.positive(&loc, "velocity-limit", j.velocity_limit)?;
+        check.positive(&loc, "effort-limit", j.effort_limit)?;
+        check.non_negative(&loc, "armature", j.armature)?;
+        check.non_negative(&loc, "viscous-friction", j.viscous_friction)?;
+        check.non_negative(&loc, "coulomb-friction", j.coulomb_friction)?;
+        joints.push(Joint {
+            d: j.d,
+            a: j.a,
+            alpha: j.alpha,
+            offset: j.offset,
+            position_limit: j.position_limit,
+            velocity_limit: j.velocity_limit,
+            effort_limit: j.effort_limit,
+            armature: j.armature,
+            viscous_friction: j.viscous_friction,
+            coulomb_friction: j.coulomb_friction,
+        });
+    }
+    let mut links = Vec::with_capacity(DOF);
+    for (i, l) in raw.link.into_iter().enumerate() {
+        let loc = format!("link {}", i + 1);
+        check.positive(&loc, "mass", l.mass)?;
+        check.finite(&loc, "com", &l.com)?;
+        check.finite(&loc, "inertia", l.inertia.as_flattened())?;
+        check_inertia(&l.inertia)
+            .map_err(|reason| check.invalid(&loc, "inertia", format!("{:?}", l.inertia), &reason))?;
+        links.push(Link {
+            mass: l.mass,
+            com: l.com,
+            inertia: l.inertia,
+        });
+    }
+    Ok(Robot {
+        name: raw.name,
+        source: raw.source,
+        origin: origin.to_string(),
+        convention,
+        gravity: raw.gravity,
+        coulomb_velocity_scale,
+        joints: joints.try_into().expect("length checked above"),
+        links: links.try_into().expect("length checked above"),
+    })
+}

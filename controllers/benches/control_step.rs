@@ -1,0 +1,2 @@
+//! Control-step benchmarks (being written).
+fn main() {}

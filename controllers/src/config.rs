@@ -1,0 +1,273 @@
+//! Controller factory: a serde/TOML configuration tagged by `law`, named presets, and `build`.
+//!
+//! ```toml
+//! law = "fgstsm"          # computed-torque | smc | ntsm | fgstsm
+//! preset = "tuned"        # optional: start from a preset, then override keys below
+//! phi = [0.02, 0.02, 0.02, 0.02, 0.02, 0.02]
+//! ```
+//!
+//! Without `preset`, every required key of the law's gain struct must be given. Keys are
+//! kebab-case and unknown keys are rejected.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::fuzzy::{FisError, GainSurface, SugenoSystem};
+use crate::gains::GainError;
+use crate::{
+    ComputedTorque, ComputedTorqueGains, Controller, Dynamics, Fgstsm, FgstsmGains, Ntsm, NtsmGains, Smc, SmcGains,
+};
+
+/// A configuration that cannot be turned into a controller.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// Malformed TOML, a missing or unknown key, or a value of the wrong type.
+    #[error("controller config: {0}")]
+    Toml(#[from] toml::de::Error),
+    /// A gain fails validation (names field and joint).
+    #[error("controller gains: {0}")]
+    Gain(#[from] GainError),
+    /// `law = "…"` is missing or not a string.
+    #[error("controller config: missing string key `law` (computed-torque, smc, ntsm, fgstsm)")]
+    MissingLaw,
+    /// Unknown law name.
+    #[error("unknown control law '{0}' (expected computed-torque, smc, ntsm or fgstsm)")]
+    UnknownLaw(String),
+    /// Unknown preset name (or `preset` not a string).
+    #[error("unknown controller preset '{0}' (expected paper or tuned)")]
+    UnknownPreset(String),
+    /// The `.fis` file named by `fis-file` cannot be read.
+    #[error("cannot read fuzzy system {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The `.fis` file is malformed or uses an unsupported feature (names the line).
+    #[error(transparent)]
+    Fis(#[from] FisError),
+}
+
+/// The four control laws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Law {
+    /// Computed torque (PD on the feedback linearisation).
+    ComputedTorque,
+    /// SMC on `s = ė + Λe`.
+    Smc,
+    /// Nonsingular terminal SMC.
+    Ntsm,
+    /// Fuzzy gain-scheduled terminal SMC.
+    Fgstsm,
+}
+
+impl Law {
+    /// All laws, baseline first.
+    pub const ALL: [Law; 4] = [Law::ComputedTorque, Law::Smc, Law::Ntsm, Law::Fgstsm];
+
+    /// The `law = "…"` name (also the controller's `name()`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Law::ComputedTorque => "computed-torque",
+            Law::Smc => "smc",
+            Law::Ntsm => "ntsm",
+            Law::Fgstsm => "fgstsm",
+        }
+    }
+}
+
+impl fmt::Display for Law {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Law {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        Law::ALL.into_iter().find(|l| l.name() == s).ok_or_else(|| ConfigError::UnknownLaw(s.to_string()))
+    }
+}
+
+/// Named gain sets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Preset {
+    /// The study's gains as read in the design note (reproduction).
+    Paper,
+    /// Gains chosen from the note's d̄ bound and the sampling limits (see each `tuned()`).
+    Tuned,
+}
+
+impl Preset {
+    /// Both presets.
+    pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Tuned];
+
+    /// `"paper"` or `"tuned"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Paper => "paper",
+            Preset::Tuned => "tuned",
+        }
+    }
+}
+
+impl fmt::Display for Preset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Preset {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        Preset::ALL.into_iter().find(|p| p.name() == s).ok_or_else(|| ConfigError::UnknownPreset(s.to_string()))
+    }
+}
+
+/// Any controller's configuration, tagged by `law` in TOML.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "law", rename_all = "kebab-case")]
+#[allow(clippy::large_enum_variant)] // built once per run, never in a hot loop
+pub enum ControllerConfig {
+    /// `law = "computed-torque"`.
+    ComputedTorque(ComputedTorqueGains),
+    /// `law = "smc"`.
+    Smc(SmcGains),
+    /// `law = "ntsm"`.
+    Ntsm(NtsmGains),
+    /// `law = "fgstsm"`.
+    Fgstsm(FgstsmGains),
+}
+
+impl ControllerConfig {
+    /// The preset gains of a law.
+    pub fn preset(law: Law, preset: Preset) -> Self {
+        match (law, preset) {
+            (Law::ComputedTorque, Preset::Paper) => Self::ComputedTorque(ComputedTorqueGains::paper()),
+            (Law::ComputedTorque, Preset::Tuned) => Self::ComputedTorque(ComputedTorqueGains::tuned()),
+            (Law::Smc, Preset::Paper) => Self::Smc(SmcGains::paper()),
+            (Law::Smc, Preset::Tuned) => Self::Smc(SmcGains::tuned()),
+            (Law::Ntsm, Preset::Paper) => Self::Ntsm(NtsmGains::paper()),
+            (Law::Ntsm, Preset::Tuned) => Self::Ntsm(NtsmGains::tuned()),
+            (Law::Fgstsm, Preset::Paper) => Self::Fgstsm(FgstsmGains::paper()),
+            (Law::Fgstsm, Preset::Tuned) => Self::Fgstsm(FgstsmGains::tuned()),
+        }
+    }
+
+    /// `preset(law.parse()?, preset.parse()?)`, e.g. `from_names("fgstsm", "tuned")`.
+    pub fn from_names(law: &str, preset: &str) -> Result<Self, ConfigError> {
+        Ok(Self::preset(law.parse()?, preset.parse()?))
+    }
+
+    /// Parses a TOML document (see the module docs; `preset` optional) and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        Self::from_toml_table(toml::from_str(text)?)
+    }
+
+    /// Like [`Self::from_toml_str`] for an already parsed table (e.g. a `[controller]` section of
+    /// a scenario file).
+    pub fn from_toml_table(mut table: toml::Table) -> Result<Self, ConfigError> {
+        let Some(toml::Value::String(law)) = table.get("law") else {
+            return Err(ConfigError::MissingLaw);
+        };
+        let law: Law = law.parse()?;
+        let merged = match table.remove("preset") {
+            None => table,
+            Some(toml::Value::String(preset)) => {
+                let base = Self::preset(law, preset.parse()?);
+                let mut merged = toml::Table::try_from(&base).expect("presets serialise to TOML");
+                merged.extend(table);
+                merged
+            }
+            Some(other) => return Err(ConfigError::UnknownPreset(other.to_string())),
+        };
+        let config: Self = merged.try_into()?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// The configuration as TOML (with `law`, every key explicit), e.g. for a run's report.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("controller configs serialise to TOML")
+    }
+
+    /// Which law this configures.
+    pub fn law(&self) -> Law {
+        match self {
+            Self::ComputedTorque(_) => Law::ComputedTorque,
+            Self::Smc(_) => Law::Smc,
+            Self::Ntsm(_) => Law::Ntsm,
+            Self::Fgstsm(_) => Law::Fgstsm,
+        }
+    }
+
+    /// Validates the gains (the `.fis` file, if any, is read only by [`Self::build`]).
+    pub fn validate(&self) -> Result<(), GainError> {
+        match self {
+            Self::ComputedTorque(g) => g.validate(),
+            Self::Smc(g) => g.validate(),
+            Self::Ntsm(g) => g.validate(),
+            Self::Fgstsm(g) => g.validate(),
+        }
+    }
+
+    /// The controller sample period T (s) the law was configured for, if it uses one (NTSM for
+    /// `Regularization::Auto`, FGSTSM for the ṡ filter).
+    pub fn sample_period(&self) -> Option<f64> {
+        match self {
+            Self::Ntsm(g) => Some(g.sample_period),
+            Self::Fgstsm(g) => Some(g.sample_period),
+            Self::ComputedTorque(_) | Self::Smc(_) => None,
+        }
+    }
+
+    /// Sets the sample period T (s) where the law uses one, so it matches the loop that runs it.
+    pub fn set_sample_period(&mut self, sample_period: f64) {
+        match self {
+            Self::Ntsm(g) => g.sample_period = sample_period,
+            Self::Fgstsm(g) => g.sample_period = sample_period,
+            Self::ComputedTorque(_) | Self::Smc(_) => {}
+        }
+    }
+
+    /// Makes a relative `fis-file` relative to `base` (the directory of the config file).
+    pub fn resolve_paths(&mut self, base: &Path) {
+        if let Self::Fgstsm(FgstsmGains { fis_file: Some(path), .. }) = self
+            && path.is_relative()
+        {
+            *path = base.join(&*path);
+        }
+    }
+
+    /// Builds the controller over the believed model (any [`Dynamics`], e.g. a
+    /// `Box<dyn Dynamics + Send>`, `ur5_dyn_generated::Ur5` or a `PerturbedModel`). Reads the
+    /// `.fis` file of an FGSTSM config.
+    pub fn build<M>(&self, model: M) -> Result<Box<dyn Controller + Send>, ConfigError>
+    where
+        M: Dynamics + Send + 'static,
+    {
+        Ok(match self {
+            Self::ComputedTorque(g) => Box::new(ComputedTorque::new(model, g.clone())?),
+            Self::Smc(g) => Box::new(Smc::new(model, g.clone())?),
+            Self::Ntsm(g) => Box::new(Ntsm::new(model, g.clone())?),
+            Self::Fgstsm(g) => {
+                let surface = match &g.fis_file {
+                    None => g.table_surface()?,
+                    Some(path) => {
+                        let text = std::fs::read_to_string(path)
+                            .map_err(|source| ConfigError::Io { path: path.clone(), source })?;
+                        let origin = path.display().to_string();
+                        let system = SugenoSystem::from_fis_str(&text, &origin)?;
+                        system.check_normalized_scheduler(&origin)?;
+                        GainSurface::Fis(system)
+                    }
+                };
+                Box::new(Fgstsm::with_surface(model, g.clone(), surface)?)
+            }
+        })
+    }
+}

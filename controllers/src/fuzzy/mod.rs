@@ -1,0 +1,20 @@
+//! Zero-order Takagi–Sugeno fuzzy systems: membership functions, the K1 rule table, inference and `.fis` I/O.
+//!
+//! The built-in scheduler ([`TableScheduler`]) is note §3: five uniform triangles per
+//! normalised input, a 5×5 rule table, product t-norm, weighted average. [`SugenoSystem`] is a
+//! general zero-order Sugeno system read from (and written to) MATLAB's `.fis` text format, so
+//! a scheduler tuned in MATLAB can replace the table. [`FuzzyGainScheduler`] adds the per-joint
+//! scaling and gain range.
+
+mod fis;
+mod membership;
+mod rules;
+mod scheduler;
+
+pub use fis::{
+    AndMethod, Connective, Defuzzification, FisError, FisInput, FisOutput, FisRule, InputMembership, OrMethod,
+    SugenoSystem,
+};
+pub use membership::{MembershipFunction, TERM_NAMES, TERMS, Trapezoid, Triangle, UniformPartition};
+pub use rules::{OutputLabel, RuleTable};
+pub use scheduler::{DEFAULT_SINGLETONS, FuzzyGainScheduler, GainSurface, TableScheduler};

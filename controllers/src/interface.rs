@@ -1,0 +1,89 @@
+//! The two traits every part of the closed loop talks through: `Dynamics` and `Controller`.
+
+/// Number of joints of every arm in this workspace.
+pub const DOF: usize = 6;
+
+/// What a model-based controller needs from its (believed) model of the arm.
+///
+/// `M̂(q)` is the joint-space mass matrix (kg·m², symmetric positive definite, 6×6) and
+/// `ĥ(q, q̇) = Ĉ(q, q̇)q̇ + ĝ(q)` the bias torque (N·m), both in joint coordinates.
+pub trait Dynamics {
+    /// Returns `(M̂(q), ĥ(q, q̇))` from one fused evaluation. `q` in rad, `qd` in rad/s.
+    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]);
+}
+
+/// Measured joint state handed to a controller: positions `q` (rad) and velocities `qd` (rad/s).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointState {
+    /// Joint positions q (rad).
+    pub q: [f64; DOF],
+    /// Joint velocities q̇ (rad/s).
+    pub qd: [f64; DOF],
+}
+
+/// Desired joint trajectory sample: q_d (rad), q̇_d (rad/s), q̈_d (rad/s²).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Reference {
+    /// Desired positions q_d (rad).
+    pub q: [f64; DOF],
+    /// Desired velocities q̇_d (rad/s).
+    pub qd: [f64; DOF],
+    /// Desired accelerations q̈_d (rad/s²).
+    pub qdd: [f64; DOF],
+}
+
+/// Internal signals of one control step, for logging. Fields a law does not have are 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControllerSignals {
+    /// Sliding variable s per joint (rad/s for SMC, rad for NTSM/FGSTSM; 0 for computed torque).
+    pub s: [f64; DOF],
+    /// Estimate of ṡ per joint (filtered difference for FGSTSM, 0 where unused).
+    pub s_dot: [f64; DOF],
+    /// Switching gain k1 in effect per joint (rad/s²); the scheduled value for FGSTSM.
+    pub k1: [f64; DOF],
+    /// Equivalent part of τ: `M̂·v_eq + ĥ` (N·m).
+    pub tau_equivalent: [f64; DOF],
+    /// Switching/reaching part of τ: `M̂·(K1 ⊙ sw(s) + K2 ⊙ s)` (N·m).
+    pub tau_switching: [f64; DOF],
+}
+
+/// One digital tracking controller. A step allocates nothing and is deterministic.
+pub trait Controller {
+    /// Short name used in tables and file names (e.g. `"fgstsm"`).
+    fn name(&self) -> &str;
+    /// Computes the joint torque τ (N·m) at time `t` (s) for the measured state and reference.
+    fn torque(&mut self, t: f64, state: &JointState, reference: &Reference) -> [f64; DOF];
+    /// Signals of the most recent `torque` call.
+    fn signals(&self) -> &ControllerSignals;
+    /// Clears all internal state (filters, previous samples) before a new run.
+    fn reset(&mut self);
+}
+
+impl<D: Dynamics + ?Sized> Dynamics for &D {
+    #[inline]
+    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+        (**self).mass_matrix_and_bias(q, qd)
+    }
+}
+
+impl<D: Dynamics + ?Sized> Dynamics for Box<D> {
+    #[inline]
+    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+        (**self).mass_matrix_and_bias(q, qd)
+    }
+}
+
+impl<C: Controller + ?Sized> Controller for Box<C> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn torque(&mut self, t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
+        (**self).torque(t, state, reference)
+    }
+    fn signals(&self) -> &ControllerSignals {
+        (**self).signals()
+    }
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+}

@@ -1,0 +1,39 @@
+//! Tracking controllers for a 6-DoF arm: computed torque, SMC, nonsingular terminal SMC and
+//! fuzzy gain-scheduled terminal SMC (FGSTSM), with the signs of `design/controllers.md`.
+//!
+//! Conventions (every law): joint errors are `e = q_d − q` and `ė = q̇_d − q̇` (rad, rad/s);
+//! every gain is diagonal and applied elementwise; the torque has the common structure
+//! `τ = M̂(q)·v + ĥ(q, q̇)` with `ĥ = Ĉ(q, q̇)q̇ + ĝ(q)` (N·m), and the switching terms of `v`
+//! enter with a **plus** sign (more torque raises q̈, which lowers ë).
+//!
+//! | law | type | gains | preset constructors |
+//! | --- | --- | --- | --- |
+//! | computed torque | [`ComputedTorque`] | [`ComputedTorqueGains`] | `paper()`, `tuned()` |
+//! | SMC | [`Smc`] | [`SmcGains`] | `paper()`, `tuned()` |
+//! | NTSM | [`Ntsm`] | [`NtsmGains`] | `paper()`, `tuned()` |
+//! | FGSTSM | [`Fgstsm`] | [`FgstsmGains`] | `paper()`, `tuned()` |
+//!
+//! [`ControllerConfig`] builds any of them by name, preset or TOML; [`acceleration_bound`]
+//! computes the note's d̄. The fuzzy scheduler is the reusable [`fuzzy`] module.
+
+mod bound;
+mod computed_torque;
+mod config;
+mod fgstsm;
+pub mod fuzzy;
+mod gains;
+mod interface;
+mod linearizing;
+mod ntsm;
+mod smc;
+mod switching;
+
+pub use bound::{NotPositiveDefinite, acceleration_bound, spd_inverse};
+pub use computed_torque::{ComputedTorque, ComputedTorqueGains};
+pub use config::{ConfigError, ControllerConfig, Law, Preset};
+pub use fgstsm::{DEFAULT_S_DOT_TIME_CONSTANT, Fgstsm, FgstsmGains, SDotFilter};
+pub use gains::GainError;
+pub use interface::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference};
+pub use ntsm::{DEFAULT_SAMPLE_PERIOD, Ntsm, NtsmGains, Regularization};
+pub use smc::{Smc, SmcGains};
+pub use switching::{Switching, sat, sgn, sig, sig_pair, sig_regularized};

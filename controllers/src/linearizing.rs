@@ -1,0 +1,31 @@
+//! The step every law shares: `τ = M̂(q)·v + ĥ(q, q̇)`, split into its equivalent and switching parts.
+
+use crate::{ControllerSignals, DOF, Dynamics, JointState};
+
+/// Evaluates the model once and returns `τ = M̂·(v_eq + v_sw) + ĥ` (N·m).
+///
+/// `v_eq` is the equivalent (model-cancelling) acceleration, e.g. `q̈_d + Λė` (rad/s²), and
+/// `v_sw` the switching/reaching acceleration `K1 ⊙ sw(s) + K2 ⊙ s` (rad/s²). The parts
+/// `τ_eq = M̂·v_eq + ĥ` and `τ_sw = M̂·v_sw` are written to `signals`; `τ = τ_eq + τ_sw`.
+#[inline]
+pub(crate) fn linearizing_torque<M: Dynamics + ?Sized>(
+    model: &M,
+    state: &JointState,
+    v_eq: &[f64; DOF],
+    v_sw: &[f64; DOF],
+    signals: &mut ControllerSignals,
+) -> [f64; DOF] {
+    let (m, h) = model.mass_matrix_and_bias(&state.q, &state.qd);
+    let mut tau = [0.0; DOF];
+    for i in 0..DOF {
+        let (mut eq, mut sw) = (h[i], 0.0);
+        for j in 0..DOF {
+            eq += m[i][j] * v_eq[j];
+            sw += m[i][j] * v_sw[j];
+        }
+        signals.tau_equivalent[i] = eq;
+        signals.tau_switching[i] = sw;
+        tau[i] = eq + sw;
+    }
+    tau
+}

@@ -1,0 +1,329 @@
+//! Nonsingular terminal sliding-mode control ([FYM] 2002 / [YYSM] 2005 continuous form, note §2).
+//!
+//! ```text
+//! s = e + B ⊙ sig(ė, Γ)                                                (rad)
+//! τ = M̂(q)·[q̈_d + (BΓ)⁻¹ ⊙ sig(ė, 2−Γ) + K1 ⊙ sw(s; φ) + K2 ⊙ s] + ĥ(q, q̇)
+//! ```
+//!
+//! β_i > 0 (rad^{1−γ}·s^γ), 1 < γ_i < 2, K1 in rad/s², K2 in 1/s², φ in rad. The closed loop is
+//! `ṡ = −ψ(ė) ⊙ (K1 ⊙ sw(s) + K2 ⊙ s + δ)` with `ψ_i = β_iγ_i|ė_i|^{γ_i−1} ≥ 0`. The law is
+//! computed only through `sig(ė, γ)` and `sig(ė, 2−γ)` (both 0 at ė = 0, never a division by
+//! `|ė|^{γ−1}`), so it is finite everywhere, including `e = ė = 0` exactly.
+//!
+//! Optional regularisation (note §2, numerics item 4): for `|ė_i| < ε_i` the term
+//! `sig(ė_i, 2−γ_i)` is replaced by `ė_i·ε_i^{1−γ_i}` (continuous at ε, Lipschitz at 0). With
+//! [`Regularization::Auto`], `ε_i = (2T/(β_iγ_i))^{1/(γ_i−1)}`, so the local damping gain times
+//! the sample period T is 0.5.
+
+use serde::{Deserialize, Serialize};
+
+use crate::gains::{self, GainError};
+use crate::linearizing::linearizing_torque;
+use crate::switching::{sig, sig_pair};
+use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
+
+/// Default controller sample period T (s): 1 kHz.
+pub const DEFAULT_SAMPLE_PERIOD: f64 = 1e-3;
+
+fn default_sample_period() -> f64 {
+    DEFAULT_SAMPLE_PERIOD
+}
+
+/// Regularisation of the equivalent term near ė = 0. TOML: `"off"`, `"auto"` or
+/// `{ epsilon = [..6 values in rad/s..] }`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Regularization {
+    /// Paper-literal: the bare `sig(ė, 2−γ)` (non-Lipschitz at ė = 0; limit-cycles when sampled).
+    #[default]
+    Off,
+    /// `ε_i = (2T/(β_iγ_i))^{1/(γ_i−1)}` from the sample period T.
+    Auto,
+    /// Explicit `ε_i ≥ 0` per joint (rad/s); 0 disables it on that joint.
+    Epsilon([f64; DOF]),
+}
+
+impl Regularization {
+    /// The per-joint ε (rad/s) this setting gives for β, γ and the sample period T (s).
+    pub fn epsilon(&self, beta: &[f64; DOF], gamma: &[f64; DOF], sample_period: f64) -> [f64; DOF] {
+        match *self {
+            Regularization::Off => [0.0; DOF],
+            Regularization::Auto => std::array::from_fn(|i| {
+                (2.0 * sample_period / (beta[i] * gamma[i])).powf(1.0 / (gamma[i] - 1.0))
+            }),
+            Regularization::Epsilon(eps) => eps,
+        }
+    }
+}
+
+/// Gains of the NTSM law. TOML keys: `beta`, `gamma`, `k1`, `k2`, `switching`, `phi`,
+/// `regularization` (default `"off"`), `sample-period` (s, default 0.001).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct NtsmGains {
+    /// Surface coefficient β per joint (rad^{1−γ}·s^γ, > 0).
+    pub beta: [f64; DOF],
+    /// Surface exponent γ per joint (1 < γ < 2).
+    pub gamma: [f64; DOF],
+    /// Switching gain K1 per joint (rad/s², ≥ 0).
+    pub k1: [f64; DOF],
+    /// Proportional reaching gain K2 per joint (1/s², ≥ 0).
+    pub k2: [f64; DOF],
+    /// Switching function `sw`.
+    pub switching: Switching,
+    /// Width φ of `sw` per joint (rad, > 0 unless `switching = "sgn"`).
+    pub phi: [f64; DOF],
+    /// Regularisation of `sig(ė, 2−γ)` near ė = 0.
+    #[serde(default)]
+    pub regularization: Regularization,
+    /// Controller sample period T (s, > 0); used by `Regularization::Auto`.
+    #[serde(default = "default_sample_period")]
+    pub sample_period: f64,
+}
+
+/// The paper's surface β (note §4 reading: β₁, β₂ uncertain).
+pub(crate) const PAPER_BETA: [f64; DOF] = [0.2, 0.21, 0.55, 0.62, 0.49, 0.32];
+/// The paper's surface γ (note §4 reading; γ₃ unreadable, 1.75 midway).
+pub(crate) const PAPER_GAMMA: [f64; DOF] = [1.88, 1.88, 1.75, 1.65, 1.48, 1.40];
+/// The paper's K2 (1/s²), read with confidence.
+pub(crate) const PAPER_K2: [f64; DOF] = [10.0, 9.0, 13.0, 3.0, 32.0, 43.0];
+/// k1_ref: the paper's SMC K1 (rad/s²), the reference switching authority for NTSM/FGSTSM.
+pub(crate) const PAPER_K1_REF: [f64; DOF] = [19.0, 16.0, 18.0, 18.0, 18.0, 18.0];
+
+impl NtsmGains {
+    /// Paper-literal NTSM: β, γ, K2 of note §4, K1 = k1_ref = (19, 16, 18, 18, 18, 18) rad/s²,
+    /// `tanh(S)` (φ = 1 rad), no regularisation, T = 1 ms.
+    ///
+    /// Expect crawling from an initial offset (note §2: ≈ 6·10⁻³ rad/s at |s| = 0.05 rad) and
+    /// limit-cycling of the equivalent term near ė = 0 (γ close to 2).
+    pub fn paper() -> Self {
+        Self {
+            beta: PAPER_BETA,
+            gamma: PAPER_GAMMA,
+            k1: PAPER_K1_REF,
+            k2: PAPER_K2,
+            switching: Switching::Tanh,
+            phi: [1.0; DOF],
+            regularization: Regularization::Off,
+            sample_period: DEFAULT_SAMPLE_PERIOD,
+        }
+    }
+
+    /// Improved NTSM: the paper's surface (β, γ) and K2, with the note's corrections and K1 from
+    /// the d̄ bound.
+    ///
+    /// * `tanh(s/φ)` with φ = 0.01 rad instead of 1 rad: removes the crawl (note §2 "Tuning").
+    /// * `Regularization::Auto` at T = 1 ms: removes the limit cycle of `sig(ė, 2−γ)`.
+    /// * `K1 = 1.25·d̄` for τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m (the same as `SmcGains::tuned`).
+    ///   With `Tanh` the predicted band is `Δ_i ≤ φ_i·artanh(d̄_i/k1_i) = 0.01·artanh(0.8)
+    ///   ≈ 0.011 rad` in s, hence `|e_i| ≤ 2Δ_i ≈ 0.022 rad` under the full design
+    ///   disturbance and exact convergence without one.
+    pub fn tuned() -> Self {
+        Self {
+            beta: PAPER_BETA,
+            gamma: PAPER_GAMMA,
+            k1: [18.0, 48.0, 120.0, 74.0, 15.0, 28.0],
+            k2: PAPER_K2,
+            switching: Switching::Tanh,
+            phi: [0.01; DOF],
+            regularization: Regularization::Auto,
+            sample_period: DEFAULT_SAMPLE_PERIOD,
+        }
+    }
+
+    /// Checks β > 0, γ ∈ (1, 2), K1, K2 ≥ 0, φ > 0 (if used), ε ≥ 0 and T > 0.
+    pub fn validate(&self) -> Result<(), GainError> {
+        gains::nonnegative("k1", &self.k1)?;
+        validate_terminal(
+            &self.beta,
+            &self.gamma,
+            &self.k2,
+            self.switching,
+            &self.phi,
+            &self.regularization,
+            self.sample_period,
+        )
+    }
+}
+
+/// Validation shared by NTSM and FGSTSM (everything except K1).
+pub(crate) fn validate_terminal(
+    beta: &[f64; DOF],
+    gamma: &[f64; DOF],
+    k2: &[f64; DOF],
+    switching: Switching,
+    phi: &[f64; DOF],
+    regularization: &Regularization,
+    sample_period: f64,
+) -> Result<(), GainError> {
+    gains::positive("beta", beta)?;
+    gains::gamma_in_range(gamma)?;
+    gains::nonnegative("k2", k2)?;
+    gains::switching(switching, phi)?;
+    gains::scalar_in_open("sample-period", sample_period, 0.0, f64::INFINITY, "T > 0 (s)")?;
+    if let Regularization::Epsilon(eps) = regularization {
+        gains::nonnegative("regularization.epsilon", eps)?;
+    }
+    Ok(())
+}
+
+/// Precomputed per-joint constants of the terminal surface and its equivalent term.
+#[derive(Clone, Debug)]
+pub(crate) struct TerminalSurface {
+    beta: [f64; DOF],
+    gamma: [f64; DOF],
+    two_minus_gamma: [f64; DOF],
+    inv_beta_gamma: [f64; DOF],
+    /// Regularisation threshold ε (rad/s); 0 = off.
+    eps: [f64; DOF],
+    /// ε^{1−γ} (0 when ε = 0).
+    slope: [f64; DOF],
+}
+
+impl TerminalSurface {
+    /// Builds the constants (inputs already validated).
+    pub(crate) fn new(
+        beta: &[f64; DOF],
+        gamma: &[f64; DOF],
+        regularization: &Regularization,
+        sample_period: f64,
+    ) -> Self {
+        let eps = regularization.epsilon(beta, gamma, sample_period);
+        Self {
+            beta: *beta,
+            gamma: *gamma,
+            two_minus_gamma: gamma.map(|g| 2.0 - g),
+            inv_beta_gamma: std::array::from_fn(|i| 1.0 / (beta[i] * gamma[i])),
+            eps,
+            slope: std::array::from_fn(|i| if eps[i] > 0.0 { eps[i].powf(1.0 - gamma[i]) } else { 0.0 }),
+        }
+    }
+
+    /// Regularisation thresholds ε in use (rad/s).
+    pub(crate) fn epsilon(&self) -> &[f64; DOF] {
+        &self.eps
+    }
+
+    /// Returns `(s_i, a_i)` for joint `i`: `s = e + β sig(ė, γ)` (rad) and the equivalent
+    /// acceleration `a = (βγ)⁻¹·sig_ε(ė, 2−γ)` (rad/s²). Finite for every finite input.
+    #[inline]
+    pub(crate) fn evaluate(&self, i: usize, e: f64, ed: f64) -> (f64, f64) {
+        let (sig_gamma, sig_eq) = if ed.abs() < self.eps[i] {
+            (sig(ed, self.gamma[i]), ed * self.slope[i])
+        } else {
+            sig_pair(ed, self.gamma[i], self.two_minus_gamma[i])
+        };
+        (e + self.beta[i] * sig_gamma, self.inv_beta_gamma[i] * sig_eq)
+    }
+
+    /// Diagnostic `ψ_i = β_iγ_i|ė_i|^{γ_i−1}` (≥ 0, finite; never used as a divisor).
+    pub(crate) fn psi(&self, ed: &[f64; DOF]) -> [f64; DOF] {
+        std::array::from_fn(|i| self.beta[i] * self.gamma[i] * ed[i].abs().powf(self.gamma[i] - 1.0))
+    }
+}
+
+/// Nonsingular terminal sliding-mode controller over the believed model `M`.
+#[derive(Clone, Debug)]
+pub struct Ntsm<M> {
+    model: M,
+    gains: NtsmGains,
+    surface: TerminalSurface,
+    inv_phi: [f64; DOF],
+    signals: ControllerSignals,
+}
+
+impl<M: Dynamics> Ntsm<M> {
+    /// Builds the controller after validating `gains`.
+    pub fn new(model: M, gains: NtsmGains) -> Result<Self, GainError> {
+        gains.validate()?;
+        let surface =
+            TerminalSurface::new(&gains.beta, &gains.gamma, &gains.regularization, gains.sample_period);
+        let inv_phi = gains::reciprocal(&gains.phi);
+        let signals = ControllerSignals { k1: gains.k1, ..ControllerSignals::default() };
+        Ok(Self { model, gains, surface, inv_phi, signals })
+    }
+
+    /// The gains in use.
+    pub fn gains(&self) -> &NtsmGains {
+        &self.gains
+    }
+
+    /// Regularisation thresholds ε in use (rad/s; 0 where off).
+    pub fn epsilon(&self) -> &[f64; DOF] {
+        self.surface.epsilon()
+    }
+
+    /// Diagnostic `ψ(ė) = B ⊙ Γ ⊙ |ė|^{Γ−1}` (the factor of the realised reaching law).
+    pub fn psi(&self, ed: &[f64; DOF]) -> [f64; DOF] {
+        self.surface.psi(ed)
+    }
+}
+
+impl<M: Dynamics> Controller for Ntsm<M> {
+    fn name(&self) -> &str {
+        "ntsm"
+    }
+
+    /// One NTSM step. Signals: `s` (rad), `k1` (constant),
+    /// `tau_equivalent = M̂(q̈_d + (BΓ)⁻¹ sig(ė, 2−Γ)) + ĥ`, `tau_switching = M̂(K1 sw(s) + K2 s)`;
+    /// `s_dot` is 0.
+    fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
+        let g = &self.gains;
+        let mut v_eq = [0.0; DOF];
+        let mut v_sw = [0.0; DOF];
+        for i in 0..DOF {
+            let e = reference.q[i] - state.q[i];
+            let ed = reference.qd[i] - state.qd[i];
+            let (s, a) = self.surface.evaluate(i, e, ed);
+            self.signals.s[i] = s;
+            v_eq[i] = reference.qdd[i] + a;
+            v_sw[i] = g.k1[i] * g.switching.eval(s, self.inv_phi[i]) + g.k2[i] * s;
+        }
+        linearizing_torque(&self.model, state, &v_eq, &v_sw, &mut self.signals)
+    }
+
+    fn signals(&self) -> &ControllerSignals {
+        &self.signals
+    }
+
+    fn reset(&mut self) {
+        self.signals = ControllerSignals { k1: self.gains.k1, ..ControllerSignals::default() };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_epsilon_matches_note_values() {
+        // Note §2 numerics item 4: at 1 kHz with the paper's β/γ,
+        // ε ≈ (2.6e-3, 2.5e-3, 2.7e-4, 6.8e-5, 4.7e-6, 1.3e-6) rad/s.
+        let eps = Regularization::Auto.epsilon(&PAPER_BETA, &PAPER_GAMMA, 1e-3);
+        let note = [2.6e-3, 2.5e-3, 2.7e-4, 6.8e-5, 4.7e-6, 1.3e-6];
+        for i in 0..DOF {
+            assert!((eps[i] / note[i] - 1.0).abs() < 0.05, "joint {}: {} vs {}", i + 1, eps[i], note[i]);
+        }
+    }
+
+    #[test]
+    fn regularized_damping_gain_times_period_is_half() {
+        let t = 1e-3;
+        let surface = TerminalSurface::new(&PAPER_BETA, &PAPER_GAMMA, &Regularization::Auto, t);
+        for i in 0..DOF {
+            let ed = 0.5 * surface.epsilon()[i];
+            let (_, a) = surface.evaluate(i, 0.0, ed);
+            assert!(((a / ed) * t - 0.5).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn surface_at_origin_is_exactly_zero() {
+        let surface = TerminalSurface::new(&PAPER_BETA, &PAPER_GAMMA, &Regularization::Off, 1e-3);
+        for i in 0..DOF {
+            for (e, ed) in [(0.0, 0.0), (-0.0, -0.0), (0.0, -0.0)] {
+                assert_eq!(surface.evaluate(i, e, ed), (0.0, 0.0));
+            }
+        }
+    }
+}

@@ -1,0 +1,132 @@
+//! Conventional sliding-mode control on the linear surface `s = ė + Λe` ([SL] ch. 7, note §1).
+//!
+//! ```text
+//! s = ė + Λ ⊙ e                                   (rad/s)
+//! τ = M̂(q)·[q̈_d + Λ ⊙ ė + K1 ⊙ sw(s; φ) + K2 ⊙ s] + ĥ(q, q̇)
+//! ```
+//!
+//! With the exact model the closed loop is `ṡ = −K1 ⊙ sw(s) − K2 ⊙ s − δ`; with `Sgn` and
+//! `k1_i > d̄_i` the surface is reached in finite time, after which `e` decays as `e^{−λt}`
+//! (asymptotic only: ln 10/λ per decade). With `Sat` the error settles to
+//! `|e_i| ≤ d̄_i/((k1_i/φ_i + k2_i)·λ_i)`; a ZOH loop at period T needs `(k1/φ + k2)·T ≲ 0.5`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::gains::{self, GainError};
+use crate::linearizing::linearizing_torque;
+use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
+
+/// Gains of the SMC law. TOML keys: `lambda`, `k1`, `k2`, `switching`, `phi`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct SmcGains {
+    /// Surface slope Λ per joint (1/s, > 0).
+    pub lambda: [f64; DOF],
+    /// Switching gain K1 per joint (rad/s², ≥ 0).
+    pub k1: [f64; DOF],
+    /// Proportional reaching gain K2 per joint (1/s, ≥ 0).
+    pub k2: [f64; DOF],
+    /// Switching function `sw`.
+    pub switching: Switching,
+    /// Width φ of `sw` per joint (rad/s, > 0 unless `switching = "sgn"`).
+    pub phi: [f64; DOF],
+}
+
+impl SmcGains {
+    /// The paper's SMC as read in note §4: Λ = 3 s⁻¹, K1 = (19, 16, 18, 18, 18, 18) rad/s²,
+    /// K2 = (7, 6, 8, 5, 3.5, 5) s⁻¹, the discontinuous `Sgn` of the study's chattering figure
+    /// (φ = 0.05 rad/s is stored for switching to `Sat` but unused by `Sgn`).
+    pub fn paper() -> Self {
+        Self {
+            lambda: [3.0; DOF],
+            k1: [19.0, 16.0, 18.0, 18.0, 18.0, 18.0],
+            k2: [7.0, 6.0, 8.0, 5.0, 3.5, 5.0],
+            switching: Switching::Sgn,
+            phi: [0.05; DOF],
+        }
+    }
+
+    /// Boundary-layer SMC designed from the note's d̄ bound and the 1 kHz sampling limit.
+    ///
+    /// * `K1 = 1.25·d̄` for τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m, d̄ ≈ (14, 38, 96, 59, 12, 22)
+    ///   rad/s² (note §0): the reaching condition `k1 > d̄` holds with a 25 % margin.
+    /// * `φ_i = k1_i/400 s⁻¹`, so the layer's linear gain `k1/φ + k2 = 405 s⁻¹` gives
+    ///   `(k1/φ + k2)·T = 0.405 < 0.5` at T = 1 ms (discrete stability, note §1 "Sampling").
+    /// * Λ = 5 s⁻¹ (0.46 s per decade instead of 0.77 s), K2 = 5 s⁻¹.
+    ///
+    /// Predicted steady band under d̄: `|e_i| ≤ d̄_i/(405·5) ≈ d̄_i/2025`, e.g. 0.05 rad on joint 3
+    /// for the worst-case bound, and ≈ 0 on the nominal plant.
+    pub fn tuned() -> Self {
+        let k1 = [18.0, 48.0, 120.0, 74.0, 15.0, 28.0];
+        Self {
+            lambda: [5.0; DOF],
+            k1,
+            k2: [5.0; DOF],
+            switching: Switching::Sat,
+            phi: k1.map(|k| k / 400.0),
+        }
+    }
+
+    /// Checks Λ > 0, K1 ≥ 0, K2 ≥ 0, φ > 0 (if used) and the switching exponent.
+    pub fn validate(&self) -> Result<(), GainError> {
+        gains::positive("lambda", &self.lambda)?;
+        gains::nonnegative("k1", &self.k1)?;
+        gains::nonnegative("k2", &self.k2)?;
+        gains::switching(self.switching, &self.phi)
+    }
+}
+
+/// Sliding-mode controller on `s = ė + Λe` over the believed model `M`.
+#[derive(Clone, Debug)]
+pub struct Smc<M> {
+    model: M,
+    gains: SmcGains,
+    inv_phi: [f64; DOF],
+    signals: ControllerSignals,
+}
+
+impl<M: Dynamics> Smc<M> {
+    /// Builds the controller after validating `gains`.
+    pub fn new(model: M, gains: SmcGains) -> Result<Self, GainError> {
+        gains.validate()?;
+        let inv_phi = gains::reciprocal(&gains.phi);
+        let signals = ControllerSignals { k1: gains.k1, ..ControllerSignals::default() };
+        Ok(Self { model, gains, inv_phi, signals })
+    }
+
+    /// The gains in use.
+    pub fn gains(&self) -> &SmcGains {
+        &self.gains
+    }
+}
+
+impl<M: Dynamics> Controller for Smc<M> {
+    fn name(&self) -> &str {
+        "smc"
+    }
+
+    /// One SMC step. Signals: `s` (rad/s), `k1` (constant), `tau_equivalent = M̂(q̈_d + Λė) + ĥ`,
+    /// `tau_switching = M̂(K1 sw(s) + K2 s)`; `s_dot` is 0.
+    fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
+        let g = &self.gains;
+        let mut v_eq = [0.0; DOF];
+        let mut v_sw = [0.0; DOF];
+        for i in 0..DOF {
+            let e = reference.q[i] - state.q[i];
+            let ed = reference.qd[i] - state.qd[i];
+            let s = ed + g.lambda[i] * e;
+            self.signals.s[i] = s;
+            v_eq[i] = reference.qdd[i] + g.lambda[i] * ed;
+            v_sw[i] = g.k1[i] * g.switching.eval(s, self.inv_phi[i]) + g.k2[i] * s;
+        }
+        linearizing_torque(&self.model, state, &v_eq, &v_sw, &mut self.signals)
+    }
+
+    fn signals(&self) -> &ControllerSignals {
+        &self.signals
+    }
+
+    fn reset(&mut self) {
+        self.signals = ControllerSignals { k1: self.gains.k1, ..ControllerSignals::default() };
+    }
+}

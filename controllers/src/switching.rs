@@ -1,0 +1,197 @@
+//! Elementwise helpers of the sliding-mode laws: `sgn`, `sig`, `sat` and the switching function `sw(s; φ)`.
+//!
+//! All of them follow `design/controllers.md` §0: `sgn(±0) = 0` (unlike [`f64::signum`]), and
+//! `sig(x, a) = |x|^a·sgn(x)` never raises a negative base to a fractional power, so it is
+//! NaN-free for every finite `x` and `a > 0`.
+
+use serde::{Deserialize, Serialize};
+
+/// Sign function with `sgn(0) = sgn(−0) = 0`: +1 for x > 0, −1 for x < 0, 0 otherwise.
+///
+/// NaN maps to 0 (a NaN input is a caller bug; this keeps the output bounded).
+#[inline]
+pub fn sgn(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Signed power `sig(x, a) = |x|^a·sgn(x)` for `a > 0`.
+///
+/// Returns exactly `0.0` at `x = ±0.0`; odd in `x`; `sig(x, 1) = x`. For `a > 1` its derivative
+/// is `a·|x|^{a−1}` (continuous, 0 at the origin, no sign factor).
+#[inline]
+pub fn sig(x: f64, a: f64) -> f64 {
+    if x == 0.0 {
+        0.0
+    } else {
+        x.abs().powf(a).copysign(x)
+    }
+}
+
+/// Both signed powers `(sig(x, a), sig(x, b))` of the same base from one logarithm.
+///
+/// `|x|^a = exp(a·ln|x|)`: one `ln` and two `exp` instead of two `powf`, which matters in the
+/// NTSM step where `sig(ė, γ)` and `sig(ė, 2−γ)` are needed for every joint. Relative error
+/// against [`sig`] is a few ulp times `|a·ln|x||`, i.e. ≲ 1e-13 for the arguments of a control
+/// loop. Exactly `(0, 0)` at `x = ±0`.
+#[inline]
+pub fn sig_pair(x: f64, a: f64, b: f64) -> (f64, f64) {
+    if x == 0.0 {
+        return (0.0, 0.0);
+    }
+    let ln = x.abs().ln();
+    ((a * ln).exp().copysign(x), (b * ln).exp().copysign(x))
+}
+
+/// Saturation `sat(x) = clamp(x, −1, 1)` (NaN maps to 0, like [`sgn`]).
+#[inline]
+pub fn sat(x: f64) -> f64 {
+    if x > 1.0 {
+        1.0
+    } else if x < -1.0 {
+        -1.0
+    } else if x.is_nan() {
+        0.0
+    } else {
+        x
+    }
+}
+
+/// The switching function `sw(s; φ)` of a sliding-mode law (`design/controllers.md` §0).
+///
+/// TOML: `switching = "sgn"`, `"sat"`, `"tanh"` or `{ pow = 0.5 }` (the exponent ρ). The width
+/// φ is a separate per-joint parameter (`phi`) in the units of `s` (rad/s for SMC, rad for
+/// NTSM/FGSTSM); `Sgn` ignores it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Switching {
+    /// `sgn(s)`: the true discontinuous relay (chatters at the sample rate in a ZOH loop).
+    Sgn,
+    /// `sat(s/φ)`: boundary layer of half-width φ.
+    Sat,
+    /// `tanh(s/φ)`: smooth layer; the paper's `tanh(S)` is φ = 1.
+    Tanh,
+    /// `sig(s/φ, ρ)` with 0 < ρ < 1: continuous, finite-time reaching ([YYSM] style).
+    Pow(f64),
+}
+
+impl Switching {
+    /// Evaluates `sw(s; φ)` given `inv_phi = 1/φ` (precomputed by the controller).
+    #[inline]
+    pub fn eval(self, s: f64, inv_phi: f64) -> f64 {
+        match self {
+            Switching::Sgn => sgn(s),
+            Switching::Sat => sat(s * inv_phi),
+            Switching::Tanh => (s * inv_phi).tanh(),
+            Switching::Pow(rho) => sig(s * inv_phi, rho),
+        }
+    }
+
+    /// Whether the width φ enters the function (all variants except `Sgn`).
+    pub fn uses_width(self) -> bool {
+        !matches!(self, Switching::Sgn)
+    }
+}
+
+/// Regularised signed power used by the NTSM equivalent term (`design/controllers.md` §2,
+/// numerics item 4): `ė·ε^{1−γ}` for `|ė| < ε`, `sig(ė, 2−γ)` otherwise.
+///
+/// `slope = ε^{1−γ}` is precomputed (0 when ε = 0, so the linear branch is never taken and no
+/// `0·∞` can appear). The two branches agree at `|ė| = ε`, so the result is continuous and,
+/// unlike the bare `sig(ė, 2−γ)`, Lipschitz at the origin.
+#[inline]
+pub fn sig_regularized(x: f64, exponent: f64, eps: f64, slope: f64) -> f64 {
+    if x.abs() < eps {
+        x * slope
+    } else {
+        sig(x, exponent)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sgn_of_signed_zero_is_zero() {
+        assert_eq!(sgn(0.0), 0.0);
+        assert_eq!(sgn(-0.0), 0.0);
+        assert_eq!(sgn(1e-300), 1.0);
+        assert_eq!(sgn(-1e-300), -1.0);
+        assert_eq!(sgn(f64::NAN), 0.0);
+        // The pitfall this function exists for.
+        assert_eq!((-0.0f64).signum(), -1.0);
+    }
+
+    #[test]
+    fn sig_is_nan_free_odd_and_identity_at_one() {
+        for a in [0.1, 0.5, 0.12, 1.0, 1.4, 1.88, 1.999] {
+            assert_eq!(sig(0.0, a), 0.0);
+            assert_eq!(sig(-0.0, a), 0.0);
+            for x in [1e-300, 1e-12, 0.3, 1.0, 7.5, 1e10] {
+                assert!(sig(x, a).is_finite());
+                assert_eq!(sig(-x, a), -sig(x, a));
+                // Positive, except that |x|^a may underflow to +0 for tiny x.
+                assert!(sig(x, a) > 0.0 || (x < 1e-100 && sig(x, a) == 0.0));
+            }
+        }
+        for x in [-3.0, -1e-7, 0.0, 2.5e-4, 9.0] {
+            assert_eq!(sig(x, 1.0), x);
+        }
+    }
+
+    #[test]
+    fn sig_derivative_matches_finite_difference() {
+        for gamma in [1.2, 1.5, 1.88] {
+            for x in [-0.7, -0.01, 0.003, 0.2, 1.3] {
+                let h = 1e-6 * (1.0 + f64::abs(x));
+                let fd = (sig(x + h, gamma) - sig(x - h, gamma)) / (2.0 * h);
+                let exact = gamma * f64::abs(x).powf(gamma - 1.0);
+                assert!((fd - exact).abs() <= 1e-6 * exact.max(1.0), "γ={gamma} x={x}");
+            }
+            // At the origin the derivative is 0 (one-sided quotients → 0).
+            let h = 1e-8;
+            assert!((sig(h, gamma) / h).abs() < 1e-1);
+        }
+    }
+
+    #[test]
+    fn sig_pair_matches_sig() {
+        for x in [-2.0, -1e-9, -0.0, 0.0, 3e-5, 0.4, 11.0] {
+            let (a, b) = sig_pair(x, 1.88, 0.12);
+            assert!((a - sig(x, 1.88)).abs() <= 1e-14 * sig(x, 1.88).abs());
+            assert!((b - sig(x, 0.12)).abs() <= 1e-14 * sig(x, 0.12).abs());
+        }
+    }
+
+    #[test]
+    fn switching_functions_are_bounded_and_odd() {
+        for sw in [Switching::Sgn, Switching::Sat, Switching::Tanh, Switching::Pow(0.5)] {
+            assert_eq!(sw.eval(0.0, 20.0), 0.0);
+            assert_eq!(sw.eval(-0.0, 20.0), 0.0);
+            for s in [1e-6, 0.01, 0.2, 5.0] {
+                let v = sw.eval(s, 20.0);
+                assert!(v > 0.0 && v <= 1.0 || matches!(sw, Switching::Pow(_)));
+                assert_eq!(sw.eval(-s, 20.0), -v);
+            }
+        }
+        assert_eq!(Switching::Sat.eval(0.01, 50.0), 0.5);
+        assert_eq!(Switching::Sat.eval(1.0, 50.0), 1.0);
+    }
+
+    #[test]
+    fn regularized_sig_is_continuous_at_epsilon() {
+        let (gamma, eps) = (1.88f64, 2.6e-3f64);
+        let slope = eps.powf(1.0 - gamma);
+        let below = sig_regularized(eps * (1.0 - 1e-12), 2.0 - gamma, eps, slope);
+        let above = sig_regularized(eps, 2.0 - gamma, eps, slope);
+        assert!((below - above).abs() < 1e-10);
+        assert_eq!(sig_regularized(0.0, 2.0 - gamma, 0.0, 0.0), 0.0);
+        assert_eq!(sig_regularized(-0.0, 2.0 - gamma, eps, slope), 0.0);
+    }
+}

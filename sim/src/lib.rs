@@ -1,0 +1,4 @@
+//! Closed-loop tracking simulation of the UR5 (see issue 4).
+pub mod integrate;
+pub mod metrics;
+pub mod trajectory;

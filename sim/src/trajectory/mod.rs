@@ -1,0 +1,49 @@
+//! Reference trajectories in joint space: a quintic point-to-point move then a hold, and a
+//! Cartesian arc of the flange tracked in joint space.
+//!
+//! Every trajectory is a pure function of time (`&self`, no hidden state), so the same
+//! reference can be sampled by the ZOH loop, by the adaptive integrator at arbitrary times and
+//! by the metrics (feed-forward torque) without coordination.
+
+mod arc;
+mod quintic;
+
+pub use arc::{ArcError, ArcSpec, CartesianArc};
+pub use quintic::{Quintic, quintic_blend};
+
+use controllers::Reference;
+
+/// A desired joint motion `t ↦ (q_d, q̇_d, q̈_d)` (rad, rad/s, rad/s²), constant after
+/// [`Trajectory::settle_time`].
+pub trait Trajectory: Send + Sync {
+    /// Samples the reference at time `t` (s). Before 0 it returns the start at rest; after
+    /// the settle time it returns the final hold position at rest.
+    fn sample(&self, t: f64) -> Reference;
+    /// Time (s) from which the reference is a constant hold (the move duration `T_move`).
+    fn settle_time(&self) -> f64;
+}
+
+/// A trajectory chosen at run time (keeps the closed loop monomorphic and `match`-dispatched).
+#[derive(Clone, Debug)]
+pub enum AnyTrajectory {
+    /// Joint-space quintic then hold.
+    Quintic(Quintic),
+    /// Flange arc through inverse kinematics, interpolated by quintic Hermite segments.
+    Arc(CartesianArc),
+}
+
+impl Trajectory for AnyTrajectory {
+    #[inline]
+    fn sample(&self, t: f64) -> Reference {
+        match self {
+            Self::Quintic(q) => q.sample(t),
+            Self::Arc(a) => a.sample(t),
+        }
+    }
+    fn settle_time(&self) -> f64 {
+        match self {
+            Self::Quintic(q) => q.settle_time(),
+            Self::Arc(a) => a.settle_time(),
+        }
+    }
+}

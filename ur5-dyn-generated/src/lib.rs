@@ -1,0 +1,143 @@
+//! UR5 rigid-body dynamics generated at build time from `robots/ur5.toml` by `codegen`.
+//!
+//! Every function is flat, branch-free and loop-free straight-line code on fixed-size arrays,
+//! generic over the float type ([`Real`]: `f64`, `f32`), with sin/cos of each joint computed once
+//! by a branch-free polynomial. Nothing allocates; the crate builds `no_std` without its default
+//! `std` feature.
+//!
+//! Conventions (all functions): joint order base → flange; `q` in rad, `qd` in rad/s, `qdd` in
+//! rad/s², `tau` in N·m; standard DH frames of the robot file, base z up, gravity as in the file.
+//! The equation of motion is `M(q)q̈ + C(q,q̇)q̇ + g(q) = τ` (friction, see `friction`, is separate).
+//!
+//! | function | returns |
+//! | --- | --- |
+//! | `mass_matrix(q)` | M(q), 6×6, kg·m² |
+//! | `gravity(q)` | g(q), N·m |
+//! | `coriolis(q, qd)` | C(q,q̇)q̇, N·m |
+//! | `bias(q, qd)` | h = C(q,q̇)q̇ + g(q), N·m |
+//! | `coriolis_matrix(q, qd)` | C(q,q̇) (Christoffel form, Ṁ − 2C skew), N·m·s/rad |
+//! | `inverse_dynamics(q, qd, qdd)` | τ = M q̈ + C q̇ + g, N·m |
+//! | `mass_matrix_and_bias(q, qd)` | (M, h) from one fused evaluation |
+//! | `forward_dynamics(q, qd, tau)` | q̈ = M⁻¹(τ − h), rad/s² (unrolled LDLᵀ) |
+//! | `forward_kinematics(q)` | flange (R, p) in the base frame, p in m |
+//! | `friction(qd)` | F_v q̇ + F_c tanh(q̇/v_s), N·m (zero for the UR files) |
+//!
+//! The module [`paper`] has the same items for `robots/ur5-paper.toml`, the fitted parameter set
+//! that reproduces the study's g(0) = [0, −51.4896, −14.6133, 0, 0, 0] N·m. The crate root
+//! re-exports [`ur5`]. Editing either robot file regenerates the code on the next build.
+#![cfg_attr(not(feature = "std"), no_std)]
+
+mod real {
+    include!(concat!(env!("OUT_DIR"), "/real.rs"));
+}
+pub use real::{Real, sin_cos_f64};
+
+/// UR5 (CB3) dynamics generated from `robots/ur5.toml` (UR's published DH, masses and centres
+/// of mass; cylinder inertias from UR's ROS 2 description).
+#[allow(missing_docs)]
+pub mod ur5 {
+    include!(concat!(env!("OUT_DIR"), "/ur5.rs"));
+}
+
+/// Dynamics generated from `robots/ur5-paper.toml`, the fitted set that reproduces the study's
+/// printed gravity torque; use it only to reproduce the study.
+#[allow(missing_docs)]
+pub mod paper {
+    include!(concat!(env!("OUT_DIR"), "/ur5_paper.rs"));
+}
+
+pub use ur5::*;
+
+/// Marker for the generated UR5 model (`robots/ur5.toml`), for trait implementations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Ur5;
+
+/// Marker for the generated paper model (`robots/ur5-paper.toml`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Ur5Paper;
+
+macro_rules! model_methods {
+    ($ty:ty, $module:ident) => {
+        impl $ty {
+            /// Robot name from the robot file.
+            pub const NAME: &'static str = $module::NAME;
+            /// (M(q), h(q, q̇)) from one fused evaluation (kg·m², N·m).
+            #[inline]
+            pub fn mass_matrix_and_bias(&self, q: &[f64; 6], qd: &[f64; 6]) -> ([[f64; 6]; 6], [f64; 6]) {
+                $module::mass_matrix_and_bias(q, qd)
+            }
+            /// q̈ = M⁻¹(τ − h) (rad/s²).
+            #[inline]
+            pub fn forward_dynamics(&self, q: &[f64; 6], qd: &[f64; 6], tau: &[f64; 6]) -> [f64; 6] {
+                $module::forward_dynamics(q, qd, tau)
+            }
+            /// τ = M q̈ + C q̇ + g (N·m).
+            #[inline]
+            pub fn inverse_dynamics(&self, q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6]) -> [f64; 6] {
+                $module::inverse_dynamics(q, qd, qdd)
+            }
+            /// Flange orientation and position (m) in the base frame.
+            #[inline]
+            pub fn forward_kinematics(&self, q: &[f64; 6]) -> ([[f64; 3]; 3], [f64; 3]) {
+                $module::forward_kinematics(q)
+            }
+            /// Joint effort limits (N·m).
+            pub const EFFORT_LIMIT: [f64; 6] = $module::EFFORT_LIMIT;
+            /// Joint velocity limits (rad/s).
+            pub const VELOCITY_LIMIT: [f64; 6] = $module::VELOCITY_LIMIT;
+        }
+    };
+}
+
+model_methods!(Ur5, ur5);
+model_methods!(Ur5Paper, paper);
+
+/// nalgebra adapters: the same functions on `nalgebra` fixed-size types.
+#[cfg(feature = "nalgebra")]
+pub mod na {
+    use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+
+    fn arr(v: &Vector6<f64>) -> [f64; 6] {
+        [v[0], v[1], v[2], v[3], v[4], v[5]]
+    }
+
+    fn mat(m: &[[f64; 6]; 6]) -> Matrix6<f64> {
+        Matrix6::from_fn(|i, j| m[i][j])
+    }
+
+    /// M(q) (kg·m²) of the UR5.
+    pub fn mass_matrix(q: &Vector6<f64>) -> Matrix6<f64> {
+        mat(&super::ur5::mass_matrix(&arr(q)))
+    }
+
+    /// C(q, q̇) (Christoffel form) of the UR5.
+    pub fn coriolis_matrix(q: &Vector6<f64>, qd: &Vector6<f64>) -> Matrix6<f64> {
+        mat(&super::ur5::coriolis_matrix(&arr(q), &arr(qd)))
+    }
+
+    /// g(q) (N·m) of the UR5.
+    pub fn gravity(q: &Vector6<f64>) -> Vector6<f64> {
+        Vector6::from(super::ur5::gravity(&arr(q)))
+    }
+
+    /// h = C(q, q̇)q̇ + g(q) (N·m) of the UR5.
+    pub fn bias(q: &Vector6<f64>, qd: &Vector6<f64>) -> Vector6<f64> {
+        Vector6::from(super::ur5::bias(&arr(q), &arr(qd)))
+    }
+
+    /// τ = M q̈ + C q̇ + g (N·m) of the UR5.
+    pub fn inverse_dynamics(q: &Vector6<f64>, qd: &Vector6<f64>, qdd: &Vector6<f64>) -> Vector6<f64> {
+        Vector6::from(super::ur5::inverse_dynamics(&arr(q), &arr(qd), &arr(qdd)))
+    }
+
+    /// q̈ = M⁻¹(τ − h) (rad/s²) of the UR5.
+    pub fn forward_dynamics(q: &Vector6<f64>, qd: &Vector6<f64>, tau: &Vector6<f64>) -> Vector6<f64> {
+        Vector6::from(super::ur5::forward_dynamics(&arr(q), &arr(qd), &arr(tau)))
+    }
+
+    /// Flange orientation and position (m) of the UR5 in the base frame.
+    pub fn forward_kinematics(q: &Vector6<f64>) -> (Matrix3<f64>, Vector3<f64>) {
+        let (r, p) = super::ur5::forward_kinematics(&arr(q));
+        (Matrix3::from_fn(|i, j| r[i][j]), Vector3::from(p))
+    }
+}
