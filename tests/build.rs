@@ -1,1 +1,48 @@
-fn main(){}
+//! Generates the dynamics of every robot file in `robots/` into `OUT_DIR`, plus a registry of
+//! function pointers, so the integration tests exercise the emitted code of every arm.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+fn main() {
+    let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("set by cargo"));
+    let robots_dir = manifest.parent().expect("workspace").join("robots");
+    let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("set by cargo"));
+    println!("cargo:rerun-if-changed={}", robots_dir.display());
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&robots_dir)
+        .expect("robots/ exists")
+        .map(|e| e.expect("readable entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    let mut registry = String::from("/// Every robot file in `robots/`, generated.\npub const ROBOTS: &[GeneratedRobot] = &[\n");
+    let mut modules = String::new();
+    for path in &files {
+        println!("cargo:rerun-if-changed={}", path.display());
+        let stem = path.file_stem().expect("file name").to_string_lossy().to_string();
+        let module = stem.replace('-', "_");
+        let label = format!("robots/{stem}.toml");
+        let text = std::fs::read_to_string(path).expect("readable robot file");
+        let robot = codegen::Robot::from_toml_str(&text, &label).unwrap_or_else(|e| panic!("{e}"));
+        let generated = codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Parent)
+            .unwrap_or_else(|e| panic!("{label}: generated code does not parse: {e}"));
+        std::fs::write(out_dir.join(format!("{module}.rs")), generated.source).expect("write module");
+        writeln!(
+            modules,
+            "/// Generated from `{label}`.\n#[allow(missing_docs)]\npub mod {module} {{ include!(concat!(env!(\"OUT_DIR\"), \"/{module}.rs\")); }}"
+        )
+        .expect("string write");
+        writeln!(
+            registry,
+            "    GeneratedRobot {{ file: {label:?}, toml: {module}::ROBOT_TOML, mass_matrix: {module}::mass_matrix::<f64>, \
+             gravity: {module}::gravity::<f64>, coriolis: {module}::coriolis::<f64>, bias: {module}::bias::<f64>, \
+             coriolis_matrix: {module}::coriolis_matrix::<f64>, inverse_dynamics: {module}::inverse_dynamics::<f64>, \
+             mass_matrix_and_bias: {module}::mass_matrix_and_bias::<f64>, forward_dynamics: {module}::forward_dynamics::<f64>, \
+             forward_kinematics: {module}::forward_kinematics::<f64>, friction: {module}::friction::<f64> }},"
+        )
+        .expect("string write");
+    }
+    registry.push_str("];\n");
+    std::fs::write(out_dir.join("models.rs"), modules + &registry).expect("write registry");
+    std::fs::write(out_dir.join("real.rs"), codegen::generate_runtime().expect("runtime parses")).expect("write runtime");
+}

@@ -185,9 +185,21 @@ impl ControllerConfig {
             }
             Some(other) => return Err(ConfigError::UnknownPreset(other.to_string())),
         };
-        let config: Self = merged.try_into()?;
+        let config = Self::from_law_table(law, merged)?;
         config.validate()?;
         Ok(config)
+    }
+
+    /// Deserialises the law's own gain struct (not through the tagged enum, so serde's error
+    /// keeps the offending key).
+    fn from_law_table(law: Law, mut table: toml::Table) -> Result<Self, ConfigError> {
+        table.remove("law");
+        Ok(match law {
+            Law::ComputedTorque => Self::ComputedTorque(table.try_into()?),
+            Law::Smc => Self::Smc(table.try_into()?),
+            Law::Ntsm => Self::Ntsm(table.try_into()?),
+            Law::Fgstsm => Self::Fgstsm(table.try_into()?),
+        })
     }
 
     /// The configuration as TOML (with `law`, every key explicit), e.g. for a run's report.

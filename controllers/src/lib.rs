@@ -14,7 +14,8 @@
 //! | FGSTSM | [`Fgstsm`] | [`FgstsmGains`] | `paper()`, `tuned()` |
 //!
 //! [`ControllerConfig`] builds any of them by name, preset or TOML; [`acceleration_bound`]
-//! computes the note's d̄. The fuzzy scheduler is the reusable [`fuzzy`] module.
+//! computes the note's d̄. [`Dynamics`] is implemented for `ur5_dyn_generated::Ur5`,
+//! `ur5_dyn_generated::Ur5Paper`, `codegen::NumericModel` and [`PerturbedModel`]. The fuzzy scheduler is the reusable [`fuzzy`] module.
 
 mod bound;
 mod computed_torque;
@@ -24,6 +25,7 @@ pub mod fuzzy;
 mod gains;
 mod interface;
 mod linearizing;
+mod models;
 mod ntsm;
 mod smc;
 mod switching;
@@ -34,6 +36,7 @@ pub use config::{ConfigError, ControllerConfig, Law, Preset};
 pub use fgstsm::{DEFAULT_S_DOT_TIME_CONSTANT, Fgstsm, FgstsmGains, SDotFilter};
 pub use gains::GainError;
 pub use interface::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference};
+pub use models::PerturbedModel;
 pub use ntsm::{DEFAULT_SAMPLE_PERIOD, Ntsm, NtsmGains, Regularization};
 pub use smc::{Smc, SmcGains};
 pub use switching::{Switching, sat, sgn, sig, sig_pair, sig_regularized};

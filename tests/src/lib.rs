@@ -1,1 +1,97 @@
-//! Cross-crate integration tests live in `tests/`; this library is intentionally empty.
+//! Support for the cross-crate integration tests in `tests/tests/`: the generated code of every
+//! robot file (built by this crate's build script) behind one registry of function pointers.
+
+mod real {
+    include!(concat!(env!("OUT_DIR"), "/real.rs"));
+}
+pub use real::{Real, sin_cos_f64};
+
+include!(concat!(env!("OUT_DIR"), "/models.rs"));
+
+/// 6-vector of f64.
+pub type V6 = [f64; 6];
+/// 6×6 matrix of f64, row-major.
+pub type M6 = [[f64; 6]; 6];
+
+/// The generated functions of one robot file, instantiated for `f64`.
+#[derive(Clone, Copy)]
+pub struct GeneratedRobot {
+    /// Path of the robot file relative to the workspace.
+    pub file: &'static str,
+    /// The file's text.
+    pub toml: &'static str,
+    /// M(q).
+    pub mass_matrix: fn(&V6) -> M6,
+    /// g(q).
+    pub gravity: fn(&V6) -> V6,
+    /// C(q,q̇)q̇.
+    pub coriolis: fn(&V6, &V6) -> V6,
+    /// C(q,q̇)q̇ + g(q).
+    pub bias: fn(&V6, &V6) -> V6,
+    /// C(q,q̇).
+    pub coriolis_matrix: fn(&V6, &V6) -> M6,
+    /// τ(q,q̇,q̈).
+    pub inverse_dynamics: fn(&V6, &V6, &V6) -> V6,
+    /// (M, h).
+    pub mass_matrix_and_bias: fn(&V6, &V6) -> (M6, V6),
+    /// q̈(q,q̇,τ).
+    pub forward_dynamics: fn(&V6, &V6, &V6) -> V6,
+    /// Flange (R, p).
+    pub forward_kinematics: fn(&V6) -> ([[f64; 3]; 3], [f64; 3]),
+    /// Friction torque.
+    pub friction: fn(&V6) -> V6,
+}
+
+impl GeneratedRobot {
+    /// The validated robot description of this file.
+    pub fn robot(&self) -> codegen::Robot {
+        codegen::Robot::from_toml_str(self.toml, self.file).unwrap_or_else(|e| panic!("{e}"))
+    }
+}
+
+/// A small deterministic generator (SplitMix64) so test states are reproducible.
+pub struct TestRng(u64);
+
+impl TestRng {
+    /// A generator seeded with `seed`.
+    pub fn new(seed: u64) -> TestRng {
+        TestRng(seed)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    /// A 6-vector uniform in [−scale, scale).
+    pub fn vector(&mut self, scale: f64) -> V6 {
+        std::array::from_fn(|_| self.uniform(-scale, scale))
+    }
+}
+
+/// ‖v‖∞.
+pub fn norm_inf(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// ‖a − b‖∞.
+pub fn diff_inf(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+}
+
+/// ‖a − b‖∞ / ‖b‖∞ (‖a − b‖∞ when b = 0).
+pub fn relative_error(a: &[f64], b: &[f64]) -> f64 {
+    let scale = norm_inf(b);
+    let d = diff_inf(a, b);
+    if scale > 0.0 { d / scale } else { d }
+}

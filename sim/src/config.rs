@@ -1,0 +1,1056 @@
+//! Scenario files: serde/TOML with kebab-case keys and unknown keys rejected, validated once
+//! into a [`Scenario`] whose errors name the file, the key and the value.
+//!
+//! A scenario fixes everything that is the same for every controller it is run with: robot,
+//! reference, initial state, timing, plant variations, sensor noise, seed and metric settings
+//! (controllers.md §5 "fairness rules"). The `[controller]` table selects the controller of
+//! `sim run`; `[[compare.run]]` entries (default: the four laws at `compare.preset`) the set of
+//! `sim compare`. Controller tables are handed to [`controllers::ControllerConfig`], which
+//! validates the gains.
+//!
+//! ```toml
+//! name = "paper"
+//! robot = "ur5"                 # ur5 | ur5-paper (plant and the controllers' nominal model)
+//! duration = 8.0                # t_end (s)
+//! seed = 0
+//! [controller]
+//! law = "fgstsm"                # computed-torque | smc | ntsm | fgstsm
+//! preset = "paper"              # paper | tuned, then per-gain overrides
+//! [trajectory]
+//! kind = "quintic"              # quintic | arc
+//! move-time = 5.0
+//! [timing]
+//! mode = "digital"              # digital (ZOH + RK4) | continuous (Dormand–Prince)
+//! rate = 1000.0                 # controller rate f_c (Hz)
+//! ```
+//! The built-in scenarios in `sim/scenarios/` show every section.
+
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+use controllers::{ControllerConfig, DOF, Law, Preset};
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+use crate::integrate::Dopri5Options;
+
+/// The study's start configuration q_i = (π/6, −π/6, 0, π/4, π/8, 0) rad (controllers.md §4).
+pub const PAPER_START: [f64; DOF] = [PI / 6.0, -PI / 6.0, 0.0, PI / 4.0, PI / 8.0, 0.0];
+/// The study's goal configuration q_f = (π, −π/2, −π/4, 0, π/4, 0) rad.
+pub const PAPER_GOAL: [f64; DOF] = [PI, -PI / 2.0, -PI / 4.0, 0.0, PI / 4.0, 0.0];
+/// Default design disturbance bound τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m for d̄ (controllers.md §0).
+pub const DEFAULT_TAU_BAR: [f64; DOF] = [5.0, 5.0, 5.0, 0.5, 0.5, 0.5];
+
+/// The built-in scenarios: `(name, TOML text)`, listed by `sim list`.
+pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
+    ("paper", include_str!("../scenarios/paper.toml")),
+    ("offset", include_str!("../scenarios/offset.toml")),
+    ("disturbance", include_str!("../scenarios/disturbance.toml")),
+    ("step", include_str!("../scenarios/step.toml")),
+    ("mismatch", include_str!("../scenarios/mismatch.toml")),
+    ("payload", include_str!("../scenarios/payload.toml")),
+    ("friction", include_str!("../scenarios/friction.toml")),
+    ("noise", include_str!("../scenarios/noise.toml")),
+    ("sampled-500hz", include_str!("../scenarios/sampled-500hz.toml")),
+    ("saturation", include_str!("../scenarios/saturation.toml")),
+    ("all", include_str!("../scenarios/all.toml")),
+    ("arc", include_str!("../scenarios/arc.toml")),
+    ("continuous", include_str!("../scenarios/continuous.toml")),
+];
+
+/// Which generated robot model is the plant and the controllers' nominal model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RobotName {
+    /// UR5 (CB3), `robots/ur5.toml`.
+    #[default]
+    Ur5,
+    /// The fitted set reproducing the paper's g(0), `robots/ur5-paper.toml`.
+    Ur5Paper,
+}
+
+impl RobotName {
+    /// Both robots.
+    pub const ALL: [RobotName; 2] = [RobotName::Ur5, RobotName::Ur5Paper];
+
+    /// The CLI / file name (`ur5`, `ur5-paper`).
+    pub fn name(self) -> &'static str {
+        match self {
+            RobotName::Ur5 => "ur5",
+            RobotName::Ur5Paper => "ur5-paper",
+        }
+    }
+}
+
+/// Plant integration / controller timing mode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Digital controller at `rate` with zero-order hold; plant by RK4 with `substeps`.
+    #[default]
+    Digital,
+    /// Controller evaluated at every right-hand side; plant by adaptive Dormand–Prince 5(4);
+    /// samples are recorded at `rate`.
+    Continuous,
+}
+
+/// Kind of reference trajectory.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrajectoryKind {
+    /// Joint-space quintic from `start` to `goal`, then hold.
+    #[default]
+    Quintic,
+    /// Flange arc from `start`, tracked in joint space, then hold.
+    Arc,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Raw file types (what serde reads).
+
+/// A scenario file as written (every field optional; defaults in [`Scenario`]).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Scenario name (default: the file stem).
+    pub name: Option<String>,
+    /// One-line description.
+    pub description: Option<String>,
+    /// Robot model (default `ur5`).
+    pub robot: Option<RobotName>,
+    /// Simulated duration t_end (s, default 8).
+    pub duration: Option<f64>,
+    /// Seed of every random signal (default 0).
+    pub seed: Option<u64>,
+    /// Controller of `sim run`: a `controllers::ControllerConfig` table.
+    pub controller: Option<toml::Table>,
+    /// Controllers of `sim compare`.
+    pub compare: Option<CompareFile>,
+    /// Reference trajectory.
+    pub trajectory: Option<TrajectoryFile>,
+    /// Initial state.
+    pub initial: Option<InitialFile>,
+    /// Timing and integrator.
+    pub timing: Option<TimingFile>,
+    /// Plant variations.
+    pub plant: Option<PlantFile>,
+    /// Sensor noise.
+    pub sensor: Option<SensorFile>,
+    /// Metric settings.
+    pub metrics: Option<MetricsFile>,
+    /// Output settings.
+    pub output: Option<OutputFile>,
+}
+
+/// `[compare]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct CompareFile {
+    /// Preset of the default four laws (default `paper`).
+    pub preset: Option<String>,
+    /// Explicit list of runs; each is a controller table plus an optional `label`.
+    pub run: Option<Vec<toml::Table>>,
+}
+
+/// `[trajectory]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct TrajectoryFile {
+    /// `quintic` (default) or `arc`.
+    pub kind: Option<TrajectoryKind>,
+    /// Start configuration q_i (rad).
+    pub start: Option<[f64; DOF]>,
+    /// Goal configuration q_f (rad), quintic only.
+    pub goal: Option<[f64; DOF]>,
+    /// Move duration T_move (s).
+    pub move_time: Option<f64>,
+    /// Arc: vector from the start flange position to the centre, base frame (m).
+    pub center_offset: Option<[f64; 3]>,
+    /// Arc: rotation axis, base frame.
+    pub axis: Option<[f64; 3]>,
+    /// Arc: swept angle (rad).
+    pub angle: Option<f64>,
+    /// Arc: knot spacing (s).
+    pub knot_spacing: Option<f64>,
+}
+
+/// `[initial]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct InitialFile {
+    /// q(0) − q_d(0) (rad), e.g. N1's 0.05·(1, −1, 1, −1, 1, −1).
+    pub offset: Option<[f64; DOF]>,
+    /// q̇(0) (rad/s).
+    pub velocity: Option<[f64; DOF]>,
+}
+
+/// `[timing]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct TimingFile {
+    /// `digital` (default) or `continuous`.
+    pub mode: Option<Mode>,
+    /// Controller (and recording) rate f_c (Hz, default 1000).
+    pub rate: Option<f64>,
+    /// RK4 substeps per control period (default 1).
+    pub substeps: Option<u32>,
+    /// Computation delay in samples (0 or more; default 0).
+    pub delay_samples: Option<u32>,
+    /// Continuous mode: relative tolerance (default 1e-8).
+    pub rtol: Option<f64>,
+    /// Continuous mode: absolute tolerance (default 1e-10).
+    pub atol: Option<f64>,
+    /// Continuous mode: smallest step before a step-size collapse is declared (s, default 1e-9).
+    pub min_step: Option<f64>,
+    /// Continuous mode: largest step (s, default one sample period).
+    pub max_step: Option<f64>,
+}
+
+/// `[plant]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct PlantFile {
+    /// Clamp the applied torque to ±τ_max (default false: violations are only counted).
+    pub saturation: Option<bool>,
+    /// Joint friction in the plant.
+    pub friction: Option<FrictionFile>,
+    /// Payload at the flange.
+    pub payload: Option<PayloadFile>,
+    /// Per-link mass and inertia scale factors of the plant.
+    pub mismatch: Option<MismatchFile>,
+    /// External disturbance torque.
+    pub disturbance: Option<DisturbanceFile>,
+}
+
+/// `[plant.friction]`: `τ_f = F_v q̇ + F_c tanh(q̇/v_s)`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct FrictionFile {
+    /// Viscous coefficients F_v (N·m·s/rad).
+    pub viscous: [f64; DOF],
+    /// Coulomb levels F_c (N·m).
+    pub coulomb: [f64; DOF],
+    /// Smoothing velocity v_s (rad/s, default 0.01).
+    pub smoothing_velocity: Option<f64>,
+}
+
+/// `[plant.payload]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct PayloadFile {
+    /// Point mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the flange frame (m).
+    pub com: [f64; 3],
+}
+
+/// `[plant.mismatch]`: plant link i has mass × `mass-scale[i]`, inertia × `inertia-scale[i]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct MismatchFile {
+    /// Mass scale per link.
+    pub mass_scale: [f64; DOF],
+    /// Inertia (about the COM) scale per link (default: equal to `mass-scale`).
+    pub inertia_scale: Option<[f64; DOF]>,
+}
+
+/// `[plant.disturbance]`, tagged by `kind`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum DisturbanceFile {
+    /// `τ_d = torque` for `t ≥ start-time`.
+    Step {
+        /// Torque (N·m).
+        torque: [f64; DOF],
+        /// Onset (s).
+        #[serde(rename = "start-time")]
+        start_time: f64,
+    },
+    /// `τ_d,j = A_j sin(2π f t + j·phase-step)` (j = 0…5).
+    Sine {
+        /// Amplitudes A (N·m).
+        amplitude: [f64; DOF],
+        /// Frequency f (Hz).
+        frequency: f64,
+        /// Phase step between joints (rad, default π/3).
+        #[serde(rename = "phase-step")]
+        phase_step: Option<f64>,
+    },
+    /// Band-limited noise: a seeded sum of sines with frequencies in (0, bandwidth] Hz.
+    Noise {
+        /// RMS per joint (N·m).
+        rms: [f64; DOF],
+        /// Bandwidth (Hz).
+        bandwidth: f64,
+        /// Number of sine components (default 64).
+        components: Option<u32>,
+    },
+}
+
+/// `[sensor]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct SensorFile {
+    /// Standard deviation of the white noise on q (rad).
+    pub q_std: Option<f64>,
+    /// Standard deviation of the white noise on q̇ (rad/s).
+    pub qd_std: Option<f64>,
+    /// Measure q̇ as a filtered backward difference of q_m instead (default false).
+    pub velocity_from_difference: Option<bool>,
+    /// Time constant of that difference filter (s, default 2e-3).
+    pub velocity_filter_time_constant: Option<f64>,
+}
+
+/// `[metrics]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct MetricsFile {
+    /// Window start t_a (s, default 0).
+    pub window_start: Option<f64>,
+    /// Bands ε for t_ε (rad, default 1e-2, 1e-3, 1e-4, 1e-5).
+    pub bands: Option<Vec<f64>>,
+    /// Reaching band on |s| (default 1e-3).
+    pub reaching_band: Option<f64>,
+    /// τ̄ of the d̄ bound (N·m; default from the disturbance, else (5, 5, 5, 0.5, 0.5, 0.5)).
+    pub design_disturbance_bound: Option<[f64; DOF]>,
+}
+
+/// `[output]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct OutputFile {
+    /// Write every N-th controller sample to `timeseries.csv` (default 1).
+    pub record_every: Option<u64>,
+    /// Start of the full-rate torque zoom figure (s, default 6).
+    pub zoom_start: Option<f64>,
+    /// Length of that window (s, default 0.1).
+    pub zoom_length: Option<f64>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validated scenario.
+
+/// Friction `τ_f = F_v ⊙ q̇ + F_c ⊙ tanh(q̇/v_s)` (N·m).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Friction {
+    /// F_v (N·m·s/rad).
+    pub viscous: [f64; DOF],
+    /// F_c (N·m).
+    pub coulomb: [f64; DOF],
+    /// v_s (rad/s).
+    pub smoothing_velocity: f64,
+}
+
+/// Payload: point mass at a flange-frame position.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Payload {
+    /// Mass (kg).
+    pub mass: f64,
+    /// COM in the flange frame (m).
+    pub com: [f64; 3],
+}
+
+/// Plant link scaling.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Mismatch {
+    /// Mass scale per link.
+    pub mass_scale: [f64; DOF],
+    /// Inertia scale per link.
+    pub inertia_scale: [f64; DOF],
+}
+
+/// External disturbance torque τ_d(t) (N·m).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum DisturbanceSpec {
+    /// Step of `torque` at `start_time`.
+    Step {
+        /// N·m.
+        torque: [f64; DOF],
+        /// s.
+        start_time: f64,
+    },
+    /// Sine `A_j sin(2πft + j·Δφ)`.
+    Sine {
+        /// N·m.
+        amplitude: [f64; DOF],
+        /// Hz.
+        frequency: f64,
+        /// rad.
+        phase_step: f64,
+    },
+    /// Band-limited noise.
+    Noise {
+        /// N·m RMS.
+        rms: [f64; DOF],
+        /// Hz.
+        bandwidth: f64,
+        /// Number of sine components.
+        components: u32,
+    },
+}
+
+impl DisturbanceSpec {
+    /// A per-joint bound |τ_d,j| ≤ τ̄_j (N·m); 3·RMS for noise.
+    pub fn bound(&self) -> [f64; DOF] {
+        match self {
+            Self::Step { torque, .. } => torque.map(f64::abs),
+            Self::Sine { amplitude, .. } => amplitude.map(f64::abs),
+            Self::Noise { rms, .. } => rms.map(|r| 3.0 * r.abs()),
+        }
+    }
+}
+
+/// Sensor noise and velocity measurement.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SensorSpec {
+    /// σ of q (rad).
+    pub q_std: f64,
+    /// σ of q̇ (rad/s).
+    pub qd_std: f64,
+    /// q̇ from a filtered difference of q_m.
+    pub velocity_from_difference: bool,
+    /// Filter time constant (s).
+    pub velocity_filter_time_constant: f64,
+}
+
+impl SensorSpec {
+    /// True if no noise and no velocity estimation: the controller sees the true state.
+    pub fn is_ideal(&self) -> bool {
+        self.q_std == 0.0 && self.qd_std == 0.0 && !self.velocity_from_difference
+    }
+}
+
+/// Reference trajectory description (built against the robot kinematics by the simulator).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrajectorySpec {
+    /// Kind.
+    pub kind: TrajectoryKind,
+    /// q_i (rad).
+    pub start: [f64; DOF],
+    /// q_f (rad), quintic only.
+    pub goal: [f64; DOF],
+    /// T_move (s).
+    pub move_time: f64,
+    /// Arc centre offset (m).
+    pub center_offset: [f64; 3],
+    /// Arc axis.
+    pub axis: [f64; 3],
+    /// Arc angle (rad).
+    pub angle: f64,
+    /// Arc knot spacing (s).
+    pub knot_spacing: f64,
+}
+
+/// Timing of the closed loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Timing {
+    /// Mode.
+    pub mode: Mode,
+    /// f_c (Hz).
+    pub rate: f64,
+    /// RK4 substeps.
+    pub substeps: u32,
+    /// Computation delay (samples).
+    pub delay_samples: u32,
+    /// Adaptive integrator options (continuous mode).
+    pub dopri: Dopri5Options,
+}
+
+impl Timing {
+    /// Controller period T = 1/f_c (s).
+    pub fn period(&self) -> f64 {
+        1.0 / self.rate
+    }
+}
+
+/// One controller of a comparison.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerRun {
+    /// Label used in tables, legends and the sub-directory name.
+    pub label: String,
+    /// Validated controller configuration.
+    pub config: ControllerConfig,
+}
+
+/// A validated scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Where it came from (file path or `built-in:NAME`), for messages.
+    pub origin: String,
+    /// Name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Robot.
+    pub robot: RobotName,
+    /// t_end (s).
+    pub duration: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Controller of `sim run`.
+    pub controller: ControllerRun,
+    /// Controllers of `sim compare`.
+    pub compare: Vec<ControllerRun>,
+    /// Reference.
+    pub trajectory: TrajectorySpec,
+    /// q(0) − q_d(0) (rad).
+    pub initial_offset: [f64; DOF],
+    /// q̇(0) (rad/s).
+    pub initial_velocity: [f64; DOF],
+    /// Timing.
+    pub timing: Timing,
+    /// Clamp torques at the limits.
+    pub saturation: bool,
+    /// Friction.
+    pub friction: Option<Friction>,
+    /// Payload.
+    pub payload: Option<Payload>,
+    /// Mismatch.
+    pub mismatch: Option<Mismatch>,
+    /// Disturbance.
+    pub disturbance: Option<DisturbanceSpec>,
+    /// Sensor.
+    pub sensor: SensorSpec,
+    /// Metric window start (s).
+    pub window_start: f64,
+    /// t_ε bands (rad).
+    pub bands: Vec<f64>,
+    /// Reaching band.
+    pub reaching_band: f64,
+    /// τ̄ for d̄ (N·m).
+    pub design_disturbance_bound: [f64; DOF],
+    /// CSV decimation.
+    pub record_every: u64,
+    /// Zoom window start (s).
+    pub zoom_start: f64,
+    /// Zoom window length (s).
+    pub zoom_length: f64,
+}
+
+struct Checker<'a> {
+    file: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, key: &str, value: impl std::fmt::Debug, reason: &str) -> SimError {
+        SimError::InvalidValue {
+            file: self.file.to_string(),
+            key: key.to_string(),
+            value: format!("{value:?}"),
+            reason: reason.to_string(),
+        }
+    }
+    fn positive(&self, key: &str, v: f64) -> Result<f64, SimError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, v, "expected a finite number > 0"))
+        }
+    }
+    fn nonnegative(&self, key: &str, v: f64) -> Result<f64, SimError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, v, "expected a finite number ≥ 0"))
+        }
+    }
+    fn finite<const N: usize>(&self, key: &str, v: [f64; N]) -> Result<[f64; N], SimError> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(v)
+        } else {
+            Err(self.err(key, v, "expected finite numbers"))
+        }
+    }
+    fn nonnegative_all<const N: usize>(&self, key: &str, v: [f64; N]) -> Result<[f64; N], SimError> {
+        if v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+            Ok(v)
+        } else {
+            Err(self.err(key, v, "expected finite numbers ≥ 0"))
+        }
+    }
+    fn positive_all<const N: usize>(&self, key: &str, v: [f64; N]) -> Result<[f64; N], SimError> {
+        if v.iter().all(|x| x.is_finite() && *x > 0.0) {
+            Ok(v)
+        } else {
+            Err(self.err(key, v, "expected finite numbers > 0"))
+        }
+    }
+}
+
+fn controller_from_table(
+    file: &str,
+    key: &str,
+    table: toml::Table,
+    rate: f64,
+    base: Option<&Path>,
+) -> Result<ControllerConfig, SimError> {
+    let wrap = |source| SimError::Controller {
+        file: file.to_string(),
+        key: key.to_string(),
+        source,
+    };
+    let mut cfg = ControllerConfig::from_toml_table(table).map_err(wrap)?;
+    // The law's sampled parts (ṡ filter, ε regularisation) must match the loop that runs it.
+    cfg.set_sample_period(1.0 / rate);
+    if let Some(base) = base {
+        cfg.resolve_paths(base);
+    }
+    cfg.validate()
+        .map_err(|e| wrap(controllers::ConfigError::Gain(e)))?;
+    Ok(cfg)
+}
+
+impl Scenario {
+    /// Loads a built-in scenario by name, or else a TOML file by path.
+    ///
+    /// # Errors
+    /// [`SimError::UnknownScenario`] if it is neither; otherwise any error of
+    /// [`Scenario::from_toml_str`].
+    pub fn load(name_or_path: &str) -> Result<Scenario, SimError> {
+        if let Some((name, text)) = BUILTIN_SCENARIOS.iter().find(|(n, _)| *n == name_or_path) {
+            return Scenario::from_toml_str(text, &format!("built-in scenario `{name}`"), name, None);
+        }
+        let path = PathBuf::from(name_or_path);
+        if !path.exists() {
+            return Err(SimError::UnknownScenario {
+                name: name_or_path.to_string(),
+                builtins: BUILTIN_SCENARIOS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        }
+        let text = std::fs::read_to_string(&path).map_err(|source| SimError::Read {
+            path: path.clone(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .map_or_else(|| "scenario".to_string(), |s| s.to_string_lossy().into_owned());
+        Scenario::from_toml_str(&text, &path.display().to_string(), &stem, path.parent())
+    }
+
+    /// Parses and validates a scenario. `origin` names the file in messages, `default_name` is
+    /// used when the file has no `name`, and `base` resolves relative paths (a `.fis` file).
+    ///
+    /// # Errors
+    /// [`SimError::Parse`] for TOML syntax, unknown keys and wrong types;
+    /// [`SimError::InvalidValue`] for out-of-range values; [`SimError::Controller`] for bad gains.
+    pub fn from_toml_str(
+        text: &str,
+        origin: &str,
+        default_name: &str,
+        base: Option<&Path>,
+    ) -> Result<Scenario, SimError> {
+        let raw: ScenarioFile = toml::from_str(text).map_err(|e| SimError::Parse {
+            file: origin.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        Scenario::validate(raw, origin, default_name, base)
+    }
+
+    fn validate(
+        raw: ScenarioFile,
+        origin: &str,
+        default_name: &str,
+        base: Option<&Path>,
+    ) -> Result<Scenario, SimError> {
+        let c = Checker { file: origin };
+        let duration = c.positive("duration", raw.duration.unwrap_or(8.0))?;
+
+        // Timing first: controller configs need the sample period.
+        let t = raw.timing.unwrap_or_default();
+        let rate = c.positive("timing.rate", t.rate.unwrap_or(1000.0))?;
+        if rate > 1e6 {
+            return Err(c.err("timing.rate", rate, "expected at most 1e6 Hz"));
+        }
+        let samples = duration * rate;
+        if samples > 1e10 {
+            return Err(c.err("duration", duration, "duration × rate exceeds 1e10 samples"));
+        }
+        let substeps = t.substeps.unwrap_or(1);
+        if substeps == 0 || substeps > 10_000 {
+            return Err(c.err("timing.substeps", substeps, "expected 1 ≤ substeps ≤ 10000"));
+        }
+        let delay_samples = t.delay_samples.unwrap_or(0);
+        if delay_samples > 100 {
+            return Err(c.err("timing.delay-samples", delay_samples, "expected at most 100"));
+        }
+        let mode = t.mode.unwrap_or_default();
+        let period = 1.0 / rate;
+        let rtol = c.positive("timing.rtol", t.rtol.unwrap_or(1e-8))?;
+        let atol = c.positive("timing.atol", t.atol.unwrap_or(1e-10))?;
+        let min_step = c.positive("timing.min-step", t.min_step.unwrap_or(1e-9))?;
+        let max_step = c.positive("timing.max-step", t.max_step.unwrap_or(period))?;
+        if min_step >= max_step {
+            return Err(c.err("timing.min-step", min_step, "expected min-step < max-step"));
+        }
+        if mode == Mode::Continuous && delay_samples > 0 {
+            return Err(c.err(
+                "timing.delay-samples",
+                delay_samples,
+                "a computation delay needs mode = \"digital\"",
+            ));
+        }
+        let timing = Timing {
+            mode,
+            rate,
+            substeps,
+            delay_samples,
+            dopri: Dopri5Options {
+                rtol,
+                atol,
+                initial_step: (0.1 * period).min(max_step),
+                max_step,
+                min_step,
+                max_steps_per_call: 10_000_000,
+            },
+        };
+
+        // Controllers.
+        let ctrl_table = raw.controller.unwrap_or_else(|| {
+            let mut t = toml::Table::new();
+            t.insert("law".into(), "fgstsm".into());
+            t.insert("preset".into(), "paper".into());
+            t
+        });
+        let controller_cfg = controller_from_table(origin, "controller", ctrl_table, rate, base)?;
+        let controller = ControllerRun {
+            label: controller_cfg.law().name().to_string(),
+            config: controller_cfg,
+        };
+        let cmp = raw.compare.unwrap_or_default();
+        let preset_name = cmp.preset.unwrap_or_else(|| "paper".to_string());
+        let preset: Preset = preset_name
+            .parse()
+            .map_err(|_| c.err("compare.preset", &preset_name, "expected `paper` or `tuned`"))?;
+        let compare = match cmp.run {
+            None => Law::ALL
+                .iter()
+                .map(|&law| {
+                    let mut cfg = ControllerConfig::preset(law, preset);
+                    cfg.set_sample_period(period);
+                    ControllerRun {
+                        label: law.name().to_string(),
+                        config: cfg,
+                    }
+                })
+                .collect(),
+            Some(runs) => {
+                if runs.is_empty() {
+                    return Err(c.err("compare.run", "[]", "expected at least one run"));
+                }
+                let mut out: Vec<ControllerRun> = Vec::with_capacity(runs.len());
+                for (i, mut table) in runs.into_iter().enumerate() {
+                    let key = format!("compare.run[{}]", i + 1);
+                    let label = match table.remove("label") {
+                        None => None,
+                        Some(toml::Value::String(s)) => Some(s),
+                        Some(v) => return Err(c.err(&format!("{key}.label"), v, "expected a string")),
+                    };
+                    let config = controller_from_table(origin, &key, table, rate, base)?;
+                    let label = label.unwrap_or_else(|| config.law().name().to_string());
+                    if label.is_empty()
+                        || !label
+                            .chars()
+                            .all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' || ch == '.')
+                    {
+                        return Err(c.err(
+                            &format!("{key}.label"),
+                            &label,
+                            "expected a non-empty name of letters, digits, `-`, `_` or `.` (it names a directory)",
+                        ));
+                    }
+                    if out.iter().any(|r| r.label == label) {
+                        return Err(c.err(&format!("{key}.label"), &label, "labels must be unique"));
+                    }
+                    out.push(ControllerRun { label, config });
+                }
+                out
+            }
+        };
+
+        // Trajectory.
+        let tr = raw.trajectory.unwrap_or_default();
+        let kind = tr.kind.unwrap_or_default();
+        let trajectory = TrajectorySpec {
+            kind,
+            start: c.finite("trajectory.start", tr.start.unwrap_or(PAPER_START))?,
+            goal: c.finite("trajectory.goal", tr.goal.unwrap_or(PAPER_GOAL))?,
+            move_time: c.positive("trajectory.move-time", tr.move_time.unwrap_or(5.0))?,
+            center_offset: c.finite(
+                "trajectory.center-offset",
+                tr.center_offset.unwrap_or([0.0, 0.0, -0.15]),
+            )?,
+            axis: c.finite("trajectory.axis", tr.axis.unwrap_or([1.0, 0.0, 0.0]))?,
+            angle: c.finite("trajectory.angle", [tr.angle.unwrap_or(PI)])?[0],
+            knot_spacing: c.positive("trajectory.knot-spacing", tr.knot_spacing.unwrap_or(0.01))?,
+        };
+        if kind == TrajectoryKind::Quintic
+            && (tr.center_offset.is_some() || tr.axis.is_some() || tr.angle.is_some())
+        {
+            return Err(c.err(
+                "trajectory.kind",
+                "quintic",
+                "center-offset, axis and angle apply only to kind = \"arc\"",
+            ));
+        }
+        if kind == TrajectoryKind::Arc && tr.goal.is_some() {
+            return Err(c.err(
+                "trajectory.goal",
+                tr.goal,
+                "an arc ends where its geometry ends; `goal` applies only to kind = \"quintic\"",
+            ));
+        }
+        if kind == TrajectoryKind::Arc {
+            let a = trajectory.axis;
+            if a.iter().map(|x| x * x).sum::<f64>() < 1e-24 {
+                return Err(c.err("trajectory.axis", a, "expected a non-zero vector"));
+            }
+        }
+
+        let ini = raw.initial.unwrap_or_default();
+        let initial_offset = c.finite("initial.offset", ini.offset.unwrap_or([0.0; DOF]))?;
+        let initial_velocity = c.finite("initial.velocity", ini.velocity.unwrap_or([0.0; DOF]))?;
+
+        // Plant.
+        let p = raw.plant.unwrap_or_default();
+        let friction = match p.friction {
+            None => None,
+            Some(f) => Some(Friction {
+                viscous: c.nonnegative_all("plant.friction.viscous", f.viscous)?,
+                coulomb: c.nonnegative_all("plant.friction.coulomb", f.coulomb)?,
+                smoothing_velocity: c.positive(
+                    "plant.friction.smoothing-velocity",
+                    f.smoothing_velocity.unwrap_or(0.01),
+                )?,
+            }),
+        };
+        let payload = match p.payload {
+            None => None,
+            Some(pl) => Some(Payload {
+                mass: c.nonnegative("plant.payload.mass", pl.mass)?,
+                com: c.finite("plant.payload.com", pl.com)?,
+            }),
+        };
+        let mismatch = match p.mismatch {
+            None => None,
+            Some(m) => {
+                let mass_scale = c.positive_all("plant.mismatch.mass-scale", m.mass_scale)?;
+                let inertia_scale = c.positive_all(
+                    "plant.mismatch.inertia-scale",
+                    m.inertia_scale.unwrap_or(mass_scale),
+                )?;
+                Some(Mismatch {
+                    mass_scale,
+                    inertia_scale,
+                })
+            }
+        };
+        let disturbance = match p.disturbance {
+            None => None,
+            Some(DisturbanceFile::Step { torque, start_time }) => Some(DisturbanceSpec::Step {
+                torque: c.finite("plant.disturbance.torque", torque)?,
+                start_time: c.finite("plant.disturbance.start-time", [start_time])?[0],
+            }),
+            Some(DisturbanceFile::Sine {
+                amplitude,
+                frequency,
+                phase_step,
+            }) => Some(DisturbanceSpec::Sine {
+                amplitude: c.finite("plant.disturbance.amplitude", amplitude)?,
+                frequency: c.nonnegative("plant.disturbance.frequency", frequency)?,
+                phase_step: c.finite("plant.disturbance.phase-step", [phase_step.unwrap_or(PI / 3.0)])?[0],
+            }),
+            Some(DisturbanceFile::Noise {
+                rms,
+                bandwidth,
+                components,
+            }) => {
+                let components = components.unwrap_or(64);
+                if components == 0 || components > 4096 {
+                    return Err(c.err(
+                        "plant.disturbance.components",
+                        components,
+                        "expected 1 ≤ components ≤ 4096",
+                    ));
+                }
+                Some(DisturbanceSpec::Noise {
+                    rms: c.nonnegative_all("plant.disturbance.rms", rms)?,
+                    bandwidth: c.positive("plant.disturbance.bandwidth", bandwidth)?,
+                    components,
+                })
+            }
+        };
+
+        let s = raw.sensor.unwrap_or_default();
+        let sensor = SensorSpec {
+            q_std: c.nonnegative("sensor.q-std", s.q_std.unwrap_or(0.0))?,
+            qd_std: c.nonnegative("sensor.qd-std", s.qd_std.unwrap_or(0.0))?,
+            velocity_from_difference: s.velocity_from_difference.unwrap_or(false),
+            velocity_filter_time_constant: c.positive(
+                "sensor.velocity-filter-time-constant",
+                s.velocity_filter_time_constant.unwrap_or(2e-3),
+            )?,
+        };
+        if mode == Mode::Continuous && !sensor.is_ideal() {
+            return Err(c.err(
+                "timing.mode",
+                "continuous",
+                "sensor noise and velocity estimation are sampled signals; use mode = \"digital\"",
+            ));
+        }
+
+        let m = raw.metrics.unwrap_or_default();
+        let window_start = c.nonnegative("metrics.window-start", m.window_start.unwrap_or(0.0))?;
+        if window_start >= duration {
+            return Err(c.err(
+                "metrics.window-start",
+                window_start,
+                "expected a window start before the end of the run (`duration`)",
+            ));
+        }
+        let bands = m.bands.unwrap_or_else(|| vec![1e-2, 1e-3, 1e-4, 1e-5]);
+        if bands.is_empty() || bands.len() > 16 || bands.iter().any(|b| !(b.is_finite() && *b > 0.0)) {
+            return Err(c.err("metrics.bands", &bands, "expected 1 to 16 finite bands > 0 (rad)"));
+        }
+        let reaching_band = c.positive("metrics.reaching-band", m.reaching_band.unwrap_or(1e-3))?;
+        let design_disturbance_bound = c.nonnegative_all(
+            "metrics.design-disturbance-bound",
+            m.design_disturbance_bound.unwrap_or_else(|| {
+                disturbance
+                    .as_ref()
+                    .map_or(DEFAULT_TAU_BAR, DisturbanceSpec::bound)
+            }),
+        )?;
+
+        let o = raw.output.unwrap_or_default();
+        let record_every = o.record_every.unwrap_or(1);
+        if record_every == 0 {
+            return Err(c.err("output.record-every", record_every, "expected an integer ≥ 1"));
+        }
+        let zoom_start = c.nonnegative("output.zoom-start", o.zoom_start.unwrap_or(6.0f64.min(0.75 * duration)))?;
+        let zoom_length = c.positive("output.zoom-length", o.zoom_length.unwrap_or(0.1))?;
+
+        let name = raw.name.unwrap_or_else(|| default_name.to_string());
+        Ok(Scenario {
+            origin: origin.to_string(),
+            description: raw.description.unwrap_or_default(),
+            name,
+            robot: raw.robot.unwrap_or_default(),
+            duration,
+            seed: raw.seed.unwrap_or(0),
+            controller,
+            compare,
+            trajectory,
+            initial_offset,
+            initial_velocity,
+            timing,
+            saturation: p.saturation.unwrap_or(false),
+            friction,
+            payload,
+            mismatch,
+            disturbance,
+            sensor,
+            window_start,
+            bands,
+            reaching_band,
+            design_disturbance_bound,
+            record_every,
+            zoom_start,
+            zoom_length,
+        })
+    }
+
+    /// Replaces the controller of `sim run` by a preset of `law` (CLI `--law/--preset`).
+    pub fn set_controller_preset(&mut self, law: Law, preset: Preset) {
+        let mut cfg = ControllerConfig::preset(law, preset);
+        cfg.set_sample_period(self.timing.period());
+        self.controller = ControllerRun {
+            label: law.name().to_string(),
+            config: cfg,
+        };
+    }
+
+    /// Replaces the comparison set by the four laws at `preset` (CLI `compare --preset`).
+    pub fn set_compare_preset(&mut self, preset: Preset) {
+        self.compare = Law::ALL
+            .iter()
+            .map(|&law| {
+                let mut cfg = ControllerConfig::preset(law, preset);
+                cfg.set_sample_period(self.timing.period());
+                ControllerRun {
+                    label: law.name().to_string(),
+                    config: cfg,
+                }
+            })
+            .collect();
+    }
+
+    /// A JSON-friendly echo of the resolved settings (for `summary.json`).
+    pub fn echo(&self) -> BTreeMap<&'static str, serde_json::Value> {
+        use serde_json::json;
+        let mut m = BTreeMap::new();
+        m.insert("name", json!(self.name));
+        m.insert("origin", json!(self.origin));
+        m.insert("description", json!(self.description));
+        m.insert("robot", json!(self.robot.name()));
+        m.insert("duration_s", json!(self.duration));
+        m.insert("seed", json!(self.seed));
+        m.insert("trajectory", json!(self.trajectory));
+        m.insert("initial_offset_rad", json!(self.initial_offset));
+        m.insert("initial_velocity_rad_s", json!(self.initial_velocity));
+        m.insert(
+            "timing",
+            json!({
+                "mode": self.timing.mode,
+                "rate_hz": self.timing.rate,
+                "substeps": self.timing.substeps,
+                "delay_samples": self.timing.delay_samples,
+                "rtol": self.timing.dopri.rtol,
+                "atol": self.timing.dopri.atol,
+                "min_step_s": self.timing.dopri.min_step,
+                "max_step_s": self.timing.dopri.max_step,
+            }),
+        );
+        m.insert("saturation", json!(self.saturation));
+        m.insert("friction", json!(self.friction));
+        m.insert("payload", json!(self.payload));
+        m.insert("mismatch", json!(self.mismatch));
+        m.insert("disturbance", json!(self.disturbance));
+        m.insert("sensor", json!(self.sensor));
+        m.insert("design_disturbance_bound_nm", json!(self.design_disturbance_bound));
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_scenario_validates() {
+        for (name, _) in BUILTIN_SCENARIOS {
+            let s = Scenario::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(s.name, *name);
+            assert!(!s.description.is_empty(), "{name} has no description");
+        }
+    }
+
+    #[test]
+    fn unknown_key_names_the_key() {
+        let e = Scenario::from_toml_str("[timing]\nrat = 5\n", "x.toml", "x", None).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("x.toml") && msg.contains("rat"), "{msg}");
+    }
+
+    #[test]
+    fn bad_value_names_key_and_value() {
+        let e = Scenario::from_toml_str("[timing]\nrate = -5.0\n", "x.toml", "x", None).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("timing.rate") && msg.contains("-5"), "{msg}");
+    }
+}

@@ -1,0 +1,149 @@
+//! The rigid-body models the simulator uses: the generated UR5 / paper code (fast, the nominal
+//! plant and the controllers' belief) or the numeric reference of a modified robot (payload,
+//! link scaling), behind one `match`-dispatched type.
+//!
+//! Conventions as in `ur5_dyn_generated`: joint order base → flange, q in rad, q̇ in rad/s,
+//! τ in N·m, standard DH frames, base z up. Equation of motion `M(q)q̈ + C(q,q̇)q̇ + g(q) = τ`.
+
+use std::sync::Arc;
+
+use codegen::{NumericModel, Robot};
+use controllers::{DOF, Dynamics};
+
+use crate::config::{Mismatch, Payload, RobotName};
+
+/// Flange pose: rotation (base frame) and position (m).
+pub type Pose = ([[f64; 3]; 3], [f64; 3]);
+
+/// A rigid-body model of the arm.
+#[derive(Clone, Debug)]
+pub enum RigidBodyModel {
+    /// Generated code for `robots/ur5.toml`.
+    Ur5,
+    /// Generated code for `robots/ur5-paper.toml`.
+    Ur5Paper,
+    /// Numeric recursive Newton–Euler / CRBA of a modified robot (≈5–10× slower).
+    Numeric(Arc<NumericModel>),
+}
+
+impl RobotName {
+    /// The robot description file text compiled into the generated crate.
+    pub fn robot_toml(self) -> &'static str {
+        match self {
+            RobotName::Ur5 => ur5_dyn_generated::ur5::ROBOT_TOML,
+            RobotName::Ur5Paper => ur5_dyn_generated::paper::ROBOT_TOML,
+        }
+    }
+    /// The robot's display name from its file.
+    pub fn display_name(self) -> &'static str {
+        match self {
+            RobotName::Ur5 => ur5_dyn_generated::ur5::NAME,
+            RobotName::Ur5Paper => ur5_dyn_generated::paper::NAME,
+        }
+    }
+    /// Joint effort limits τ_max (N·m).
+    pub fn effort_limit(self) -> [f64; DOF] {
+        match self {
+            RobotName::Ur5 => ur5_dyn_generated::ur5::EFFORT_LIMIT,
+            RobotName::Ur5Paper => ur5_dyn_generated::paper::EFFORT_LIMIT,
+        }
+    }
+    /// Joint velocity limits q̇_max (rad/s).
+    pub fn velocity_limit(self) -> [f64; DOF] {
+        match self {
+            RobotName::Ur5 => ur5_dyn_generated::ur5::VELOCITY_LIMIT,
+            RobotName::Ur5Paper => ur5_dyn_generated::paper::VELOCITY_LIMIT,
+        }
+    }
+    /// The generated model of this robot.
+    pub fn generated(self) -> RigidBodyModel {
+        match self {
+            RobotName::Ur5 => RigidBodyModel::Ur5,
+            RobotName::Ur5Paper => RigidBodyModel::Ur5Paper,
+        }
+    }
+
+    /// The plant model with the scenario's variations: the generated code if there are none,
+    /// else the numeric model of the robot with link `i` mass × `mass_scale[i]`, inertia ×
+    /// `inertia_scale[i]` (COM unchanged), then a point payload rigidly added to link 6.
+    ///
+    /// # Errors
+    /// The robot validator's message when the varied robot is not physical.
+    pub fn plant_model(
+        self,
+        mismatch: Option<&Mismatch>,
+        payload: Option<&Payload>,
+    ) -> Result<RigidBodyModel, String> {
+        if mismatch.is_none() && payload.is_none() {
+            return Ok(self.generated());
+        }
+        let mut robot =
+            Robot::from_toml_str(self.robot_toml(), self.name()).map_err(|e| e.to_string())?;
+        if let Some(m) = mismatch {
+            robot = robot
+                .with_link_scaling(&m.mass_scale, &m.inertia_scale)
+                .map_err(|e| e.to_string())?;
+        }
+        if let Some(p) = payload {
+            robot = robot
+                .with_payload(p.mass, p.com)
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(RigidBodyModel::Numeric(Arc::new(NumericModel::new(&robot))))
+    }
+}
+
+macro_rules! dispatch {
+    ($self:ident, $f:ident ( $($a:expr),* )) => {
+        match $self {
+            RigidBodyModel::Ur5 => ur5_dyn_generated::ur5::$f($($a),*),
+            RigidBodyModel::Ur5Paper => ur5_dyn_generated::paper::$f($($a),*),
+            RigidBodyModel::Numeric(m) => m.$f($($a),*),
+        }
+    };
+}
+
+impl RigidBodyModel {
+    /// q̈ = M(q)⁻¹(τ − C(q,q̇)q̇ − g(q)) (rad/s²).
+    #[inline]
+    pub fn forward_dynamics(&self, q: &[f64; DOF], qd: &[f64; DOF], tau: &[f64; DOF]) -> [f64; DOF] {
+        dispatch!(self, forward_dynamics(q, qd, tau))
+    }
+    /// τ = M(q)q̈ + C(q,q̇)q̇ + g(q) (N·m).
+    #[inline]
+    pub fn inverse_dynamics(&self, q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF]) -> [f64; DOF] {
+        dispatch!(self, inverse_dynamics(q, qd, qdd))
+    }
+    /// (M(q), h(q,q̇) = C(q,q̇)q̇ + g(q)) (kg·m², N·m).
+    #[inline]
+    pub fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+        dispatch!(self, mass_matrix_and_bias(q, qd))
+    }
+    /// M(q) (kg·m²).
+    #[inline]
+    pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
+        dispatch!(self, mass_matrix(q))
+    }
+    /// C(q,q̇)q̇ (N·m).
+    #[inline]
+    pub fn coriolis(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> [f64; DOF] {
+        dispatch!(self, coriolis(q, qd))
+    }
+    /// g(q) (N·m).
+    #[inline]
+    pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        dispatch!(self, gravity(q))
+    }
+    /// Flange rotation (base frame) and position (m).
+    #[inline]
+    pub fn forward_kinematics(&self, q: &[f64; DOF]) -> Pose {
+        dispatch!(self, forward_kinematics(q))
+    }
+}
+
+impl Dynamics for RigidBodyModel {
+    #[inline]
+    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+        RigidBodyModel::mass_matrix_and_bias(self, q, qd)
+    }
+}
