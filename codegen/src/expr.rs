@@ -204,9 +204,12 @@ impl Graph {
                 self.neg(p)
             }
             // k·(c·y) = (k c)·y
-            Node::Mul(c, y) if self.constant_value(c).is_some() => {
-                let kc = k * self.constant_value(c).unwrap_or(1.0);
-                self.scaled(kc, y)
+            Node::Mul(a, b) if self.constant_value(a).or(self.constant_value(b)).is_some() => {
+                let (c, y) = match self.constant_value(a) {
+                    Some(c) => (c, b),
+                    None => (self.constant_value(b).unwrap_or(1.0), a),
+                };
+                self.scaled(k * c, y)
             }
             _ => {
                 let c = self.constant(k);

@@ -36,12 +36,12 @@ impl ComputedTorqueGains {
     /// Critically damped at ω_n = 20 rad/s on every joint: `Kp = ω_n² = 400 s⁻²`,
     /// `Kd = 2ω_n = 40 s⁻¹`.
     ///
-    /// Justification: a bounded lumped uncertainty |δ_i| ≤ d̄_i leaves |e_i| ≲ d̄_i/ω_n². With the
-    /// note's design bound for τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m, d̄ ≈ (14, 38, 96, 59, 12, 22)
-    /// rad/s², this is ≤ 0.24 rad worst case (joint 3) and ≈ d̄/400 in general, 16× tighter than
-    /// the paper-equivalent PD. The bandwidth stays far below the 1 kHz sample rate
-    /// (`Kd·T = 0.04`), and on the N1 start (0.05 rad offsets) the feedback acceleration
-    /// `Kp·e = 20 rad/s²` keeps the torques inside the UR5 limits.
+    /// Justification: a bounded lumped uncertainty |δ_i| ≤ d̄_i leaves |e_i| ≲ d̄_i/ω_n², so the
+    /// gain should be as high as the actuators allow. The binding limit is the N1 start: the
+    /// feedback acceleration is `Kp·e = 20 rad/s²` at the 0.05 rad offsets, ≈ 54 N·m on joint 1
+    /// (M₁₁ ≈ 2.6 kg·m²); ω_n ≈ 28 rad/s would already use the whole 150 N·m. The bandwidth is far
+    /// below the 1 kHz sample rate (`Kd·T = 0.04`). Against the `tuned` SMC design bound
+    /// d̄ ≈ (34, 19, 37, 56, 123, 1953) rad/s² this predicts `|e| ≲ d̄/400`.
     pub fn tuned() -> Self {
         Self { kp: [400.0; DOF], kd: [40.0; DOF] }
     }

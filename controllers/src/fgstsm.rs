@@ -19,9 +19,10 @@ use serde::{Deserialize, Serialize};
 use crate::fuzzy::{FuzzyGainScheduler, GainSurface, RuleTable, TERMS, TableScheduler};
 use crate::gains::{self, GainError};
 use crate::linearizing::linearizing_torque;
+use crate::smc::TUNED_K1;
 use crate::ntsm::{
     DEFAULT_SAMPLE_PERIOD, PAPER_BETA, PAPER_GAMMA, PAPER_K1_REF, PAPER_K2, Regularization, TerminalSurface,
-    validate_terminal,
+    tuned_phi, validate_terminal,
 };
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
@@ -173,20 +174,27 @@ impl FgstsmGains {
         }
     }
 
-    /// Robust FGSTSM: the corrected NTSM of `NtsmGains::tuned` (φ = 0.01 rad, ε auto) with the
-    /// note's robust range `k1_min = 1.25·d̄` for τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m and
-    /// `k1_max = 3·k1_min`.
+    /// Corrected FGSTSM with the same maximum authority as `NtsmGains::tuned`.
     ///
-    /// `k1_min > d̄` keeps every NTSM guarantee at every instant; the extra authority up to
-    /// `k1_max` is used only while the state moves away from the surface.
+    /// * Surface, φ, ε and K2 as `NtsmGains::tuned` (φ = 0.01 rad on joints 1–3, ε auto).
+    /// * `k1_max = 1.25·d̄` for τ̄ = (2.5, 2.5, 2.5, 0.25, 0.25, 0.25) N·m ([`crate::TUNED_K1`]):
+    ///   the note's robust range `k1_max = 3·k1_min` (§3) with `k1_min = 1.25·d̄(τ̄/3)`. Scaling
+    ///   k1_min up to 1.25·d̄(τ̄) instead would triple the peak switching torque past the UR5
+    ///   limits on the N1 start. Every NTSM guarantee thus holds at all times for τ̄/3 and, while
+    ///   the scheduler is at k1_max, for τ̄.
+    /// * Universes scaled to the layer as in the note: `S_i = 5φ_i`, `D_i = S_i/0.1 s`.
+    ///
+    /// Fair comparison (note §5): fixed-gain `NtsmGains::tuned` is FGSTSM at k1 = k1_max.
     pub fn tuned() -> Self {
-        let k1_min = [18.0, 48.0, 120.0, 74.0, 15.0, 28.0];
+        let phi = tuned_phi();
         Self {
             switching: Switching::Tanh,
-            phi: [0.01; DOF],
+            phi,
             regularization: Regularization::Auto,
-            k1_min,
-            k1_max: k1_min.map(|k| 3.0 * k),
+            k1_min: TUNED_K1.map(|k| k / 3.0),
+            k1_max: TUNED_K1,
+            s_universe: phi.map(|p| 5.0 * p),
+            s_dot_universe: phi.map(|p| 50.0 * p),
             ..Self::paper()
         }
     }

@@ -38,5 +38,5 @@ pub use gains::GainError;
 pub use interface::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference};
 pub use models::PerturbedModel;
 pub use ntsm::{DEFAULT_SAMPLE_PERIOD, Ntsm, NtsmGains, Regularization};
-pub use smc::{Smc, SmcGains};
+pub use smc::{Smc, SmcGains, TUNED_K1};
 pub use switching::{Switching, sat, sgn, sig, sig_pair, sig_regularized};

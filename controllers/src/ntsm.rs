@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::gains::{self, GainError};
 use crate::linearizing::linearizing_torque;
+use crate::smc::TUNED_K1;
 use crate::switching::{sig, sig_pair};
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
@@ -109,23 +110,28 @@ impl NtsmGains {
         }
     }
 
-    /// Improved NTSM: the paper's surface (β, γ) and K2, with the note's corrections and K1 from
+    /// Improved NTSM: the paper's surface (β, γ) and K2 with the note's corrections and K1 from
     /// the d̄ bound.
     ///
-    /// * `tanh(s/φ)` with φ = 0.01 rad instead of 1 rad: removes the crawl (note §2 "Tuning").
+    /// * `K1 = 1.25·d̄` = [`crate::TUNED_K1`] for τ̄ = (2.5, 2.5, 2.5, 0.25, 0.25, 0.25) N·m
+    ///   (the reasoning is in `SmcGains::tuned`): the reaching condition `k1 > d̄` holds with
+    ///   25 % margin for that disturbance.
+    /// * `tanh(s/φ)` with φ = 0.01 rad instead of 1 rad (removes the crawl, note §2 "Tuning"),
+    ///   widened to `φ_i = k1_i/5000 s⁻²` where that is larger (joints 4–6), so the layer's
+    ///   position gain `k1/φ` stays ≤ 5000 s⁻² (ω ≈ 71 rad/s, ω·T ≈ 0.07 at 1 kHz): with
+    ///   φ = 0.01 rad the wrist's k1/φ = 2.4·10⁵ s⁻² limit-cycles at the sample rate.
     /// * `Regularization::Auto` at T = 1 ms: removes the limit cycle of `sig(ė, 2−γ)`.
-    /// * `K1 = 1.25·d̄` for τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m (the same as `SmcGains::tuned`).
-    ///   With `Tanh` the predicted band is `Δ_i ≤ φ_i·artanh(d̄_i/k1_i) = 0.01·artanh(0.8)
-    ///   ≈ 0.011 rad` in s, hence `|e_i| ≤ 2Δ_i ≈ 0.022 rad` under the full design
-    ///   disturbance and exact convergence without one.
+    ///
+    /// Predicted band under the design disturbance: `|s_i| ≤ Δ_i = φ_i·artanh(d̄_i/k1_i) =
+    /// 1.10·φ_i`, hence `|e_i| ≤ 2Δ_i` (0.022 rad on joints 1–3); exact convergence without one.
     pub fn tuned() -> Self {
         Self {
             beta: PAPER_BETA,
             gamma: PAPER_GAMMA,
-            k1: [18.0, 48.0, 120.0, 74.0, 15.0, 28.0],
+            k1: TUNED_K1,
             k2: PAPER_K2,
             switching: Switching::Tanh,
-            phi: [0.01; DOF],
+            phi: tuned_phi(),
             regularization: Regularization::Auto,
             sample_period: DEFAULT_SAMPLE_PERIOD,
         }
@@ -144,6 +150,11 @@ impl NtsmGains {
             self.sample_period,
         )
     }
+}
+
+/// Tanh width of the tuned NTSM/FGSTSM presets: `max(0.01 rad, k1/5000 s⁻²)` per joint.
+pub(crate) fn tuned_phi() -> [f64; DOF] {
+    TUNED_K1.map(|k| (k / 5000.0).max(0.01))
 }
 
 /// Validation shared by NTSM and FGSTSM (everything except K1).

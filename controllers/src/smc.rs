@@ -16,6 +16,10 @@ use crate::gains::{self, GainError};
 use crate::linearizing::linearizing_torque;
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
+/// Switching gain of the `tuned` presets (rad/s²): `1.25·d̄` for τ̄ = (2.5, 2.5, 2.5, 0.25, 0.25,
+/// 0.25) N·m along the study's trajectory on the generated UR5 (see [`SmcGains::tuned`]).
+pub const TUNED_K1: [f64; DOF] = [43.0, 23.0, 46.0, 70.0, 153.0, 2440.0];
+
 /// Gains of the SMC law. TOML keys: `lambda`, `k1`, `k2`, `switching`, `phi`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
@@ -46,24 +50,27 @@ impl SmcGains {
         }
     }
 
-    /// Boundary-layer SMC designed from the note's d̄ bound and the 1 kHz sampling limit.
+    /// Boundary-layer SMC designed from the d̄ bound, the torque limits and the 1 kHz sampling limit.
     ///
-    /// * `K1 = 1.25·d̄` for τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m, d̄ ≈ (14, 38, 96, 59, 12, 22)
-    ///   rad/s² (note §0): the reaching condition `k1 > d̄` holds with a 25 % margin.
+    /// * `K1 = 1.25·d̄` ([`TUNED_K1`]) for the design torque bound τ̄ = (2.5, 2.5, 2.5, 0.25,
+    ///   0.25, 0.25) N·m, half the note's D1 amplitude. On the generated UR5 model along the
+    ///   study's trajectory, [`crate::acceleration_bound`] gives d̄ ≈ (34.0, 18.7, 37.0, 55.7, 123,
+    ///   1953) rad/s² for it. (The wrist entries are far above the note's prototype values because
+    ///   `robots/ur5.toml` has no motor-side inertia: M₆₆ ≈ 1.3·10⁻⁴ kg·m².) Half of D1 is the
+    ///   largest design fraction tried (0.1, 0.2, 0.3, 0.5, 1) whose K1 keeps the N1 peak torque
+    ///   inside the UR5 limits; the full amplitude would need ≈ 224 N·m on joint 1.
     /// * `φ_i = k1_i/400 s⁻¹`, so the layer's linear gain `k1/φ + k2 = 405 s⁻¹` gives
     ///   `(k1/φ + k2)·T = 0.405 < 0.5` at T = 1 ms (discrete stability, note §1 "Sampling").
-    /// * Λ = 5 s⁻¹ (0.46 s per decade instead of 0.77 s), K2 = 5 s⁻¹.
+    /// * Λ = 5 s⁻¹ (ln 10/λ = 0.46 s per decade instead of 0.77 s), K2 = 5 s⁻¹.
     ///
-    /// Predicted steady band under d̄: `|e_i| ≤ d̄_i/(405·5) ≈ d̄_i/2025`, e.g. 0.05 rad on joint 3
-    /// for the worst-case bound, and ≈ 0 on the nominal plant.
+    /// Predicted steady band under the design disturbance: `|s_i| ≤ d̄_i/405`, `|e_i| ≤ d̄_i/2025`.
     pub fn tuned() -> Self {
-        let k1 = [18.0, 48.0, 120.0, 74.0, 15.0, 28.0];
         Self {
             lambda: [5.0; DOF],
-            k1,
+            k1: TUNED_K1,
             k2: [5.0; DOF],
             switching: Switching::Sat,
-            phi: k1.map(|k| k / 400.0),
+            phi: TUNED_K1.map(|k| k / 400.0),
         }
     }
 

@@ -3,5 +3,8 @@ pub mod config;
 mod error;
 pub mod integrate;
 pub mod metrics;
+pub mod model;
+pub mod plant;
+pub mod simulate;
 pub mod trajectory;
 pub use error::SimError;

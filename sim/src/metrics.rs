@@ -56,6 +56,8 @@ pub struct MetricSample {
     pub k1: [f64; DOF],
     /// Flange position error ‖p_d − p‖ (m).
     pub cartesian_error: f64,
+    /// Whether saturation clipped the command at this sample.
+    pub saturated: bool,
 }
 
 /// Time after which a condition holds to the end, tracked online.
@@ -226,7 +228,6 @@ impl MetricsAccumulator {
         if hold {
             self.n_hold += 1;
         }
-        let mut saturated = false;
         for i in 0..DOF {
             let e = s.e[i];
             self.sum_e2[i] += e * e;
@@ -250,12 +251,9 @@ impl MetricsAccumulator {
             if s.tau_command[i].abs() > c.effort_limit[i] {
                 self.over_limit[i] += 1;
             }
-            if s.tau_command[i] != tau {
-                saturated = true;
-            }
             self.sum_k1[i] += s.k1[i];
         }
-        if saturated {
+        if s.saturated {
             self.saturated_samples += 1;
         }
         if let Some(prev) = self.prev_tau {
@@ -415,6 +413,7 @@ mod tests {
                 t: k as f64 * 1e-3,
                 tau: [v; DOF],
                 tau_command: [2.0 * v; DOF],
+                saturated: true,
                 ..MetricSample::default()
             });
         }

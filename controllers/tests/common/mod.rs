@@ -44,3 +44,151 @@ impl Rng {
         std::array::from_fn(|_| self.uniform(lo, hi))
     }
 }
+
+/// The study's joint positions (rad): start q_i and goal q_f (note §4).
+pub const Q_INITIAL: [f64; DOF] = [
+    std::f64::consts::FRAC_PI_6,
+    -std::f64::consts::FRAC_PI_6,
+    0.0,
+    std::f64::consts::FRAC_PI_4,
+    std::f64::consts::FRAC_PI_8,
+    0.0,
+];
+pub const Q_FINAL: [f64; DOF] = [
+    std::f64::consts::PI,
+    -std::f64::consts::FRAC_PI_2,
+    -std::f64::consts::FRAC_PI_4,
+    0.0,
+    std::f64::consts::FRAC_PI_4,
+    0.0,
+];
+/// Duration of the quintic move and of a run (s).
+pub const T_MOVE: f64 = 5.0;
+pub const T_END: f64 = 8.0;
+/// Controller sample period (s): 1 kHz.
+pub const T_SAMPLE: f64 = 1e-3;
+/// N1 initial offset q(0) − q_i (rad).
+pub const N1_OFFSET: [f64; DOF] = [0.05, -0.05, 0.05, -0.05, 0.05, -0.05];
+
+/// Quintic from q_i to q_f over T_MOVE (zero velocity and acceleration at both ends), then hold.
+pub fn quintic(t: f64) -> controllers::Reference {
+    let tc = t.clamp(0.0, T_MOVE);
+    let sigma = tc / T_MOVE;
+    let p = sigma * sigma * sigma * (10.0 - 15.0 * sigma + 6.0 * sigma * sigma);
+    let (dp, ddp) = if t >= T_MOVE || t <= 0.0 {
+        (0.0, 0.0)
+    } else {
+        (
+            30.0 * sigma * sigma * (1.0 - sigma) * (1.0 - sigma) / T_MOVE,
+            60.0 * sigma * (1.0 - sigma) * (1.0 - 2.0 * sigma) / (T_MOVE * T_MOVE),
+        )
+    };
+    let mut r = controllers::Reference::default();
+    for i in 0..DOF {
+        let d = Q_FINAL[i] - Q_INITIAL[i];
+        r.q[i] = Q_INITIAL[i] + d * p;
+        r.qd[i] = d * dp;
+        r.qdd[i] = d * ddp;
+    }
+    r
+}
+
+/// One sample of a closed-loop run.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    pub t: f64,
+    pub e: [f64; DOF],
+    pub ed: [f64; DOF],
+    pub tau: [f64; DOF],
+    pub signals: controllers::ControllerSignals,
+}
+
+/// Runs `controller` against the exact generated UR5 plant: ZOH at 1 kHz, one RK4 step of
+/// h = 1 ms per sample, `q(0) = q_i + offset`, q̇(0) = 0, plus a torque disturbance τ_d(t).
+pub fn run_ur5(
+    controller: &mut dyn controllers::Controller,
+    offset: &[f64; DOF],
+    t_end: f64,
+    disturbance: impl Fn(f64) -> [f64; DOF],
+) -> Vec<Sample> {
+    use ur5_dyn_generated::ur5::forward_dynamics;
+    let mut q: [f64; DOF] = std::array::from_fn(|i| Q_INITIAL[i] + offset[i]);
+    let mut qd = [0.0; DOF];
+    let steps = (t_end / T_SAMPLE).round() as usize;
+    let mut log = Vec::with_capacity(steps + 1);
+    controller.reset();
+    let add = |a: &[f64; DOF], b: &[f64; DOF], s: f64| -> [f64; DOF] { std::array::from_fn(|i| a[i] + s * b[i]) };
+    for k in 0..=steps {
+        let t = k as f64 * T_SAMPLE;
+        let r = quintic(t);
+        let state = controllers::JointState { q, qd };
+        let tau = controller.torque(t, &state, &r);
+        log.push(Sample {
+            t,
+            e: std::array::from_fn(|i| r.q[i] - q[i]),
+            ed: std::array::from_fn(|i| r.qd[i] - qd[i]),
+            tau,
+            signals: *controller.signals(),
+        });
+        if k == steps {
+            break;
+        }
+        // RK4 on (q, q̇) with τ held and τ_d evaluated at the stage times.
+        let h = T_SAMPLE;
+        let f = |tt: f64, q: &[f64; DOF], qd: &[f64; DOF]| {
+            let d = disturbance(tt);
+            let total: [f64; DOF] = std::array::from_fn(|i| tau[i] + d[i]);
+            forward_dynamics(q, qd, &total)
+        };
+        let a1 = f(t, &q, &qd);
+        let (q2, v2) = (add(&q, &qd, h / 2.0), add(&qd, &a1, h / 2.0));
+        let a2 = f(t + h / 2.0, &q2, &v2);
+        let (q3, v3) = (add(&q, &v2, h / 2.0), add(&qd, &a2, h / 2.0));
+        let a3 = f(t + h / 2.0, &q3, &v3);
+        let (q4, v4) = (add(&q, &v3, h), add(&qd, &a3, h));
+        let a4 = f(t + h, &q4, &v4);
+        for i in 0..DOF {
+            q[i] += h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            qd[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+        }
+    }
+    log
+}
+
+/// No disturbance.
+pub fn undisturbed(_: f64) -> [f64; DOF] {
+    [0.0; DOF]
+}
+
+/// max |e_i| over samples with t ∈ [from, to].
+pub fn max_error(log: &[Sample], from: f64, to: f64) -> [f64; DOF] {
+    let mut m = [0.0f64; DOF];
+    for s in log.iter().filter(|s| s.t >= from - 1e-12 && s.t <= to + 1e-12) {
+        for i in 0..DOF {
+            m[i] = m[i].max(s.e[i].abs());
+        }
+    }
+    m
+}
+
+/// max |τ_i| over the run.
+pub fn peak_torque(log: &[Sample]) -> [f64; DOF] {
+    let mut m = [0.0f64; DOF];
+    for s in log {
+        for i in 0..DOF {
+            m[i] = m[i].max(s.tau[i].abs());
+        }
+    }
+    m
+}
+
+/// t_ε of joint i: the earliest sample time after which |e_i| ≤ ε until the end (None if the
+/// last sample violates it).
+pub fn settling_time(log: &[Sample], i: usize, eps: f64) -> Option<f64> {
+    let last_bad = log.iter().rposition(|s| s.e[i].abs() > eps);
+    match last_bad {
+        None => Some(0.0),
+        Some(k) if k + 1 < log.len() => Some(log[k + 1].t),
+        Some(_) => None,
+    }
+}

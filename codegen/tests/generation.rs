@@ -1,0 +1,85 @@
+//! The emitter's promises: deterministic output, no branches, loops or allocation in the
+//! generated code, a header naming the robot file, and dead code eliminated.
+
+use codegen::{Robot, RuntimeLocation, generate_module};
+use proc_macro2::{TokenStream, TokenTree};
+
+const UR5: &str = include_str!("../../robots/ur5.toml");
+
+fn generate() -> codegen::GeneratedModule {
+    let robot = Robot::from_toml_str(UR5, "robots/ur5.toml").expect("valid robot");
+    generate_module(&robot, "robots/ur5.toml", UR5, RuntimeLocation::Inline).expect("generates")
+}
+
+fn idents(ts: TokenStream, out: &mut Vec<String>) {
+    for tt in ts {
+        match tt {
+            TokenTree::Ident(i) => out.push(i.to_string()),
+            TokenTree::Group(g) => idents(g.stream(), out),
+            _ => {}
+        }
+    }
+}
+
+#[test]
+fn output_is_byte_identical_run_to_run() {
+    assert_eq!(generate().source, generate().source);
+}
+
+#[test]
+fn generated_code_has_no_branches_loops_or_allocation() {
+    let robot = Robot::from_toml_str(UR5, "robots/ur5.toml").expect("valid robot");
+    let model = generate_module(&robot, "robots/ur5.toml", UR5, RuntimeLocation::Parent).expect("generates");
+    let runtime = codegen::generate_runtime().expect("runtime generates");
+    for (what, source, forbidden) in [
+        ("model", &model.source, &["if", "match", "for", "while", "loop", "Vec", "Box", "vec", "alloc", "String"][..]),
+        // the runtime's only `for` is `impl Real for f64`
+        ("runtime", &runtime, &["if", "match", "while", "loop", "Vec", "Box", "vec", "alloc", "String"][..]),
+    ] {
+        let tokens: TokenStream = source.parse().expect("generated source tokenizes");
+        let mut names = Vec::new();
+        idents(tokens, &mut names);
+        for word in forbidden {
+            assert!(!names.iter().any(|n| n == word), "generated {what} contains `{word}`");
+        }
+    }
+    let module = generate();
+    for f in [
+        "mass_matrix", "gravity", "coriolis", "bias", "coriolis_matrix", "inverse_dynamics",
+        "mass_matrix_and_bias", "forward_dynamics", "forward_kinematics", "friction",
+    ] {
+        assert!(module.source.contains(&format!("pub fn {f}<T: Real>(")), "missing {f}");
+    }
+}
+
+#[test]
+fn header_names_the_robot_file_and_the_regeneration_command() {
+    let source = generate().source;
+    let header: String = source.lines().take(4).collect::<Vec<_>>().join("\n");
+    assert!(header.contains("robots/ur5.toml"), "{header}");
+    assert!(header.contains("cargo run -p codegen"), "{header}");
+}
+
+#[test]
+fn sin_cos_are_computed_once_per_joint_and_unused_joints_are_dropped() {
+    let module = generate();
+    let source = &module.source;
+    let start = source.find("pub fn gravity<T: Real>").expect("gravity emitted");
+    let end = start + source[start..].find("\n}\n").expect("end of gravity");
+    let body = &source[start..end];
+    // g(q) of a serial arm with a vertical first axis does not depend on q1
+    assert!(!body.contains("q[0]"), "gravity must not read q1");
+    for j in 1..6 {
+        assert_eq!(body.matches(&format!("q[{j}].sin_cos()")).count(), 1, "joint {}", j + 1);
+    }
+    let stats = module.stats.functions.iter().find(|(n, _)| *n == "gravity").expect("stats");
+    assert_eq!(stats.1.sincos, 5);
+}
+
+#[test]
+fn structural_zeros_of_right_angle_twists_vanish() {
+    // with α ∈ {0, ±π/2} the constants cos α, sin α are exact, so no literal 6.123e-17 appears
+    let source = generate().source;
+    assert!(!source.contains("e-17"), "cos(π/2) leaked into the generated code");
+    assert!(!source.contains("T::lit(0.0) *") && !source.contains("* T::lit(1.0)"));
+}

@@ -1,0 +1,108 @@
+//! Generated versus recursive dynamics of the UR5 on the same pre-generated random states.
+//!
+//! "generated" is the flat code of this crate; "recursive" is `codegen::NumericModel`, the
+//! optimised numeric Newton–Euler / composite-rigid-body reference on fixed-size arrays.
+//! Run: `cargo bench -p ur5-dyn-generated --bench dynamics`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use ur5_dyn_generated::ur5;
+
+const STATES: usize = 1024;
+
+struct State {
+    q: [f64; 6],
+    qd: [f64; 6],
+    qdd: [f64; 6],
+    tau: [f64; 6],
+}
+
+fn states() -> Vec<State> {
+    let mut x = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = move |scale: f64| {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        scale * ((x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0)
+    };
+    (0..STATES)
+        .map(|_| State {
+            q: std::array::from_fn(|_| next(3.14)),
+            qd: std::array::from_fn(|_| next(2.0)),
+            qdd: std::array::from_fn(|_| next(5.0)),
+            tau: std::array::from_fn(|_| next(20.0)),
+        })
+        .collect()
+}
+
+fn bench_pair<R>(
+    c: &mut Criterion,
+    name: &str,
+    states: &[State],
+    generated: impl Fn(&State) -> R,
+    recursive: impl Fn(&State) -> R,
+) {
+    let mut group = c.benchmark_group(name);
+    let mut i = 0usize;
+    group.bench_function("generated", |b| {
+        b.iter(|| {
+            i = (i + 1) % STATES;
+            black_box(generated(black_box(&states[i])))
+        })
+    });
+    let mut i = 0usize;
+    group.bench_function("recursive", |b| {
+        b.iter(|| {
+            i = (i + 1) % STATES;
+            black_box(recursive(black_box(&states[i])))
+        })
+    });
+    group.finish();
+}
+
+fn dynamics(c: &mut Criterion) {
+    let robot = codegen::Robot::from_toml_str(ur5::ROBOT_TOML, "robots/ur5.toml").expect("valid robot");
+    let reference = codegen::NumericModel::new(&robot);
+    let r = &reference;
+    let s = states();
+    bench_pair(c, "gravity", &s, |x| ur5::gravity(&x.q), |x| r.gravity(&x.q));
+    bench_pair(c, "coriolis", &s, |x| ur5::coriolis(&x.q, &x.qd), |x| r.coriolis(&x.q, &x.qd));
+    bench_pair(c, "bias", &s, |x| ur5::bias(&x.q, &x.qd), |x| r.bias(&x.q, &x.qd));
+    bench_pair(c, "mass_matrix", &s, |x| ur5::mass_matrix(&x.q), |x| r.mass_matrix(&x.q));
+    bench_pair(
+        c,
+        "inverse_dynamics",
+        &s,
+        |x| ur5::inverse_dynamics(&x.q, &x.qd, &x.qdd),
+        |x| r.inverse_dynamics(&x.q, &x.qd, &x.qdd),
+    );
+    bench_pair(
+        c,
+        "mass_matrix_and_bias",
+        &s,
+        |x| ur5::mass_matrix_and_bias(&x.q, &x.qd),
+        |x| r.mass_matrix_and_bias(&x.q, &x.qd),
+    );
+    bench_pair(
+        c,
+        "forward_dynamics",
+        &s,
+        |x| ur5::forward_dynamics(&x.q, &x.qd, &x.tau),
+        |x| r.forward_dynamics(&x.q, &x.qd, &x.tau),
+    );
+    bench_pair(
+        c,
+        "sincos6",
+        &s,
+        |x| x.q.map(ur5_dyn_generated::sin_cos_f64),
+        |x| x.q.map(f64::sin_cos),
+    );
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    targets = dynamics
+}
+criterion_main!(benches);
