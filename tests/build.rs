@@ -15,18 +15,26 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     files.sort();
-    let mut registry = String::from("/// Every robot file in `robots/`, generated.\npub const ROBOTS: &[GeneratedRobot] = &[\n");
+    let mut registry = String::from(
+        "/// Every robot file in `robots/`, generated.\npub const ROBOTS: &[GeneratedRobot] = &[\n",
+    );
     let mut modules = String::new();
     for path in &files {
         println!("cargo:rerun-if-changed={}", path.display());
-        let stem = path.file_stem().expect("file name").to_string_lossy().to_string();
+        let stem = path
+            .file_stem()
+            .expect("file name")
+            .to_string_lossy()
+            .to_string();
         let module = stem.replace('-', "_");
         let label = format!("robots/{stem}.toml");
         let text = std::fs::read_to_string(path).expect("readable robot file");
         let robot = codegen::Robot::from_toml_str(&text, &label).unwrap_or_else(|e| panic!("{e}"));
-        let generated = codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Parent)
-            .unwrap_or_else(|e| panic!("{label}: generated code does not parse: {e}"));
-        std::fs::write(out_dir.join(format!("{module}.rs")), generated.source).expect("write module");
+        let generated =
+            codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Parent)
+                .unwrap_or_else(|e| panic!("{label}: generated code does not parse: {e}"));
+        std::fs::write(out_dir.join(format!("{module}.rs")), generated.source)
+            .expect("write module");
         writeln!(
             modules,
             "/// Generated from `{label}`.\n#[allow(missing_docs)]\npub mod {module} {{ include!(concat!(env!(\"OUT_DIR\"), \"/{module}.rs\")); }}"
@@ -44,5 +52,9 @@ fn main() {
     }
     registry.push_str("];\n");
     std::fs::write(out_dir.join("models.rs"), modules + &registry).expect("write registry");
-    std::fs::write(out_dir.join("real.rs"), codegen::generate_runtime().expect("runtime parses")).expect("write runtime");
+    std::fs::write(
+        out_dir.join("real.rs"),
+        codegen::generate_runtime().expect("runtime parses"),
+    )
+    .expect("write runtime");
 }

@@ -23,7 +23,12 @@ struct BodyInertia<T> {
 
 /// Expresses `body` (given in a child frame at `p` with orientation `r` in the parent frame)
 /// in the parent frame: h' = R h + m p, I' = R I Rᵀ + m(|p|²E − ppᵀ) + 2(p·Rh)E − p(Rh)ᵀ − (Rh)pᵀ.
-fn to_parent<T: Scalar>(ctx: T::Context, body: &BodyInertia<T>, r: &Mat3<T>, p: Vec3<T>) -> BodyInertia<T> {
+fn to_parent<T: Scalar>(
+    ctx: T::Context,
+    body: &BodyInertia<T>,
+    r: &Mat3<T>,
+    p: Vec3<T>,
+) -> BodyInertia<T> {
     let rh = mat_vec(r, body.first_moment);
     let first_moment = add3(rh, scale3(body.mass, p));
     let rt: Mat3<T> = std::array::from_fn(|i| std::array::from_fn(|j| r[j][i]));
@@ -48,7 +53,11 @@ fn to_parent<T: Scalar>(ctx: T::Context, body: &BodyInertia<T>, r: &Mat3<T>, p: 
 }
 
 /// The joint-space mass matrix M(q) (kg·m², symmetric).
-pub fn mass_matrix<T: Scalar>(model: &Model, ctx: T::Context, trig: &JointTrig<T>) -> [[T; DOF]; DOF] {
+pub fn mass_matrix<T: Scalar>(
+    model: &Model,
+    ctx: T::Context,
+    trig: &JointTrig<T>,
+) -> [[T; DOF]; DOF] {
     let zero = T::constant(ctx, 0.0);
     let (rot, pos) = link_transforms(model, ctx, trig);
     let mut composite: [BodyInertia<T>; DOF] = std::array::from_fn(|i| BodyInertia {

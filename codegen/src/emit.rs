@@ -77,9 +77,7 @@ impl Plan {
         }
         let bound = (0..n)
             .map(|i| {
-                reachable[i]
-                    && !matches!(nodes[i], Node::Const(_) | Node::Var(_))
-                    && uses[i] >= 2
+                reachable[i] && !matches!(nodes[i], Node::Const(_) | Node::Var(_)) && uses[i] >= 2
             })
             .collect();
         Plan {
@@ -189,12 +187,12 @@ impl Renderer<'_> {
                 }
             }
             Node::Mul(a, b) => {
-                if let Node::Recip(y) = self.plan.nodes[b.0 as usize] {
-                    if !self.plan.bound[b.0 as usize] {
-                        let l = self.wrap(a, Prec::Product);
-                        let r = self.wrap(y, Prec::Unary);
-                        return (quote!(#l / #r), Prec::Product);
-                    }
+                if let Node::Recip(y) = self.plan.nodes[b.0 as usize]
+                    && !self.plan.bound[b.0 as usize]
+                {
+                    let l = self.wrap(a, Prec::Product);
+                    let r = self.wrap(y, Prec::Unary);
+                    return (quote!(#l / #r), Prec::Product);
                 }
                 let l = self.wrap(a, Prec::Product);
                 let r = self.wrap(b, Prec::Unary);
@@ -256,8 +254,16 @@ fn emit_function(f: &TracedFunction) -> TokenStream {
         if !(sin_used[j] || cos_used[j]) {
             continue;
         }
-        let s = if sin_used[j] { format_ident!("s{}", j + 1) } else { format_ident!("_") };
-        let c = if cos_used[j] { format_ident!("c{}", j + 1) } else { format_ident!("_") };
+        let s = if sin_used[j] {
+            format_ident!("s{}", j + 1)
+        } else {
+            format_ident!("_")
+        };
+        let c = if cos_used[j] {
+            format_ident!("c{}", j + 1)
+        } else {
+            format_ident!("_")
+        };
         let jl = Literal::usize_unsuffixed(j);
         body.extend(quote!(let (#s, #c) = q[#jl].sin_cos();));
     }
@@ -285,12 +291,18 @@ fn emit_function(f: &TracedFunction) -> TokenStream {
         Shape::MatrixAndVector => {
             let rows = out[..36].chunks(DOF).map(|r| quote!([#(#r),*]));
             let v = &out[36..];
-            (quote!(([[T; 6]; 6], [T; 6])), quote!(([#(#rows),*], [#(#v),*])))
+            (
+                quote!(([[T; 6]; 6], [T; 6])),
+                quote!(([#(#rows),*], [#(#v),*])),
+            )
         }
         Shape::Pose => {
             let rows = out[..9].chunks(3).map(|r| quote!([#(#r),*]));
             let p = &out[9..];
-            (quote!(([[T; 3]; 3], [T; 3])), quote!(([#(#rows),*], [#(#p),*])))
+            (
+                quote!(([[T; 3]; 3], [T; 3])),
+                quote!(([#(#rows),*], [#(#p),*])),
+            )
         }
     };
     let name = format_ident!("{}", f.name);
@@ -405,7 +417,7 @@ pub fn emit_runtime() -> TokenStream {
         #[inline(always)]
         #[allow(clippy::excessive_precision, clippy::unreadable_literal)]
         pub fn sin_cos_f64(x: f64) -> (f64, f64) {
-            const FRAC_2_PI: f64 = 6.36619772367581382433e-01;
+            const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
             const PIO2_1: f64 = 1.57079632673412561417e+00;
             const PIO2_2: f64 = 6.07710050630396597660e-11;
             const PIO2_3: f64 = 2.02226624871116645580e-21;
@@ -547,5 +559,9 @@ pub fn generate_runtime() -> Result<String, syn::Error> {
 
 /// Writes `Param` names for documentation tables.
 pub fn describe_params(params: &[Param]) -> String {
-    params.iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
+    params
+        .iter()
+        .map(|p| p.name())
+        .collect::<Vec<_>>()
+        .join(", ")
 }

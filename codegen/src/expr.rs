@@ -99,7 +99,8 @@ impl Graph {
         if let Some(&id) = inner.memo.get(&node) {
             return id;
         }
-        let id = ExprId(u32::try_from(inner.nodes.len()).expect("expression graph exceeds u32 ids"));
+        let id =
+            ExprId(u32::try_from(inner.nodes.len()).expect("expression graph exceeds u32 ids"));
         inner.nodes.push(node);
         inner.memo.insert(node, id);
         id
@@ -107,7 +108,10 @@ impl Graph {
 
     /// The constant `value` (must be finite). −0.0 is stored as 0.0.
     pub fn constant(&self, value: f64) -> ExprId {
-        assert!(value.is_finite(), "non-finite constant {value} in an expression");
+        assert!(
+            value.is_finite(),
+            "non-finite constant {value} in an expression"
+        );
         let value = if value == 0.0 { 0.0 } else { value };
         self.intern(Node::Const(value.to_bits()))
     }
@@ -140,8 +144,8 @@ impl Graph {
     fn sum(&self, a: ExprId, b: ExprId) -> ExprId {
         match (self.constant_value(a), self.constant_value(b)) {
             (Some(x), Some(y)) => return self.constant(x + y),
-            (Some(x), None) if x == 0.0 => return b,
-            (None, Some(y)) if y == 0.0 => return a,
+            (Some(0.0), None) => return b,
+            (None, Some(0.0)) => return a,
             _ => {}
         }
         match (self.node(a), self.node(b)) {

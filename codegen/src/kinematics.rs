@@ -6,7 +6,11 @@ use crate::robot::DOF;
 use crate::scalar::{Mat3, Scalar, Vec3, add3, mat_mul, mat_vec};
 
 /// Orientation ^0R_6 and position ^0p_6 (m) of the flange frame in the base frame.
-pub fn flange_pose<T: Scalar>(model: &Model, ctx: T::Context, trig: &JointTrig<T>) -> (Mat3<T>, Vec3<T>) {
+pub fn flange_pose<T: Scalar>(
+    model: &Model,
+    ctx: T::Context,
+    trig: &JointTrig<T>,
+) -> (Mat3<T>, Vec3<T>) {
     let (rot, pos) = link_transforms(model, ctx, trig);
     let mut r = rot[0];
     let mut p = pos[0];

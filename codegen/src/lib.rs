@@ -19,7 +19,9 @@ pub mod scalar;
 pub mod solve;
 pub mod terms;
 
-pub use emit::{GeneratedModule, OperationCounts, RuntimeLocation, generate_module, generate_runtime};
+pub use emit::{
+    GeneratedModule, OperationCounts, RuntimeLocation, generate_module, generate_runtime,
+};
 pub use model::Model;
 pub use numeric::NumericModel;
 pub use robot::{DOF, DhConvention, Joint, Link, Robot, RobotError};

@@ -28,7 +28,10 @@ fn main() -> Result<()> {
     let module = codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Inline)
         .context("internal error: the generated tokens do not parse as Rust")?;
     if args.stats {
-        println!("{} ({}), M(q) by {:?}", robot.name, label, module.stats.mass_matrix_method);
+        println!(
+            "{} ({}), M(q) by {:?}",
+            robot.name, label, module.stats.mass_matrix_method
+        );
         println!("{:<22} {}", "function", "operation counts");
         for (name, counts) in &module.stats.functions {
             println!("{name:<22} {counts}   total {}", counts.total());

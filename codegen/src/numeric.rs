@@ -20,7 +20,9 @@ pub struct NumericModel {
 impl NumericModel {
     /// Precomputes the constants of `robot`.
     pub fn new(robot: &Robot) -> NumericModel {
-        NumericModel { model: Model::new(robot) }
+        NumericModel {
+            model: Model::new(robot),
+        }
     }
 
     /// The precomputed constants.
@@ -29,13 +31,25 @@ impl NumericModel {
     }
 
     /// τ = M(q)q̈ + C(q,q̇)q̇ + g(q) (N·m).
-    pub fn inverse_dynamics(&self, q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF]) -> [f64; DOF] {
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        qdd: &[f64; DOF],
+    ) -> [f64; DOF] {
         rnea::inverse_dynamics(&self.model, (), &JointTrig::of(q), qd, qdd, true)
     }
 
     /// g(q) (N·m).
     pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
-        rnea::inverse_dynamics(&self.model, (), &JointTrig::of(q), &[0.0; DOF], &[0.0; DOF], true)
+        rnea::inverse_dynamics(
+            &self.model,
+            (),
+            &JointTrig::of(q),
+            &[0.0; DOF],
+            &[0.0; DOF],
+            true,
+        )
     }
 
     /// C(q,q̇)q̇ (N·m).
@@ -54,7 +68,11 @@ impl NumericModel {
     }
 
     /// (M(q), h(q, q̇)) sharing one sin/cos evaluation.
-    pub fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    pub fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         let trig = JointTrig::of(q);
         (
             crba::mass_matrix(&self.model, (), &trig),
@@ -63,7 +81,12 @@ impl NumericModel {
     }
 
     /// q̈ = M(q)⁻¹(τ − h(q, q̇)) (rad/s²).
-    pub fn forward_dynamics(&self, q: &[f64; DOF], qd: &[f64; DOF], tau: &[f64; DOF]) -> [f64; DOF] {
+    pub fn forward_dynamics(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        tau: &[f64; DOF],
+    ) -> [f64; DOF] {
         let (m, h) = self.mass_matrix_and_bias(q, qd);
         let rhs: [f64; DOF] = std::array::from_fn(|i| tau[i] - h[i]);
         solve_spd((), &m, &rhs)
@@ -78,7 +101,8 @@ impl NumericModel {
     pub fn friction(&self, qd: &[f64; DOF]) -> [f64; DOF] {
         let m = &self.model;
         std::array::from_fn(|i| {
-            m.viscous_friction[i] * qd[i] + m.coulomb_friction[i] * (qd[i] / m.coulomb_velocity_scale).tanh()
+            m.viscous_friction[i] * qd[i]
+                + m.coulomb_friction[i] * (qd[i] / m.coulomb_velocity_scale).tanh()
         })
     }
 }

@@ -10,7 +10,9 @@
 
 use crate::model::Model;
 use crate::robot::DOF;
-use crate::scalar::{Mat3, Scalar, Vec3, add3, cross, dot, lift3, lift33, mat_t_vec, mat_vec, scale3};
+use crate::scalar::{
+    Mat3, Scalar, Vec3, add3, cross, dot, lift3, lift33, mat_t_vec, mat_vec, scale3,
+};
 
 /// Sine and cosine of each joint coordinate q_i (not of q_i + offset_i).
 #[derive(Clone, Copy, Debug)]

@@ -178,7 +178,9 @@ impl Checker<'_> {
 
     fn finite(&self, location: &str, field: &str, values: &[f64]) -> Result<(), RobotError> {
         match values.iter().find(|v| !v.is_finite()) {
-            Some(v) => Err(self.invalid(location, field, format!("{v}"), "must be a finite number")),
+            Some(v) => {
+                Err(self.invalid(location, field, format!("{v}"), "must be a finite number"))
+            }
             None => Ok(()),
         }
     }
@@ -265,7 +267,9 @@ impl Robot {
         mass_scale: &[f64; DOF],
         inertia_scale: &[f64; DOF],
     ) -> Result<Robot, RobotError> {
-        let check = Checker { origin: &self.origin };
+        let check = Checker {
+            origin: &self.origin,
+        };
         let mut out = self.clone();
         for (i, link) in out.links.iter_mut().enumerate() {
             let loc = format!("link {}", i + 1);
@@ -285,7 +289,9 @@ impl Robot {
     /// `com_in_flange` (m, flange frame = DH frame 6). Link 6's mass, centre of mass and inertia
     /// about the new centre of mass are combined by the parallel-axis theorem.
     pub fn with_payload(&self, mass: f64, com_in_flange: [f64; 3]) -> Result<Robot, RobotError> {
-        let check = Checker { origin: &self.origin };
+        let check = Checker {
+            origin: &self.origin,
+        };
         check.non_negative("payload", "mass", mass)?;
         check.finite("payload", "com", &com_in_flange)?;
         let mut out = self.clone();
@@ -295,7 +301,8 @@ impl Robot {
         let link = &mut out.links[DOF - 1];
         let m1 = link.mass;
         let total = m1 + mass;
-        let c: [f64; 3] = std::array::from_fn(|k| (m1 * link.com[k] + mass * com_in_flange[k]) / total);
+        let c: [f64; 3] =
+            std::array::from_fn(|k| (m1 * link.com[k] + mass * com_in_flange[k]) / total);
         // Parallel axis: I_c = I_1 + m1 (|r1|²E − r1 r1ᵀ) + m2 (|r2|²E − r2 r2ᵀ), r = body com − c.
         let r1: [f64; 3] = std::array::from_fn(|k| link.com[k] - c[k]);
         let r2: [f64; 3] = std::array::from_fn(|k| com_in_flange[k] - c[k]);
@@ -403,8 +410,9 @@ fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
         check.positive(&loc, "mass", l.mass)?;
         check.finite(&loc, "com", &l.com)?;
         check.finite(&loc, "inertia", l.inertia.as_flattened())?;
-        check_inertia(&l.inertia)
-            .map_err(|reason| check.invalid(&loc, "inertia", format!("{:?}", l.inertia), &reason))?;
+        check_inertia(&l.inertia).map_err(|reason| {
+            check.invalid(&loc, "inertia", format!("{:?}", l.inertia), &reason)
+        })?;
         links.push(Link {
             mass: l.mass,
             com: l.com,

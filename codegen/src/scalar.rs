@@ -96,7 +96,11 @@ pub fn mat_mul<T: Scalar>(a: &Mat3<T>, b: &Mat3<T>) -> Mat3<T> {
 /// The constant vector `v` lifted into `T`.
 #[inline(always)]
 pub fn lift3<T: Scalar>(ctx: T::Context, v: [f64; 3]) -> Vec3<T> {
-    [T::constant(ctx, v[0]), T::constant(ctx, v[1]), T::constant(ctx, v[2])]
+    [
+        T::constant(ctx, v[0]),
+        T::constant(ctx, v[1]),
+        T::constant(ctx, v[2]),
+    ]
 }
 
 /// The constant matrix `m` lifted into `T`.

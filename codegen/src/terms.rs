@@ -186,7 +186,16 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             "Gravity torque g(q) = ∂V/∂q (N·m).",
             vec![Q],
             Shape::Vector,
-            |g| ids(&rnea::inverse_dynamics(model, g, &trig(g), &zeros(g), &zeros(g), true)),
+            |g| {
+                ids(&rnea::inverse_dynamics(
+                    model,
+                    g,
+                    &trig(g),
+                    &zeros(g),
+                    &zeros(g),
+                    true,
+                ))
+            },
         ),
         traced(
             "coriolis",
@@ -195,7 +204,14 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             Shape::Vector,
             |g| {
                 let qd = inputs(g, Input::Qd);
-                ids(&rnea::inverse_dynamics(model, g, &trig(g), &qd, &zeros(g), false))
+                ids(&rnea::inverse_dynamics(
+                    model,
+                    g,
+                    &trig(g),
+                    &qd,
+                    &zeros(g),
+                    false,
+                ))
             },
         ),
         traced(
@@ -205,7 +221,14 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             Shape::Vector,
             |g| {
                 let qd = inputs(g, Input::Qd);
-                ids(&rnea::inverse_dynamics(model, g, &trig(g), &qd, &zeros(g), true))
+                ids(&rnea::inverse_dynamics(
+                    model,
+                    g,
+                    &trig(g),
+                    &qd,
+                    &zeros(g),
+                    true,
+                ))
             },
         ),
         traced(
@@ -221,7 +244,9 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
                 let dm: Vec<[[Sym<'_>; DOF]; DOF]> = (0..DOF)
                     .map(|k| {
                         let mut d = Differentiator::new(g, k);
-                        std::array::from_fn(|i| std::array::from_fn(|j| g.sym(d.derivative(m[i][j].id))))
+                        std::array::from_fn(|i| {
+                            std::array::from_fn(|j| g.sym(d.derivative(m[i][j].id)))
+                        })
                     })
                     .collect();
                 let half = Sym::constant(g, 0.5);
@@ -257,7 +282,14 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
                 let t = trig(g);
                 let qd = inputs(g, Input::Qd);
                 let mut out = flatten(&mass_matrix_sym(model, g, &t, method));
-                out.extend(ids(&rnea::inverse_dynamics(model, g, &t, &qd, &zeros(g), true)));
+                out.extend(ids(&rnea::inverse_dynamics(
+                    model,
+                    g,
+                    &t,
+                    &qd,
+                    &zeros(g),
+                    true,
+                )));
                 out
             },
         ),

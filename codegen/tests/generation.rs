@@ -29,26 +29,53 @@ fn output_is_byte_identical_run_to_run() {
 #[test]
 fn generated_code_has_no_branches_loops_or_allocation() {
     let robot = Robot::from_toml_str(UR5, "robots/ur5.toml").expect("valid robot");
-    let model = generate_module(&robot, "robots/ur5.toml", UR5, RuntimeLocation::Parent).expect("generates");
+    let model = generate_module(&robot, "robots/ur5.toml", UR5, RuntimeLocation::Parent)
+        .expect("generates");
     let runtime = codegen::generate_runtime().expect("runtime generates");
     for (what, source, forbidden) in [
-        ("model", &model.source, &["if", "match", "for", "while", "loop", "Vec", "Box", "vec", "alloc", "String"][..]),
+        (
+            "model",
+            &model.source,
+            &[
+                "if", "match", "for", "while", "loop", "Vec", "Box", "vec", "alloc", "String",
+            ][..],
+        ),
         // the runtime's only `for` is `impl Real for f64`
-        ("runtime", &runtime, &["if", "match", "while", "loop", "Vec", "Box", "vec", "alloc", "String"][..]),
+        (
+            "runtime",
+            &runtime,
+            &[
+                "if", "match", "while", "loop", "Vec", "Box", "vec", "alloc", "String",
+            ][..],
+        ),
     ] {
         let tokens: TokenStream = source.parse().expect("generated source tokenizes");
         let mut names = Vec::new();
         idents(tokens, &mut names);
         for word in forbidden {
-            assert!(!names.iter().any(|n| n == word), "generated {what} contains `{word}`");
+            assert!(
+                !names.iter().any(|n| n == word),
+                "generated {what} contains `{word}`"
+            );
         }
     }
     let module = generate();
     for f in [
-        "mass_matrix", "gravity", "coriolis", "bias", "coriolis_matrix", "inverse_dynamics",
-        "mass_matrix_and_bias", "forward_dynamics", "forward_kinematics", "friction",
+        "mass_matrix",
+        "gravity",
+        "coriolis",
+        "bias",
+        "coriolis_matrix",
+        "inverse_dynamics",
+        "mass_matrix_and_bias",
+        "forward_dynamics",
+        "forward_kinematics",
+        "friction",
     ] {
-        assert!(module.source.contains(&format!("pub fn {f}<T: Real>(")), "missing {f}");
+        assert!(
+            module.source.contains(&format!("pub fn {f}<T: Real>(")),
+            "missing {f}"
+        );
     }
 }
 
@@ -64,15 +91,27 @@ fn header_names_the_robot_file_and_the_regeneration_command() {
 fn sin_cos_are_computed_once_per_joint_and_unused_joints_are_dropped() {
     let module = generate();
     let source = &module.source;
-    let start = source.find("pub fn gravity<T: Real>").expect("gravity emitted");
+    let start = source
+        .find("pub fn gravity<T: Real>")
+        .expect("gravity emitted");
     let end = start + source[start..].find("\n}\n").expect("end of gravity");
     let body = &source[start..end];
     // g(q) of a serial arm with a vertical first axis does not depend on q1
     assert!(!body.contains("q[0]"), "gravity must not read q1");
     for j in 1..6 {
-        assert_eq!(body.matches(&format!("q[{j}].sin_cos()")).count(), 1, "joint {}", j + 1);
+        assert_eq!(
+            body.matches(&format!("q[{j}].sin_cos()")).count(),
+            1,
+            "joint {}",
+            j + 1
+        );
     }
-    let stats = module.stats.functions.iter().find(|(n, _)| *n == "gravity").expect("stats");
+    let stats = module
+        .stats
+        .functions
+        .iter()
+        .find(|(n, _)| *n == "gravity")
+        .expect("stats");
     assert_eq!(stats.1.sincos, 5);
 }
 
@@ -80,6 +119,9 @@ fn sin_cos_are_computed_once_per_joint_and_unused_joints_are_dropped() {
 fn structural_zeros_of_right_angle_twists_vanish() {
     // with α ∈ {0, ±π/2} the constants cos α, sin α are exact, so no literal 6.123e-17 appears
     let source = generate().source;
-    assert!(!source.contains("e-17"), "cos(π/2) leaked into the generated code");
+    assert!(
+        !source.contains("e-17"),
+        "cos(π/2) leaked into the generated code"
+    );
     assert!(!source.contains("T::lit(0.0) *") && !source.contains("* T::lit(1.0)"));
 }

@@ -47,3 +47,17 @@ fn explore() {
     }
 }
 fn f(v: &[f64;6]) -> String { v.iter().map(|x| format!("{x:9.2e}")).collect::<Vec<_>>().join(" ") }
+#[test]
+fn zoh() {
+    let d = zoh_disturbance_bound();
+    eprintln!("dzoh = {}", f(&d));
+    let g = SmcGains { switching: Switching::Sat, ..SmcGains::paper() };
+    let pred: [f64; 6] = std::array::from_fn(|i| d[i] / (g.lambda[i] * (g.k1[i] / g.phi[i] + g.k2[i])));
+    eprintln!("smc-sat pred = {}", f(&pred));
+    let ct = ComputedTorqueGains::tuned();
+    eprintln!("ct pred = {}", f(&std::array::from_fn(|i| d[i] / ct.kp[i])));
+    let ct = ComputedTorqueGains::paper();
+    eprintln!("ctpaper pred = {}", f(&std::array::from_fn(|i| d[i] / ct.kp[i])));
+    let n = NtsmGains::tuned();
+    eprintln!("ntsm pred = {}", f(&std::array::from_fn(|i| 2.0 * n.phi[i] * (d[i] / n.k1[i]).atanh())));
+}

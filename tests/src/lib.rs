@@ -12,6 +12,8 @@ include!(concat!(env!("OUT_DIR"), "/models.rs"));
 pub type V6 = [f64; 6];
 /// 6×6 matrix of f64, row-major.
 pub type M6 = [[f64; 6]; 6];
+/// A pose: rotation (rows) and position (m).
+pub type Pose = ([[f64; 3]; 3], [f64; 3]);
 
 /// The generated functions of one robot file, instantiated for `f64`.
 #[derive(Clone, Copy)]
@@ -37,7 +39,7 @@ pub struct GeneratedRobot {
     /// q̈(q,q̇,τ).
     pub forward_dynamics: fn(&V6, &V6, &V6) -> V6,
     /// Flange (R, p).
-    pub forward_kinematics: fn(&V6) -> ([[f64; 3]; 3], [f64; 3]),
+    pub forward_kinematics: fn(&V6) -> Pose,
     /// Friction torque.
     pub friction: fn(&V6) -> V6,
 }

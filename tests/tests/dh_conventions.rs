@@ -24,7 +24,8 @@ fn to_modified(standard: &Robot) -> Robot {
         let r = rot_x(standard.joints[i].alpha);
         let p = [standard.joints[i].a, 0.0, 0.0];
         let c = standard.links[i].com;
-        out.links[i].com = std::array::from_fn(|k| p[k] + (0..3).map(|j| r[k][j] * c[j]).sum::<f64>());
+        out.links[i].com =
+            std::array::from_fn(|k| p[k] + (0..3).map(|j| r[k][j] * c[j]).sum::<f64>());
         let inertia = standard.links[i].inertia;
         out.links[i].inertia = std::array::from_fn(|a| {
             std::array::from_fn(|b| {
@@ -45,7 +46,11 @@ fn to_modified(standard: &Robot) -> Robot {
 
 #[test]
 fn modified_and_standard_descriptions_give_the_same_dynamics() {
-    for file in ["robots/ur5.toml", "robots/ur10e.toml", "robots/ur5-paper.toml"] {
+    for file in [
+        "robots/ur5.toml",
+        "robots/ur10e.toml",
+        "robots/ur5-paper.toml",
+    ] {
         let generated = ROBOTS.iter().find(|r| r.file == file).expect("generated");
         let standard = generated.robot();
         let modified = to_modified(&standard);
@@ -55,17 +60,24 @@ fn modified_and_standard_descriptions_give_the_same_dynamics() {
         for _ in 0..500 {
             let q = rng.vector(3.2);
             let qd = rng.vector(2.0);
-            let em = relative_error(b.mass_matrix(&q).as_flattened(), a.mass_matrix(&q).as_flattened());
+            let em = relative_error(
+                b.mass_matrix(&q).as_flattened(),
+                a.mass_matrix(&q).as_flattened(),
+            );
             let ec = relative_error(&b.coriolis(&q, &qd), &a.coriolis(&q, &qd));
             let eg = relative_error(&b.gravity(&q), &a.gravity(&q));
-            assert!(em < 1e-12 && ec < 1e-12 && eg < 1e-12, "{file}: M {em:e}, Cq̇ {ec:e}, g {eg:e}");
+            assert!(
+                em < 1e-12 && ec < 1e-12 && eg < 1e-12,
+                "{file}: M {em:e}, Cq̇ {ec:e}, g {eg:e}"
+            );
             let (_, pa) = a.forward_kinematics(&q);
             let (_, pb) = b.forward_kinematics(&q);
             assert!(relative_error(&pb, &pa) < 1e-12, "{file}: flange position");
         }
         // and the generated code of the modified description agrees with the standard one
-        let module = codegen::generate_module(&modified, "modified", "", codegen::RuntimeLocation::Inline)
-            .expect("modified robot generates");
+        let module =
+            codegen::generate_module(&modified, "modified", "", codegen::RuntimeLocation::Inline)
+                .expect("modified robot generates");
         assert!(module.source.contains("pub fn mass_matrix<T: Real>"));
     }
 }

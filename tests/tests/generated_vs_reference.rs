@@ -27,7 +27,10 @@ fn check_robot(model: &GeneratedRobot) {
             relative_error(&(model.gravity)(&q), &reference.gravity(&q)),
             relative_error(&(model.coriolis)(&q, &qd), &reference.coriolis(&q, &qd)),
             relative_error(&(model.bias)(&q, &qd), &reference.bias(&q, &qd)),
-            relative_error(&(model.inverse_dynamics)(&q, &qd, &qdd), &reference.inverse_dynamics(&q, &qd, &qdd)),
+            relative_error(
+                &(model.inverse_dynamics)(&q, &qd, &qdd),
+                &reference.inverse_dynamics(&q, &qd, &qdd),
+            ),
             {
                 let (m, h) = (model.mass_matrix_and_bias)(&q, &qd);
                 relative_error(m.as_flattened(), m_ref.as_flattened())
@@ -38,22 +41,40 @@ fn check_robot(model: &GeneratedRobot) {
                 let (r0, p0) = reference.forward_kinematics(&q);
                 relative_error(r.as_flattened(), r0.as_flattened()).max(relative_error(&p, &p0))
             },
-            relative_error(&(model.forward_dynamics)(&q, &qd, &tau), &reference.forward_dynamics(&q, &qd, &tau)),
+            relative_error(
+                &(model.forward_dynamics)(&q, &qd, &tau),
+                &reference.forward_dynamics(&q, &qd, &tau),
+            ),
         ];
         for (w, v) in worst.iter_mut().zip(e) {
             *w = w.max(v);
         }
     }
     let names = ["M", "g", "Cq̇", "h", "τ", "M+h", "FK", "FD"];
-    eprintln!("{}: worst relative errors {:?}", model.file, names.iter().zip(worst.map(|w| format!("{w:.1e}"))).collect::<Vec<_>>());
+    eprintln!(
+        "{}: worst relative errors {:?}",
+        model.file,
+        names
+            .iter()
+            .zip(worst.map(|w| format!("{w:.1e}")))
+            .collect::<Vec<_>>()
+    );
     for (name, w) in names.iter().zip(worst) {
-        assert!(w <= TOL, "{}: {name} differs from the reference by {w:e} relative (limit {TOL:e})", model.file);
+        assert!(
+            w <= TOL,
+            "{}: {name} differs from the reference by {w:e} relative (limit {TOL:e})",
+            model.file
+        );
     }
 }
 
 #[test]
 fn every_robot_file_matches_the_numeric_reference() {
-    assert!(ROBOTS.len() >= 10, "all ten robot files are generated, found {}", ROBOTS.len());
+    assert!(
+        ROBOTS.len() >= 10,
+        "all ten robot files are generated, found {}",
+        ROBOTS.len()
+    );
     for model in ROBOTS {
         check_robot(model);
     }
@@ -79,9 +100,17 @@ fn christoffel_coriolis_matrix_times_qd_is_the_coriolis_torque() {
 fn friction_is_zero_for_files_without_friction() {
     for model in ROBOTS {
         let robot = model.robot();
-        let has = robot.joints.iter().any(|j| j.viscous_friction != 0.0 || j.coulomb_friction != 0.0);
+        let has = robot
+            .joints
+            .iter()
+            .any(|j| j.viscous_friction != 0.0 || j.coulomb_friction != 0.0);
         if !has {
-            assert_eq!(norm_inf(&(model.friction)(&[1.0; 6])), 0.0, "{}", model.file);
+            assert_eq!(
+                norm_inf(&(model.friction)(&[1.0; 6])),
+                0.0,
+                "{}",
+                model.file
+            );
         }
     }
 }

@@ -20,10 +20,22 @@ fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Matrix4<f64> {
     let (st, ct) = theta.sin_cos();
     let (sa, ca) = alpha.sin_cos();
     Matrix4::new(
-        ct, -st * ca, st * sa, a * ct, //
-        st, ct * ca, -ct * sa, a * st, //
-        0.0, sa, ca, d, //
-        0.0, 0.0, 0.0, 1.0,
+        ct,
+        -st * ca,
+        st * sa,
+        a * ct, //
+        st,
+        ct * ca,
+        -ct * sa,
+        a * st, //
+        0.0,
+        sa,
+        ca,
+        d, //
+        0.0,
+        0.0,
+        0.0,
+        1.0,
     )
 }
 
@@ -78,7 +90,9 @@ fn jacobian_mass_matrix(robot: &codegen::Robot, q: &V6) -> Matrix6<f64> {
 fn potential_energy(robot: &codegen::Robot, q: &V6) -> f64 {
     let f = frames(robot, q);
     let g = Vector3::from(robot.gravity);
-    (0..6).map(|i| -robot.links[i].mass * g.dot(&f.com[i])).sum()
+    (0..6)
+        .map(|i| -robot.links[i].mass * g.dot(&f.com[i]))
+        .sum()
 }
 
 fn mat(m: &[[f64; 6]; 6]) -> Matrix6<f64> {
@@ -102,7 +116,11 @@ fn mass_matrix_equals_the_jacobian_formula() {
             let m = (model.mass_matrix)(&q);
             let j = jacobian_mass_matrix(robot, &q);
             let err = relative_error(m.as_flattened(), j.transpose().as_slice());
-            assert!(err < 1e-12, "{}: M vs Jacobian formula: {err:e}", model.file);
+            assert!(
+                err < 1e-12,
+                "{}: M vs Jacobian formula: {err:e}",
+                model.file
+            );
         }
     });
 }
@@ -152,8 +170,16 @@ fn coriolis_vanishes_at_zero_velocity() {
         for _ in 0..100 {
             let q = rng.vector(3.2);
             let c = (model.coriolis_matrix)(&q, &[0.0; 6]);
-            assert!(c.as_flattened().iter().all(|&x| x == 0.0), "{}: C(q,0) ≠ 0", model.file);
-            assert!((model.coriolis)(&q, &[0.0; 6]).iter().all(|&x| x == 0.0), "{}", model.file);
+            assert!(
+                c.as_flattened().iter().all(|&x| x == 0.0),
+                "{}: C(q,0) ≠ 0",
+                model.file
+            );
+            assert!(
+                (model.coriolis)(&q, &[0.0; 6]).iter().all(|&x| x == 0.0),
+                "{}",
+                model.file
+            );
         }
     });
 }
@@ -170,7 +196,8 @@ fn mass_matrix_derivative_is_c_plus_c_transpose() {
             let qd = rng.vector(1.5);
             let qp: V6 = std::array::from_fn(|i| q[i] + h * qd[i]);
             let qm: V6 = std::array::from_fn(|i| q[i] - h * qd[i]);
-            let mdot = (mat(&(model.mass_matrix)(&qp)) - mat(&(model.mass_matrix)(&qm))) / (2.0 * h);
+            let mdot =
+                (mat(&(model.mass_matrix)(&qp)) - mat(&(model.mass_matrix)(&qm))) / (2.0 * h);
             let c = mat(&(model.coriolis_matrix)(&q, &qd));
             let sum = c + c.transpose();
             let err = (mdot - sum).abs().max() / mdot.abs().max().max(1e-3);
@@ -178,7 +205,11 @@ fn mass_matrix_derivative_is_c_plus_c_transpose() {
             let n = mdot - 2.0 * c;
             let x = Vector6::from(rng.vector(1.0));
             let quad = (x.transpose() * n * x)[0];
-            assert!(quad.abs() < 1e-6 * mdot.abs().max().max(1e-3), "{}: xᵀ(Ṁ−2C)x = {quad:e}", model.file);
+            assert!(
+                quad.abs() < 1e-6 * mdot.abs().max().max(1e-3),
+                "{}: xᵀ(Ṁ−2C)x = {quad:e}",
+                model.file
+            );
         }
     });
 }
@@ -209,7 +240,10 @@ fn energy(model: &GeneratedRobot, robot: &codegen::Robot, q: &V6, qd: &V6) -> (f
 fn free_motion_conserves_energy() {
     // τ = 0, no friction, RK4 with h = 0.2 ms for 5 s from a moving start. The drift of
     // E = T + V is bounded by 1e-8 of the largest kinetic energy reached (a datum-free scale).
-    let model = ROBOTS.iter().find(|g| g.file == "robots/ur5.toml").expect("ur5 generated");
+    let model = ROBOTS
+        .iter()
+        .find(|g| g.file == "robots/ur5.toml")
+        .expect("ur5 generated");
     let robot = model.robot();
     let h = 2e-4;
     let mut q: V6 = [0.3, -1.2, 0.8, -0.4, 1.1, 0.2];
@@ -243,10 +277,16 @@ fn free_motion_conserves_energy() {
         max_kinetic = max_kinetic.max(t);
         max_drift = max_drift.max((t + v - e0).abs());
     }
-    assert!(max_kinetic > 1.0, "the arm really moved (max T = {max_kinetic} J)");
+    assert!(
+        max_kinetic > 1.0,
+        "the arm really moved (max T = {max_kinetic} J)"
+    );
     let rel = max_drift / max_kinetic;
     eprintln!("energy drift {max_drift:e} J, max kinetic energy {max_kinetic:.3} J, ratio {rel:e}");
-    assert!(rel < 1e-8, "energy drift {max_drift:e} J = {rel:e} of max kinetic energy {max_kinetic:.3} J");
+    assert!(
+        rel < 1e-8,
+        "energy drift {max_drift:e} J = {rel:e} of max kinetic energy {max_kinetic:.3} J"
+    );
 }
 
 #[test]
@@ -254,7 +294,13 @@ fn paper_model_reproduces_the_study_gravity_torque() {
     let g = ur5_dyn_generated::paper::gravity(&[0.0f64; 6]);
     let expect = [0.0, -51.4896, -14.6133, 0.0, 0.0, 0.0];
     for i in 0..6 {
-        assert!((g[i] - expect[i]).abs() < 5e-4, "joint {}: {} vs {}", i + 1, g[i], expect[i]);
+        assert!(
+            (g[i] - expect[i]).abs() < 5e-4,
+            "joint {}: {} vs {}",
+            i + 1,
+            g[i],
+            expect[i]
+        );
     }
 }
 

@@ -28,7 +28,7 @@ fn states() -> Vec<State> {
     };
     (0..STATES)
         .map(|_| State {
-            q: std::array::from_fn(|_| next(3.14)),
+            q: std::array::from_fn(|_| next(std::f64::consts::PI)),
             qd: std::array::from_fn(|_| next(2.0)),
             qdd: std::array::from_fn(|_| next(5.0)),
             tau: std::array::from_fn(|_| next(20.0)),
@@ -62,14 +62,39 @@ fn bench_pair<R>(
 }
 
 fn dynamics(c: &mut Criterion) {
-    let robot = codegen::Robot::from_toml_str(ur5::ROBOT_TOML, "robots/ur5.toml").expect("valid robot");
+    let robot =
+        codegen::Robot::from_toml_str(ur5::ROBOT_TOML, "robots/ur5.toml").expect("valid robot");
     let reference = codegen::NumericModel::new(&robot);
     let r = &reference;
     let s = states();
-    bench_pair(c, "gravity", &s, |x| ur5::gravity(&x.q), |x| r.gravity(&x.q));
-    bench_pair(c, "coriolis", &s, |x| ur5::coriolis(&x.q, &x.qd), |x| r.coriolis(&x.q, &x.qd));
-    bench_pair(c, "bias", &s, |x| ur5::bias(&x.q, &x.qd), |x| r.bias(&x.q, &x.qd));
-    bench_pair(c, "mass_matrix", &s, |x| ur5::mass_matrix(&x.q), |x| r.mass_matrix(&x.q));
+    bench_pair(
+        c,
+        "gravity",
+        &s,
+        |x| ur5::gravity(&x.q),
+        |x| r.gravity(&x.q),
+    );
+    bench_pair(
+        c,
+        "coriolis",
+        &s,
+        |x| ur5::coriolis(&x.q, &x.qd),
+        |x| r.coriolis(&x.q, &x.qd),
+    );
+    bench_pair(
+        c,
+        "bias",
+        &s,
+        |x| ur5::bias(&x.q, &x.qd),
+        |x| r.bias(&x.q, &x.qd),
+    );
+    bench_pair(
+        c,
+        "mass_matrix",
+        &s,
+        |x| ur5::mass_matrix(&x.q),
+        |x| r.mass_matrix(&x.q),
+    );
     bench_pair(
         c,
         "inverse_dynamics",

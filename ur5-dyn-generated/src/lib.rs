@@ -63,17 +63,31 @@ macro_rules! model_methods {
             pub const NAME: &'static str = $module::NAME;
             /// (M(q), h(q, q̇)) from one fused evaluation (kg·m², N·m).
             #[inline]
-            pub fn mass_matrix_and_bias(&self, q: &[f64; 6], qd: &[f64; 6]) -> ([[f64; 6]; 6], [f64; 6]) {
+            pub fn mass_matrix_and_bias(
+                &self,
+                q: &[f64; 6],
+                qd: &[f64; 6],
+            ) -> ([[f64; 6]; 6], [f64; 6]) {
                 $module::mass_matrix_and_bias(q, qd)
             }
             /// q̈ = M⁻¹(τ − h) (rad/s²).
             #[inline]
-            pub fn forward_dynamics(&self, q: &[f64; 6], qd: &[f64; 6], tau: &[f64; 6]) -> [f64; 6] {
+            pub fn forward_dynamics(
+                &self,
+                q: &[f64; 6],
+                qd: &[f64; 6],
+                tau: &[f64; 6],
+            ) -> [f64; 6] {
                 $module::forward_dynamics(q, qd, tau)
             }
             /// τ = M q̈ + C q̇ + g (N·m).
             #[inline]
-            pub fn inverse_dynamics(&self, q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6]) -> [f64; 6] {
+            pub fn inverse_dynamics(
+                &self,
+                q: &[f64; 6],
+                qd: &[f64; 6],
+                qdd: &[f64; 6],
+            ) -> [f64; 6] {
                 $module::inverse_dynamics(q, qd, qdd)
             }
             /// Flange orientation and position (m) in the base frame.
@@ -126,12 +140,20 @@ pub mod na {
     }
 
     /// τ = M q̈ + C q̇ + g (N·m) of the UR5.
-    pub fn inverse_dynamics(q: &Vector6<f64>, qd: &Vector6<f64>, qdd: &Vector6<f64>) -> Vector6<f64> {
+    pub fn inverse_dynamics(
+        q: &Vector6<f64>,
+        qd: &Vector6<f64>,
+        qdd: &Vector6<f64>,
+    ) -> Vector6<f64> {
         Vector6::from(super::ur5::inverse_dynamics(&arr(q), &arr(qd), &arr(qdd)))
     }
 
     /// q̈ = M⁻¹(τ − h) (rad/s²) of the UR5.
-    pub fn forward_dynamics(q: &Vector6<f64>, qd: &Vector6<f64>, tau: &Vector6<f64>) -> Vector6<f64> {
+    pub fn forward_dynamics(
+        q: &Vector6<f64>,
+        qd: &Vector6<f64>,
+        tau: &Vector6<f64>,
+    ) -> Vector6<f64> {
         Vector6::from(super::ur5::forward_dynamics(&arr(q), &arr(qd), &arr(tau)))
     }
 

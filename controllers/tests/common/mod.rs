@@ -192,3 +192,32 @@ pub fn settling_time(log: &[Sample], i: usize, eps: f64) -> Option<f64> {
         Some(_) => None,
     }
 }
+
+/// Reference positions every 10 ms over [0, T_END] (for `acceleration_bound`).
+pub fn reference_positions() -> Vec<[f64; DOF]> {
+    (0..=(T_END / 0.01).round() as usize).map(|k| quintic(k as f64 * 0.01).q).collect()
+}
+
+/// The uncertainty a 1 kHz ZOH injects into an exactly linearised loop, as an acceleration
+/// bound: the held torque lags the needed feed-forward τ_ff(t) = M q̈_d + h by at most
+/// T·|τ̇_ff|, i.e. d̄_ZOH,i = T·max_t |(M⁻¹(q_d) τ̇_ff)_i| (rad/s²), τ̇_ff by central differences.
+pub fn zoh_disturbance_bound() -> [f64; DOF] {
+    use ur5_dyn_generated::ur5::{inverse_dynamics, mass_matrix};
+    let tau_ff = |t: f64| {
+        let r = quintic(t);
+        inverse_dynamics(&r.q, &r.qd, &r.qdd)
+    };
+    let mut d = [0.0f64; DOF];
+    let dt = 1e-5;
+    for k in 0..=(T_END / 2e-3).round() as usize {
+        let t = k as f64 * 2e-3;
+        let (a, b) = (tau_ff(t + dt), tau_ff((t - dt).max(0.0)));
+        let rate: [f64; DOF] = std::array::from_fn(|i| (a[i] - b[i]) / (t + dt - (t - dt).max(0.0)));
+        let inv = spd_inverse(&mass_matrix(&quintic(t).q)).expect("SPD");
+        for i in 0..DOF {
+            let acc: f64 = (0..DOF).map(|j| inv[i][j] * rate[j]).sum();
+            d[i] = d[i].max(T_SAMPLE * acc.abs());
+        }
+    }
+    d
+}

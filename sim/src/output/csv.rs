@@ -1,0 +1,145 @@
+//! Streaming `timeseries.csv`: one row per recorded controller sample, written through a
+//! buffer as the run goes (memory stays bounded), flushed when the run ends or stops early.
+//!
+//! Columns (joint i = 1…6; plain ASCII names that pandas and MATLAB's `readtable` accept):
+//! `t` (s); `q_i`, `q_d_i` (rad); `qd_i`, `qd_d_i` (rad/s); `e_i` (rad); `ed_i` (rad/s);
+//! `tau_i` (applied, N·m); `s_i`; `k1_i` (rad/s²); `x, y, z` and `x_d, y_d, z_d` (flange
+//! position actual and desired, base frame, m). Non-finite values are written as `NaN`.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use controllers::DOF;
+
+use crate::SimError;
+use crate::simulate::{Sample, SampleSink};
+
+/// The header line (without newline).
+pub fn csv_header() -> String {
+    let mut cols = vec!["t".to_string()];
+    for name in ["q", "q_d", "qd", "qd_d", "e", "ed", "tau", "s", "k1"] {
+        for i in 1..=DOF {
+            cols.push(format!("{name}_{i}"));
+        }
+    }
+    for c in ["x", "y", "z", "x_d", "y_d", "z_d"] {
+        cols.push(c.to_string());
+    }
+    cols.join(",")
+}
+
+/// A CSV sink that writes every `every`-th sample.
+#[derive(Debug)]
+pub struct CsvWriter {
+    out: BufWriter<File>,
+    path: PathBuf,
+    every: u64,
+    seen: u64,
+    rows: u64,
+    line: String,
+}
+
+fn push_num(line: &mut String, v: f64) {
+    use std::fmt::Write as _;
+    line.push(',');
+    if v == 0.0 {
+        line.push('0');
+    } else if !v.is_finite() {
+        line.push_str("NaN");
+    } else if (1e-4..1e15).contains(&v.abs()) {
+        let _ = write!(line, "{v}");
+    } else {
+        let _ = write!(line, "{v:e}");
+    }
+}
+
+impl CsvWriter {
+    /// Creates (truncates) `path` and writes the header.
+    ///
+    /// # Errors
+    /// [`SimError::Write`] if the file cannot be created.
+    pub fn create(path: &Path, every: u64) -> Result<Self, SimError> {
+        let err = |source| SimError::Write {
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = File::create(path).map_err(err)?;
+        let mut out = BufWriter::with_capacity(1 << 16, file);
+        writeln!(out, "{}", csv_header()).map_err(err)?;
+        Ok(Self {
+            out,
+            path: path.to_path_buf(),
+            every: every.max(1),
+            seen: 0,
+            rows: 0,
+            line: String::with_capacity(1024),
+        })
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Flushes buffered rows to disk.
+    ///
+    /// # Errors
+    /// [`SimError::Write`].
+    pub fn flush(&mut self) -> Result<(), SimError> {
+        self.out.flush().map_err(|source| SimError::Write {
+            path: self.path.clone(),
+            source,
+        })
+    }
+}
+
+impl SampleSink for CsvWriter {
+    fn record(&mut self, s: &Sample) -> Result<(), SimError> {
+        let k = self.seen;
+        self.seen += 1;
+        if k % self.every != 0 {
+            return Ok(());
+        }
+        let line = &mut self.line;
+        line.clear();
+        {
+            use std::fmt::Write as _;
+            let _ = write!(line, "{}", s.t);
+        }
+        let e = s.error();
+        let ed = s.error_rate();
+        for block in [
+            &s.q,
+            &s.reference.q,
+            &s.qd,
+            &s.reference.qd,
+            &e,
+            &ed,
+            &s.tau,
+            &s.signals.s,
+            &s.signals.k1,
+        ] {
+            for v in block {
+                push_num(line, *v);
+            }
+        }
+        for v in s.flange.iter().chain(&s.flange_desired) {
+            push_num(line, *v);
+        }
+        line.push('\n');
+        self.rows += 1;
+        self.out
+            .write_all(line.as_bytes())
+            .map_err(|source| SimError::Write {
+                path: self.path.clone(),
+                source,
+            })
+    }
+}
+
+impl Drop for CsvWriter {
+    fn drop(&mut self) {
+        let _ = self.out.flush();
+    }
+}

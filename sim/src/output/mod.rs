@@ -1,0 +1,16 @@
+//! Run outputs: the streaming `timeseries.csv`, `summary.json`, the bounded plot trace, the
+//! figures (plotters, PNG + SVG), the printed metrics table and the HTML report.
+
+mod csv;
+mod plots;
+mod report;
+mod summary;
+mod table;
+mod trace;
+
+pub use csv::{CsvWriter, csv_header};
+pub use plots::{FIGURES, Figure, PlotSeries, draw_figures};
+pub use report::write_report;
+pub use summary::{RunSummary, write_json};
+pub use table::metrics_table;
+pub use trace::{Trace, TracePoint};
