@@ -32,7 +32,7 @@ fn main() -> Result<()> {
             "{} ({}), M(q) by {:?}",
             robot.name, label, module.stats.mass_matrix_method
         );
-        println!("{:<22} {}", "function", "operation counts");
+        println!("{:<22} operation counts", "function");
         for (name, counts) in &module.stats.functions {
             println!("{name:<22} {counts}   total {}", counts.total());
         }
