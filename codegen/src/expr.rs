@@ -10,6 +10,7 @@ use std::cell::RefCell;
 use std::collections::HashMap;
 use std::ops::{Add, Mul, Neg, Sub};
 
+use crate::poly::{Poly, PolyKey, TERM_LIMIT};
 use crate::scalar::Scalar;
 
 /// Index of a node in a [`Graph`].
@@ -58,6 +59,10 @@ pub struct Graph {
 struct GraphInner {
     nodes: Vec<Node>,
     memo: HashMap<Node, ExprId>,
+    /// Expansion of each node over atoms, `None` when the node is itself an atom.
+    polys: Vec<Option<std::rc::Rc<Poly>>>,
+    /// Nodes by the key of their expansion: equal values built along different paths.
+    poly_memo: HashMap<PolyKey, ExprId>,
 }
 
 impl Graph {
@@ -95,15 +100,73 @@ impl Graph {
     }
 
     fn intern(&self, node: Node) -> ExprId {
-        let mut inner = self.inner.borrow_mut();
-        if let Some(&id) = inner.memo.get(&node) {
+        if let Some(&id) = self.inner.borrow().memo.get(&node) {
             return id;
         }
+        let poly = self.expansion_of(&node);
+        let mut inner = self.inner.borrow_mut();
         let id =
             ExprId(u32::try_from(inner.nodes.len()).expect("expression graph exceeds u32 ids"));
         inner.nodes.push(node);
         inner.memo.insert(node, id);
+        if let Some(p) = &poly {
+            inner.poly_memo.entry(p.key()).or_insert(id);
+        }
+        inner.polys.push(poly.map(std::rc::Rc::new));
         id
+    }
+
+    /// The sine node of the angle whose cosine node is `id`, if `id` is a cosine input.
+    fn sin_of_cos(&self, id: u32) -> Option<u32> {
+        let inner = self.inner.borrow();
+        match inner.nodes.get(id as usize) {
+            Some(Node::Var(Input::Cos(j))) => {
+                inner.memo.get(&Node::Var(Input::Sin(*j))).map(|s| s.0)
+            }
+            _ => None,
+        }
+    }
+
+    /// The expansion of node `id` over atoms (the node itself when it is an atom).
+    fn poly_of(&self, id: ExprId) -> std::rc::Rc<Poly> {
+        let inner = self.inner.borrow();
+        match &inner.polys[id.0 as usize] {
+            Some(p) => p.clone(),
+            None => std::rc::Rc::new(Poly::atom(id.0)),
+        }
+    }
+
+    /// The expansion of a node about to be created, `None` if it is an atom.
+    fn expansion_of(&self, node: &Node) -> Option<Poly> {
+        let f = |a: u32| self.sin_of_cos(a);
+        let p = match *node {
+            Node::Const(bits) => Poly::constant(f64::from_bits(bits)),
+            Node::Var(_) | Node::Recip(_) => return None,
+            Node::Neg(a) => self.poly_of(a).neg(),
+            Node::Add(a, b) => self.poly_of(a).add(&self.poly_of(b), &f),
+            Node::Mul(a, b) => self.poly_of(a).mul(&self.poly_of(b), &f),
+        };
+        (p.terms.len() <= TERM_LIMIT).then_some(p)
+    }
+
+    /// Creates a sum or a product of two non-constant operands, unless its expansion shows a
+    /// simpler or an existing equal node.
+    fn combine(&self, node: Node) -> ExprId {
+        if let Some(&id) = self.inner.borrow().memo.get(&node) {
+            return id;
+        }
+        if let Some(p) = self.expansion_of(&node) {
+            if let Some(c) = p.as_constant() {
+                return self.constant(c);
+            }
+            if let Some((k, atom)) = p.as_scaled_atom() {
+                return self.scaled(k, ExprId(atom));
+            }
+            if let Some(&id) = self.inner.borrow().poly_memo.get(&p.key()) {
+                return id;
+            }
+        }
+        self.intern(node)
     }
 
     /// The constant `value` (must be finite). −0.0 is stored as 0.0.
@@ -160,7 +223,7 @@ impl Graph {
             _ => {}
         }
         let (a, b) = if a <= b { (a, b) } else { (b, a) };
-        self.intern(Node::Add(a, b))
+        self.combine(Node::Add(a, b))
     }
 
     fn product(&self, a: ExprId, b: ExprId) -> ExprId {
@@ -182,7 +245,7 @@ impl Graph {
             }
             _ => {
                 let (a, b) = if a <= b { (a, b) } else { (b, a) };
-                self.intern(Node::Mul(a, b))
+                self.combine(Node::Mul(a, b))
             }
         }
     }

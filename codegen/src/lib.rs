@@ -13,6 +13,7 @@ pub mod expr;
 pub mod kinematics;
 pub mod model;
 pub mod numeric;
+pub mod poly;
 pub mod rnea;
 pub mod robot;
 pub mod scalar;

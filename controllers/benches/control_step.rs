@@ -1,2 +1,52 @@
-//! Control-step benchmarks (being written).
-fn main() {}
+//! One control step of each law (including its M̂/ĥ evaluation) against the bare fused `mass_matrix_and_bias`.
+//!
+//! Target (issue 3): the FGSTSM step costs at most 1.5× the fused M + h evaluation it contains.
+
+use std::hint::black_box;
+
+use controllers::{Controller, ControllerConfig, JointState, Law, Preset, Reference};
+use criterion::{Criterion, criterion_group, criterion_main};
+use ur5_dyn_generated::Ur5;
+
+/// A state/reference pair near the middle of the study's move, with non-zero errors.
+fn sample() -> (JointState, Reference) {
+    let q = [1.8, -1.0, -0.4, 0.4, 0.6, 0.1];
+    let state = JointState {
+        q,
+        qd: [0.5, -0.2, -0.3, -0.1, 0.05, 0.01],
+    };
+    let reference = Reference {
+        q: q.map(|x| x + 0.003),
+        qd: [0.51, -0.21, -0.29, -0.1, 0.051, 0.0],
+        qdd: [0.3, -0.1, -0.2, -0.2, 0.1, 0.0],
+    };
+    (state, reference)
+}
+
+fn control_step(c: &mut Criterion) {
+    let (state, reference) = sample();
+    let mut group = c.benchmark_group("control_step");
+    group.bench_function("fused mass_matrix_and_bias", |b| {
+        b.iter(|| {
+            ur5_dyn_generated::ur5::mass_matrix_and_bias(black_box(&state.q), black_box(&state.qd))
+        })
+    });
+    for law in Law::ALL {
+        for preset in Preset::ALL {
+            let config = ControllerConfig::preset(law, preset);
+            // Concrete (statically dispatched) controller over the generated model.
+            let mut controller: Box<dyn Controller + Send> = config.build(Ur5).unwrap();
+            let mut t = 0.0;
+            group.bench_function(format!("{law}/{preset}"), |b| {
+                b.iter(|| {
+                    t += 1e-3;
+                    controller.torque(black_box(t), black_box(&state), black_box(&reference))
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, control_step);
+criterion_main!(benches);

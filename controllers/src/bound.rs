@@ -8,7 +8,9 @@ use crate::{DOF, Dynamics};
 
 /// The mass matrix of the model is not symmetric positive definite at some sample.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("M̂(q) is not positive definite at reference sample {sample} (pivot {pivot} of column {column})")]
+#[error(
+    "M̂(q) is not positive definite at reference sample {sample} (pivot {pivot} of column {column})"
+)]
 pub struct NotPositiveDefinite {
     /// 0-based index of the reference sample.
     pub sample: usize,
@@ -70,7 +72,11 @@ pub fn spd_inverse(m: &[[f64; DOF]; DOF]) -> Result<[[f64; DOF]; DOF], (usize, f
 ///
 /// Sample the reference densely enough to catch the maximum (e.g. every 10 ms of the quintic
 /// and the hold). Returns zeros for an empty reference.
-pub fn acceleration_bound<D, I>(model: &D, reference: I, tau_bar: &[f64; DOF]) -> Result<[f64; DOF], NotPositiveDefinite>
+pub fn acceleration_bound<D, I>(
+    model: &D,
+    reference: I,
+    tau_bar: &[f64; DOF],
+) -> Result<[f64; DOF], NotPositiveDefinite>
 where
     D: Dynamics + ?Sized,
     I: IntoIterator<Item = [f64; DOF]>,
@@ -78,7 +84,11 @@ where
     let mut d_bar = [0.0f64; DOF];
     for (sample, q) in reference.into_iter().enumerate() {
         let (m, _) = model.mass_matrix_and_bias(&q, &[0.0; DOF]);
-        let inv = spd_inverse(&m).map_err(|(column, pivot)| NotPositiveDefinite { sample, column, pivot })?;
+        let inv = spd_inverse(&m).map_err(|(column, pivot)| NotPositiveDefinite {
+            sample,
+            column,
+            pivot,
+        })?;
         for i in 0..DOF {
             let row: f64 = (0..DOF).map(|j| inv[i][j].abs() * tau_bar[j].abs()).sum();
             d_bar[i] = d_bar[i].max(row);
@@ -93,14 +103,24 @@ mod tests {
 
     struct Constant([[f64; DOF]; DOF]);
     impl Dynamics for Constant {
-        fn mass_matrix_and_bias(&self, _: &[f64; DOF], _: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+        fn mass_matrix_and_bias(
+            &self,
+            _: &[f64; DOF],
+            _: &[f64; DOF],
+        ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
             (self.0, [0.0; DOF])
         }
     }
 
     fn sample_spd() -> [[f64; DOF]; DOF] {
         std::array::from_fn(|i| {
-            std::array::from_fn(|j| if i == j { 2.0 + i as f64 } else { 0.3 / (1.0 + (i + j) as f64) })
+            std::array::from_fn(|j| {
+                if i == j {
+                    2.0 + i as f64
+                } else {
+                    0.3 / (1.0 + (i + j) as f64)
+                }
+            })
         })
     }
 

@@ -30,7 +30,10 @@ impl ComputedTorqueGains {
     pub fn paper() -> Self {
         let k2 = [7.0, 6.0, 8.0, 5.0, 3.5, 5.0];
         let lambda = 3.0;
-        Self { kp: k2.map(|k| k * lambda), kd: k2.map(|k| k + lambda) }
+        Self {
+            kp: k2.map(|k| k * lambda),
+            kd: k2.map(|k| k + lambda),
+        }
     }
 
     /// Critically damped at ω_n = 20 rad/s on every joint: `Kp = ω_n² = 400 s⁻²`,
@@ -43,7 +46,10 @@ impl ComputedTorqueGains {
     /// below the 1 kHz sample rate (`Kd·T = 0.04`). Against the `tuned` SMC design bound
     /// d̄ ≈ (34, 19, 37, 56, 123, 1953) rad/s² this predicts `|e| ≲ d̄/400`.
     pub fn tuned() -> Self {
-        Self { kp: [400.0; DOF], kd: [40.0; DOF] }
+        Self {
+            kp: [400.0; DOF],
+            kd: [40.0; DOF],
+        }
     }
 
     /// Checks that both gains are finite and ≥ 0.
@@ -65,7 +71,11 @@ impl<M: Dynamics> ComputedTorque<M> {
     /// Builds the controller after validating `gains`.
     pub fn new(model: M, gains: ComputedTorqueGains) -> Result<Self, GainError> {
         gains.validate()?;
-        Ok(Self { model, gains, signals: ControllerSignals::default() })
+        Ok(Self {
+            model,
+            gains,
+            signals: ControllerSignals::default(),
+        })
     }
 
     /// The gains in use.

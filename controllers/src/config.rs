@@ -18,7 +18,8 @@ use serde::{Deserialize, Serialize};
 use crate::fuzzy::{FisError, GainSurface, SugenoSystem};
 use crate::gains::GainError;
 use crate::{
-    ComputedTorque, ComputedTorqueGains, Controller, Dynamics, Fgstsm, FgstsmGains, Ntsm, NtsmGains, Smc, SmcGains,
+    ComputedTorque, ComputedTorqueGains, Controller, Dynamics, Fgstsm, FgstsmGains, Ntsm,
+    NtsmGains, Smc, SmcGains,
 };
 
 /// A configuration that cannot be turned into a controller.
@@ -89,7 +90,10 @@ impl fmt::Display for Law {
 impl FromStr for Law {
     type Err = ConfigError;
     fn from_str(s: &str) -> Result<Self, ConfigError> {
-        Law::ALL.into_iter().find(|l| l.name() == s).ok_or_else(|| ConfigError::UnknownLaw(s.to_string()))
+        Law::ALL
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or_else(|| ConfigError::UnknownLaw(s.to_string()))
     }
 }
 
@@ -124,7 +128,10 @@ impl fmt::Display for Preset {
 impl FromStr for Preset {
     type Err = ConfigError;
     fn from_str(s: &str) -> Result<Self, ConfigError> {
-        Preset::ALL.into_iter().find(|p| p.name() == s).ok_or_else(|| ConfigError::UnknownPreset(s.to_string()))
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| ConfigError::UnknownPreset(s.to_string()))
     }
 }
 
@@ -147,8 +154,12 @@ impl ControllerConfig {
     /// The preset gains of a law.
     pub fn preset(law: Law, preset: Preset) -> Self {
         match (law, preset) {
-            (Law::ComputedTorque, Preset::Paper) => Self::ComputedTorque(ComputedTorqueGains::paper()),
-            (Law::ComputedTorque, Preset::Tuned) => Self::ComputedTorque(ComputedTorqueGains::tuned()),
+            (Law::ComputedTorque, Preset::Paper) => {
+                Self::ComputedTorque(ComputedTorqueGains::paper())
+            }
+            (Law::ComputedTorque, Preset::Tuned) => {
+                Self::ComputedTorque(ComputedTorqueGains::tuned())
+            }
             (Law::Smc, Preset::Paper) => Self::Smc(SmcGains::paper()),
             (Law::Smc, Preset::Tuned) => Self::Smc(SmcGains::tuned()),
             (Law::Ntsm, Preset::Paper) => Self::Ntsm(NtsmGains::paper()),
@@ -248,7 +259,10 @@ impl ControllerConfig {
 
     /// Makes a relative `fis-file` relative to `base` (the directory of the config file).
     pub fn resolve_paths(&mut self, base: &Path) {
-        if let Self::Fgstsm(FgstsmGains { fis_file: Some(path), .. }) = self
+        if let Self::Fgstsm(FgstsmGains {
+            fis_file: Some(path),
+            ..
+        }) = self
             && path.is_relative()
         {
             *path = base.join(&*path);
@@ -270,8 +284,11 @@ impl ControllerConfig {
                 let surface = match &g.fis_file {
                     None => g.table_surface()?,
                     Some(path) => {
-                        let text = std::fs::read_to_string(path)
-                            .map_err(|source| ConfigError::Io { path: path.clone(), source })?;
+                        let text =
+                            std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+                                path: path.clone(),
+                                source,
+                            })?;
                         let origin = path.display().to_string();
                         let system = SugenoSystem::from_fis_str(&text, &origin)?;
                         system.check_normalized_scheduler(&origin)?;

@@ -19,11 +19,11 @@ use serde::{Deserialize, Serialize};
 use crate::fuzzy::{FuzzyGainScheduler, GainSurface, RuleTable, TERMS, TableScheduler};
 use crate::gains::{self, GainError};
 use crate::linearizing::linearizing_torque;
-use crate::smc::TUNED_K1;
 use crate::ntsm::{
-    DEFAULT_SAMPLE_PERIOD, PAPER_BETA, PAPER_GAMMA, PAPER_K1_REF, PAPER_K2, Regularization, TerminalSurface,
-    tuned_phi, validate_terminal,
+    DEFAULT_SAMPLE_PERIOD, PAPER_BETA, PAPER_GAMMA, PAPER_K1_REF, PAPER_K2, Regularization,
+    TerminalSurface, tuned_phi, validate_terminal,
 };
+use crate::smc::TUNED_K1;
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
 /// Default time constant τ_f of the ṡ filter (s).
@@ -220,7 +220,13 @@ impl FgstsmGains {
             &self.regularization,
             self.sample_period,
         )?;
-        gains::scalar_in_open("s-dot-time-constant", self.s_dot_time_constant, 0.0, f64::INFINITY, "τ_f > 0 (s)")?;
+        gains::scalar_in_open(
+            "s-dot-time-constant",
+            self.s_dot_time_constant,
+            0.0,
+            f64::INFINITY,
+            "τ_f > 0 (s)",
+        )?;
         let table = TableScheduler::new(self.rules, self.singletons)?;
         FuzzyGainScheduler::new(
             GainSurface::Table(table),
@@ -235,12 +241,21 @@ impl FgstsmGains {
     /// The scheduler these gains describe, with the given surface (use
     /// [`Self::table_surface`] for the built-in table).
     pub fn scheduler(&self, surface: GainSurface) -> Result<FuzzyGainScheduler, GainError> {
-        FuzzyGainScheduler::new(surface, &self.s_universe, &self.s_dot_universe, &self.k1_min, &self.k1_max)
+        FuzzyGainScheduler::new(
+            surface,
+            &self.s_universe,
+            &self.s_dot_universe,
+            &self.k1_min,
+            &self.k1_max,
+        )
     }
 
     /// The built-in table surface from `rules` and `singletons`.
     pub fn table_surface(&self) -> Result<GainSurface, GainError> {
-        Ok(GainSurface::Table(TableScheduler::new(self.rules, self.singletons)?))
+        Ok(GainSurface::Table(TableScheduler::new(
+            self.rules,
+            self.singletons,
+        )?))
     }
 }
 
@@ -266,14 +281,30 @@ impl<M: Dynamics> Fgstsm<M> {
     }
 
     /// Builds the controller with an explicit normalised gain surface (e.g. a `.fis` system).
-    pub fn with_surface(model: M, gains: FgstsmGains, surface: GainSurface) -> Result<Self, GainError> {
+    pub fn with_surface(
+        model: M,
+        gains: FgstsmGains,
+        surface: GainSurface,
+    ) -> Result<Self, GainError> {
         gains.validate()?;
         let scheduler = gains.scheduler(surface)?;
-        let terminal =
-            TerminalSurface::new(&gains.beta, &gains.gamma, &gains.regularization, gains.sample_period);
+        let terminal = TerminalSurface::new(
+            &gains.beta,
+            &gains.gamma,
+            &gains.regularization,
+            gains.sample_period,
+        );
         let filter = SDotFilter::new(gains.sample_period, gains.s_dot_time_constant);
         let inv_phi = gains::reciprocal(&gains.phi);
-        Ok(Self { model, gains, surface: terminal, scheduler, filter, inv_phi, signals: ControllerSignals::default() })
+        Ok(Self {
+            model,
+            gains,
+            surface: terminal,
+            scheduler,
+            filter,
+            inv_phi,
+            signals: ControllerSignals::default(),
+        })
     }
 
     /// The gains in use.
@@ -314,7 +345,8 @@ impl<M: Dynamics> Controller for Fgstsm<M> {
         for i in 0..DOF {
             let k1 = self.scheduler.k1(i, s[i], s_dot[i]);
             self.signals.k1[i] = k1;
-            v_sw[i] = k1 * self.gains.switching.eval(s[i], self.inv_phi[i]) + self.gains.k2[i] * s[i];
+            v_sw[i] =
+                k1 * self.gains.switching.eval(s[i], self.inv_phi[i]) + self.gains.k2[i] * s[i];
         }
         self.signals.s = s;
         self.signals.s_dot = s_dot;

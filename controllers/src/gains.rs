@@ -75,7 +75,11 @@ pub enum GainError {
 pub(crate) fn finite(field: &'static str, v: &[f64; DOF]) -> Result<(), GainError> {
     for (i, &x) in v.iter().enumerate() {
         if !x.is_finite() {
-            return Err(GainError::NotFinite { field, joint: i + 1, value: x });
+            return Err(GainError::NotFinite {
+                field,
+                joint: i + 1,
+                value: x,
+            });
         }
     }
     Ok(())
@@ -86,7 +90,11 @@ pub(crate) fn nonnegative(field: &'static str, v: &[f64; DOF]) -> Result<(), Gai
     finite(field, v)?;
     for (i, &x) in v.iter().enumerate() {
         if x < 0.0 {
-            return Err(GainError::Negative { field, joint: i + 1, value: x });
+            return Err(GainError::Negative {
+                field,
+                joint: i + 1,
+                value: x,
+            });
         }
     }
     Ok(())
@@ -97,7 +105,11 @@ pub(crate) fn positive(field: &'static str, v: &[f64; DOF]) -> Result<(), GainEr
     finite(field, v)?;
     for (i, &x) in v.iter().enumerate() {
         if x <= 0.0 {
-            return Err(GainError::NotPositive { field, joint: i + 1, value: x });
+            return Err(GainError::NotPositive {
+                field,
+                joint: i + 1,
+                value: x,
+            });
         }
     }
     Ok(())
@@ -108,7 +120,10 @@ pub(crate) fn gamma_in_range(v: &[f64; DOF]) -> Result<(), GainError> {
     finite("gamma", v)?;
     for (i, &x) in v.iter().enumerate() {
         if !(x > 1.0 && x < 2.0) {
-            return Err(GainError::GammaOutOfRange { joint: i + 1, value: x });
+            return Err(GainError::GammaOutOfRange {
+                joint: i + 1,
+                value: x,
+            });
         }
     }
     Ok(())
@@ -125,7 +140,11 @@ pub(crate) fn scalar_in_open(
     if value.is_finite() && value > lo && value < hi {
         Ok(())
     } else {
-        Err(GainError::OutOfRange { field, value, expected })
+        Err(GainError::OutOfRange {
+            field,
+            value,
+            expected,
+        })
     }
 }
 
@@ -134,7 +153,11 @@ pub(crate) fn switching(sw: crate::Switching, phi: &[f64; DOF]) -> Result<(), Ga
     if let crate::Switching::Pow(rho) = sw {
         scalar_in_open("switching.pow", rho, 0.0, 1.0, "0 < ρ < 1")?;
     }
-    if sw.uses_width() { positive("phi", phi) } else { finite("phi", phi) }
+    if sw.uses_width() {
+        positive("phi", phi)
+    } else {
+        finite("phi", phi)
+    }
 }
 
 /// Elementwise reciprocal (for precomputed `1/φ`, `1/(βγ)`); 0 stays 0 (never used then).

@@ -9,7 +9,11 @@ pub const DOF: usize = 6;
 /// `ĥ(q, q̇) = Ĉ(q, q̇)q̇ + ĝ(q)` the bias torque (N·m), both in joint coordinates.
 pub trait Dynamics {
     /// Returns `(M̂(q), ĥ(q, q̇))` from one fused evaluation. `q` in rad, `qd` in rad/s.
-    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]);
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]);
 }
 
 /// Measured joint state handed to a controller: positions `q` (rad) and velocities `qd` (rad/s).
@@ -61,14 +65,22 @@ pub trait Controller {
 
 impl<D: Dynamics + ?Sized> Dynamics for &D {
     #[inline]
-    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         (**self).mass_matrix_and_bias(q, qd)
     }
 }
 
 impl<D: Dynamics + ?Sized> Dynamics for Box<D> {
     #[inline]
-    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         (**self).mass_matrix_and_bias(q, qd)
     }
 }

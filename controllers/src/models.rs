@@ -13,7 +13,11 @@ use crate::{DOF, Dynamics};
 impl Dynamics for Ur5 {
     /// Generated `ur5::mass_matrix_and_bias` (robots/ur5.toml).
     #[inline]
-    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         ur5_dyn_generated::ur5::mass_matrix_and_bias(q, qd)
     }
 }
@@ -21,7 +25,11 @@ impl Dynamics for Ur5 {
 impl Dynamics for Ur5Paper {
     /// Generated `paper::mass_matrix_and_bias` (robots/ur5-paper.toml).
     #[inline]
-    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         ur5_dyn_generated::paper::mass_matrix_and_bias(q, qd)
     }
 }
@@ -29,7 +37,11 @@ impl Dynamics for Ur5Paper {
 impl Dynamics for NumericModel {
     /// Numeric RNEA + CRBA of the robot the model was built from.
     #[inline]
-    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         NumericModel::mass_matrix_and_bias(self, q, qd)
     }
 }
@@ -55,13 +67,20 @@ impl PerturbedModel {
 
     /// UR5 with link i's mass × `mass_scale[i]` and inertia about its COM × `inertia_scale[i]`
     /// (COM unchanged), e.g. the note's U1 mismatch (1.2, 0.8, 1.2, 0.8, 1.2, 0.8).
-    pub fn ur5_scaled(mass_scale: &[f64; DOF], inertia_scale: &[f64; DOF]) -> Result<Self, RobotError> {
-        Ok(Self::new(Self::ur5_robot()?.with_link_scaling(mass_scale, inertia_scale)?))
+    pub fn ur5_scaled(
+        mass_scale: &[f64; DOF],
+        inertia_scale: &[f64; DOF],
+    ) -> Result<Self, RobotError> {
+        Ok(Self::new(
+            Self::ur5_robot()?.with_link_scaling(mass_scale, inertia_scale)?,
+        ))
     }
 
     /// UR5 with a point mass `mass` (kg) fixed at `com_in_flange` (m, flange frame).
     pub fn ur5_with_payload(mass: f64, com_in_flange: [f64; 3]) -> Result<Self, RobotError> {
-        Ok(Self::new(Self::ur5_robot()?.with_payload(mass, com_in_flange)?))
+        Ok(Self::new(
+            Self::ur5_robot()?.with_payload(mass, com_in_flange)?,
+        ))
     }
 
     /// The robot description this model evaluates.
@@ -81,7 +100,11 @@ impl PerturbedModel {
 
 impl Dynamics for PerturbedModel {
     #[inline]
-    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         self.model.mass_matrix_and_bias(q, qd)
     }
 }

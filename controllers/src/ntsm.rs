@@ -171,7 +171,13 @@ pub(crate) fn validate_terminal(
     gains::gamma_in_range(gamma)?;
     gains::nonnegative("k2", k2)?;
     gains::switching(switching, phi)?;
-    gains::scalar_in_open("sample-period", sample_period, 0.0, f64::INFINITY, "T > 0 (s)")?;
+    gains::scalar_in_open(
+        "sample-period",
+        sample_period,
+        0.0,
+        f64::INFINITY,
+        "T > 0 (s)",
+    )?;
     if let Regularization::Epsilon(eps) = regularization {
         gains::nonnegative("regularization.epsilon", eps)?;
     }
@@ -206,7 +212,13 @@ impl TerminalSurface {
             two_minus_gamma: gamma.map(|g| 2.0 - g),
             inv_beta_gamma: std::array::from_fn(|i| 1.0 / (beta[i] * gamma[i])),
             eps,
-            slope: std::array::from_fn(|i| if eps[i] > 0.0 { eps[i].powf(1.0 - gamma[i]) } else { 0.0 }),
+            slope: std::array::from_fn(|i| {
+                if eps[i] > 0.0 {
+                    eps[i].powf(1.0 - gamma[i])
+                } else {
+                    0.0
+                }
+            }),
         }
     }
 
@@ -224,12 +236,17 @@ impl TerminalSurface {
         } else {
             sig_pair(ed, self.gamma[i], self.two_minus_gamma[i])
         };
-        (e + self.beta[i] * sig_gamma, self.inv_beta_gamma[i] * sig_eq)
+        (
+            e + self.beta[i] * sig_gamma,
+            self.inv_beta_gamma[i] * sig_eq,
+        )
     }
 
     /// Diagnostic `ψ_i = β_iγ_i|ė_i|^{γ_i−1}` (≥ 0, finite; never used as a divisor).
     pub(crate) fn psi(&self, ed: &[f64; DOF]) -> [f64; DOF] {
-        std::array::from_fn(|i| self.beta[i] * self.gamma[i] * ed[i].abs().powf(self.gamma[i] - 1.0))
+        std::array::from_fn(|i| {
+            self.beta[i] * self.gamma[i] * ed[i].abs().powf(self.gamma[i] - 1.0)
+        })
     }
 }
 
@@ -247,11 +264,24 @@ impl<M: Dynamics> Ntsm<M> {
     /// Builds the controller after validating `gains`.
     pub fn new(model: M, gains: NtsmGains) -> Result<Self, GainError> {
         gains.validate()?;
-        let surface =
-            TerminalSurface::new(&gains.beta, &gains.gamma, &gains.regularization, gains.sample_period);
+        let surface = TerminalSurface::new(
+            &gains.beta,
+            &gains.gamma,
+            &gains.regularization,
+            gains.sample_period,
+        );
         let inv_phi = gains::reciprocal(&gains.phi);
-        let signals = ControllerSignals { k1: gains.k1, ..ControllerSignals::default() };
-        Ok(Self { model, gains, surface, inv_phi, signals })
+        let signals = ControllerSignals {
+            k1: gains.k1,
+            ..ControllerSignals::default()
+        };
+        Ok(Self {
+            model,
+            gains,
+            surface,
+            inv_phi,
+            signals,
+        })
     }
 
     /// The gains in use.
@@ -298,7 +328,10 @@ impl<M: Dynamics> Controller for Ntsm<M> {
     }
 
     fn reset(&mut self) {
-        self.signals = ControllerSignals { k1: self.gains.k1, ..ControllerSignals::default() };
+        self.signals = ControllerSignals {
+            k1: self.gains.k1,
+            ..ControllerSignals::default()
+        };
     }
 }
 
@@ -313,7 +346,13 @@ mod tests {
         let eps = Regularization::Auto.epsilon(&PAPER_BETA, &PAPER_GAMMA, 1e-3);
         let note = [2.6e-3, 2.5e-3, 2.7e-4, 6.8e-5, 4.7e-6, 1.3e-6];
         for i in 0..DOF {
-            assert!((eps[i] / note[i] - 1.0).abs() < 0.05, "joint {}: {} vs {}", i + 1, eps[i], note[i]);
+            assert!(
+                (eps[i] / note[i] - 1.0).abs() < 0.05,
+                "joint {}: {} vs {}",
+                i + 1,
+                eps[i],
+                note[i]
+            );
         }
     }
 

@@ -97,8 +97,16 @@ impl<M: Dynamics> Smc<M> {
     pub fn new(model: M, gains: SmcGains) -> Result<Self, GainError> {
         gains.validate()?;
         let inv_phi = gains::reciprocal(&gains.phi);
-        let signals = ControllerSignals { k1: gains.k1, ..ControllerSignals::default() };
-        Ok(Self { model, gains, inv_phi, signals })
+        let signals = ControllerSignals {
+            k1: gains.k1,
+            ..ControllerSignals::default()
+        };
+        Ok(Self {
+            model,
+            gains,
+            inv_phi,
+            signals,
+        })
     }
 
     /// The gains in use.
@@ -134,6 +142,9 @@ impl<M: Dynamics> Controller for Smc<M> {
     }
 
     fn reset(&mut self) {
-        self.signals = ControllerSignals { k1: self.gains.k1, ..ControllerSignals::default() };
+        self.signals = ControllerSignals {
+            k1: self.gains.k1,
+            ..ControllerSignals::default()
+        };
     }
 }

@@ -152,7 +152,10 @@ mod tests {
                 let h = 1e-6 * (1.0 + f64::abs(x));
                 let fd = (sig(x + h, gamma) - sig(x - h, gamma)) / (2.0 * h);
                 let exact = gamma * f64::abs(x).powf(gamma - 1.0);
-                assert!((fd - exact).abs() <= 1e-6 * exact.max(1.0), "γ={gamma} x={x}");
+                assert!(
+                    (fd - exact).abs() <= 1e-6 * exact.max(1.0),
+                    "γ={gamma} x={x}"
+                );
             }
             // At the origin the derivative is 0 (one-sided quotients → 0).
             let h = 1e-8;
@@ -171,7 +174,12 @@ mod tests {
 
     #[test]
     fn switching_functions_are_bounded_and_odd() {
-        for sw in [Switching::Sgn, Switching::Sat, Switching::Tanh, Switching::Pow(0.5)] {
+        for sw in [
+            Switching::Sgn,
+            Switching::Sat,
+            Switching::Tanh,
+            Switching::Pow(0.5),
+        ] {
             assert_eq!(sw.eval(0.0, 20.0), 0.0);
             assert_eq!(sw.eval(-0.0, 20.0), 0.0);
             for s in [1e-6, 0.01, 0.2, 5.0] {

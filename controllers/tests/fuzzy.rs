@@ -2,7 +2,8 @@
 
 use controllers::DOF;
 use controllers::fuzzy::{
-    FuzzyGainScheduler, GainSurface, OutputLabel, RuleTable, SugenoSystem, TERMS, TableScheduler, UniformPartition,
+    FuzzyGainScheduler, GainSurface, OutputLabel, RuleTable, SugenoSystem, TERMS, TableScheduler,
+    UniformPartition,
 };
 
 const K1_MIN: [f64; DOF] = [4.75, 4.0, 4.5, 4.5, 4.5, 4.5];
@@ -11,7 +12,14 @@ const S: [f64; DOF] = [0.05; DOF];
 const D: [f64; DOF] = [0.5; DOF];
 
 fn default_scheduler() -> FuzzyGainScheduler {
-    FuzzyGainScheduler::new(GainSurface::Table(TableScheduler::default()), &S, &D, &K1_MIN, &K1_MAX).unwrap()
+    FuzzyGainScheduler::new(
+        GainSurface::Table(TableScheduler::default()),
+        &S,
+        &D,
+        &K1_MIN,
+        &K1_MAX,
+    )
+    .unwrap()
 }
 
 /// Normalised grid on [−1.2, 1.2] (beyond the universe, to exercise the clamp), step 0.01.
@@ -27,7 +35,10 @@ fn firing_strengths_sum_to_one_on_and_beyond_the_universe() {
             let w = table.firing_strengths(x, y);
             let sum: f64 = w.iter().flatten().sum();
             assert!((sum - 1.0).abs() < 1e-14, "Σw = {sum} at ({x}, {y})");
-            assert!(w.iter().flatten().filter(|&&v| v > 0.0).count() <= 4, "more than 4 rules fire");
+            assert!(
+                w.iter().flatten().filter(|&&v| v > 0.0).count() <= 4,
+                "more than 4 rules fire"
+            );
         }
     }
 }
@@ -53,12 +64,29 @@ fn sparse_inference_equals_dense_weighted_average() {
 #[test]
 fn output_stays_in_gain_range_for_any_input() {
     let f = default_scheduler();
-    let extremes = [-1e300, -10.0, -0.05, -1e-9, -0.0, 0.0, 1e-9, 0.03, 0.5, 7.0, 1e300, f64::NAN];
+    let extremes = [
+        -1e300,
+        -10.0,
+        -0.05,
+        -1e-9,
+        -0.0,
+        0.0,
+        1e-9,
+        0.03,
+        0.5,
+        7.0,
+        1e300,
+        f64::NAN,
+    ];
     for i in 0..DOF {
         for &s in &extremes {
             for &sd in &extremes {
                 let k = f.k1(i, s, sd);
-                assert!(k >= K1_MIN[i] && k <= K1_MAX[i], "joint {}: k1({s}, {sd}) = {k}", i + 1);
+                assert!(
+                    k >= K1_MIN[i] && k <= K1_MAX[i],
+                    "joint {}: k1({s}, {sd}) = {k}",
+                    i + 1
+                );
             }
         }
         for x in grid() {
@@ -73,15 +101,32 @@ fn output_stays_in_gain_range_for_any_input() {
 #[test]
 fn note_section_7_oracles() {
     let f = default_scheduler();
-    let label = |i: usize, l: OutputLabel| K1_MIN[i] + (K1_MAX[i] - K1_MIN[i]) * [0.0, 0.25, 0.5, 0.75, 1.0][l.index()];
+    let label = |i: usize, l: OutputLabel| {
+        K1_MIN[i] + (K1_MAX[i] - K1_MIN[i]) * [0.0, 0.25, 0.5, 0.75, 1.0][l.index()]
+    };
     for i in 0..DOF {
         let at = |x: f64, y: f64| f.k1(i, x * S[i], y * D[i]);
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
-        assert!(close(at(0.0, 0.0), label(i, OutputLabel::VerySmall)), "F(0,0) = VS");
-        assert!(close(at(1.0, 1.0), label(i, OutputLabel::VeryLarge)), "F(1,1) = VL");
-        assert!(close(at(-1.0, -1.0), label(i, OutputLabel::VeryLarge)), "F(-1,-1) = VL");
-        assert!(close(at(-1.0, 1.0), label(i, OutputLabel::Small)), "F(-1,1) = S");
-        assert!(close(at(-0.5, 1.0), label(i, OutputLabel::VerySmall)), "F(-0.5,1) = VS");
+        assert!(
+            close(at(0.0, 0.0), label(i, OutputLabel::VerySmall)),
+            "F(0,0) = VS"
+        );
+        assert!(
+            close(at(1.0, 1.0), label(i, OutputLabel::VeryLarge)),
+            "F(1,1) = VL"
+        );
+        assert!(
+            close(at(-1.0, -1.0), label(i, OutputLabel::VeryLarge)),
+            "F(-1,-1) = VL"
+        );
+        assert!(
+            close(at(-1.0, 1.0), label(i, OutputLabel::Small)),
+            "F(-1,1) = S"
+        );
+        assert!(
+            close(at(-0.5, 1.0), label(i, OutputLabel::VerySmall)),
+            "F(-0.5,1) = VS"
+        );
         // The design principle: moving away from the surface gets more gain than approaching it.
         for m in [0.2, 0.5, 0.8, 1.0] {
             assert!(at(m, m) > at(m, -m) && at(-m, -m) > at(-m, m));
@@ -97,7 +142,10 @@ fn rule_table_symmetry_gives_point_symmetric_surface() {
         for x in grid() {
             for y in grid() {
                 let (s, sd) = (x * S[i], y * D[i]);
-                assert!((f.k1(i, -s, -sd) - f.k1(i, s, sd)).abs() < 1e-12, "F(-s,-ṡ) ≠ F(s,ṡ) at ({x}, {y})");
+                assert!(
+                    (f.k1(i, -s, -sd) - f.k1(i, s, sd)).abs() < 1e-12,
+                    "F(-s,-ṡ) ≠ F(s,ṡ) at ({x}, {y})"
+                );
             }
         }
     }
@@ -116,9 +164,13 @@ fn surface_is_continuous_across_membership_boundaries() {
     let range = K1_MAX[0] - K1_MIN[0];
     for xb in [-1.0, -0.5, 0.0, 0.5, 1.0] {
         for y in grid() {
-            let jump_s = (f.k1(0, (xb + h) * S[0], y * D[0]) - f.k1(0, (xb - h) * S[0], y * D[0])).abs();
-            let jump_sd = (f.k1(0, y * S[0], (xb + h) * D[0]) - f.k1(0, y * S[0], (xb - h) * D[0])).abs();
-            assert!(jump_s <= 4.0 * range * 2.0 * h + 1e-12 && jump_sd <= 4.0 * range * 2.0 * h + 1e-12);
+            let jump_s =
+                (f.k1(0, (xb + h) * S[0], y * D[0]) - f.k1(0, (xb - h) * S[0], y * D[0])).abs();
+            let jump_sd =
+                (f.k1(0, y * S[0], (xb + h) * D[0]) - f.k1(0, y * S[0], (xb - h) * D[0])).abs();
+            assert!(
+                jump_s <= 4.0 * range * 2.0 * h + 1e-12 && jump_sd <= 4.0 * range * 2.0 * h + 1e-12
+            );
         }
     }
 }
@@ -214,14 +266,22 @@ fn hand_written_fis_reproduces_the_built_in_table() {
     let fis = SugenoSystem::from_fis_str(HAND_WRITTEN_FIS, "hand.fis").unwrap();
     fis.check_normalized_scheduler("hand.fis").unwrap();
     let table = TableScheduler::default();
-    assert_eq!(fis, table.to_sugeno_system(), "parsed system differs from the table's");
+    assert_eq!(
+        fis,
+        table.to_sugeno_system(),
+        "parsed system differs from the table's"
+    );
     for x in grid() {
         for y in grid() {
-            assert!((fis.eval2(x, y) - table.eval(x, y)).abs() < 1e-14, "at ({x}, {y})");
+            assert!(
+                (fis.eval2(x, y) - table.eval(x, y)).abs() < 1e-14,
+                "at ({x}, {y})"
+            );
         }
     }
     // And through the per-joint scheduler.
-    let from_fis = FuzzyGainScheduler::new(GainSurface::Fis(fis), &S, &D, &K1_MIN, &K1_MAX).unwrap();
+    let from_fis =
+        FuzzyGainScheduler::new(GainSurface::Fis(fis), &S, &D, &K1_MIN, &K1_MAX).unwrap();
     let from_table = default_scheduler();
     for i in 0..DOF {
         for (s, sd) in [(0.0, 0.0), (0.013, -0.2), (-0.04, -0.7), (0.2, 3.0)] {
@@ -300,25 +360,72 @@ fn unsupported_fis_features_name_the_line() {
     };
     let cases = [
         (replace("Type='sugeno'", "Type='mamdani'"), 3, "sugeno"),
-        (replace("MF3='ME':'constant',[0.5]", "MF3='ME':'linear',[0 0 0.5]"), 40, "first-order"),
-        (replace("MF2='N':'trimf',[-1 -0.5 0]", "MF2='N':'gbellmf',[1 2 0]"), 19, "gbellmf"),
-        (replace("DefuzzMethod='wtaver'", "DefuzzMethod='centroid'"), 12, "DefuzzMethod"),
-        (replace("AndMethod='prod'", "AndMethod='myand'"), 8, "AndMethod"),
-        (replace("1 3, 4 (1) : 1", "1 6, 4 (1) : 1"), 47, "rule uses 6"),
-        (replace("1 3, 4 (1) : 1", "1 3, 9 (1) : 1"), 47, "consequent"),
+        (
+            replace("MF3='ME':'constant',[0.5]", "MF3='ME':'linear',[0 0 0.5]"),
+            40,
+            "first-order",
+        ),
+        (
+            replace("MF2='N':'trimf',[-1 -0.5 0]", "MF2='N':'gbellmf',[1 2 0]"),
+            19,
+            "gbellmf",
+        ),
+        (
+            replace("DefuzzMethod='wtaver'", "DefuzzMethod='centroid'"),
+            12,
+            "DefuzzMethod",
+        ),
+        (
+            replace("AndMethod='prod'", "AndMethod='myand'"),
+            8,
+            "AndMethod",
+        ),
+        (
+            replace("1 3, 4 (1) : 1", "1 6, 4 (1) : 1"),
+            47,
+            "rule uses 6",
+        ),
+        (
+            replace("1 3, 4 (1) : 1", "1 3, 9 (1) : 1"),
+            47,
+            "consequent",
+        ),
         (replace("1 3, 4 (1) : 1", "1 3, 4 (1.5) : 1"), 47, "weight"),
-        (replace("1 3, 4 (1) : 1", "1 3, 4 (1) : 3"), 47, "connective"),
-        (replace("1 3, 4 (1) : 1", "1 3 4 1 1"), 47, "expected a rule"),
+        (
+            replace("1 3, 4 (1) : 1", "1 3, 4 (1) : 3"),
+            47,
+            "connective",
+        ),
+        (
+            replace("1 3, 4 (1) : 1", "1 3 4 1 1"),
+            47,
+            "expected a rule",
+        ),
         (replace("Range=[-1 1]", "Range=[1 -1]"), 16, "Range"),
-        (replace("Version=2.0", "TypeReductionMethod='karnikmendel'"), 4, "unsupported [System] key"),
-        (replace("NumMFs=5\nMF1='NB'", "NumMFs=5\nfoo\nMF1='NB'"), 18, "key=value"),
-        (replace("[Rules]", "[Output2]\nName='x'\n[Rules]"), 44, "only one output"),
+        (
+            replace("Version=2.0", "TypeReductionMethod='karnikmendel'"),
+            4,
+            "unsupported [System] key",
+        ),
+        (
+            replace("NumMFs=5\nMF1='NB'", "NumMFs=5\nfoo\nMF1='NB'"),
+            18,
+            "key=value",
+        ),
+        (
+            replace("[Rules]", "[Output2]\nName='x'\n[Rules]"),
+            44,
+            "only one output",
+        ),
     ];
     for (text, line, needle) in cases {
         let (got_line, message) = fis_error(&text);
         assert_eq!(got_line, Some(line), "{message}");
         assert!(message.contains(needle), "'{message}' lacks '{needle}'");
-        assert!(message.starts_with(&format!("bad.fis:{line}: ")), "{message}");
+        assert!(
+            message.starts_with(&format!("bad.fis:{line}: ")),
+            "{message}"
+        );
     }
     // Structural errors without a single line still name the file.
     let (line, message) = fis_error(&HAND_WRITTEN_FIS.replace("[Input2]", "[Input3]"));

@@ -5,22 +5,33 @@ mod common;
 
 use common::{Q_FINAL, Q_INITIAL, Rng};
 use controllers::{
-    Controller, ControllerConfig, Fgstsm, FgstsmGains, JointState, Law, Ntsm, NtsmGains, Preset, Reference,
-    Regularization, Smc, SmcGains, Switching,
+    Controller, ControllerConfig, Fgstsm, FgstsmGains, JointState, Law, Ntsm, NtsmGains, Preset,
+    Reference, Regularization, Smc, SmcGains, Switching,
 };
 use ur5_dyn_generated::Ur5;
 use ur5_dyn_generated::ur5::{bias, forward_dynamics, mass_matrix_and_bias};
 
 /// Every preset plus the other switching functions, so each sw variant is exercised.
 fn configs() -> Vec<ControllerConfig> {
-    let mut v: Vec<ControllerConfig> =
-        Law::ALL.iter().flat_map(|&l| Preset::ALL.map(|p| ControllerConfig::preset(l, p))).collect();
+    let mut v: Vec<ControllerConfig> = Law::ALL
+        .iter()
+        .flat_map(|&l| Preset::ALL.map(|p| ControllerConfig::preset(l, p)))
+        .collect();
     for sw in [Switching::Sat, Switching::Tanh, Switching::Pow(0.5)] {
-        v.push(ControllerConfig::Smc(SmcGains { switching: sw, ..SmcGains::paper() }));
+        v.push(ControllerConfig::Smc(SmcGains {
+            switching: sw,
+            ..SmcGains::paper()
+        }));
     }
     for sw in [Switching::Sgn, Switching::Sat, Switching::Pow(0.5)] {
-        v.push(ControllerConfig::Ntsm(NtsmGains { switching: sw, ..NtsmGains::tuned() }));
-        v.push(ControllerConfig::Fgstsm(FgstsmGains { switching: sw, ..FgstsmGains::tuned() }));
+        v.push(ControllerConfig::Ntsm(NtsmGains {
+            switching: sw,
+            ..NtsmGains::tuned()
+        }));
+        v.push(ControllerConfig::Fgstsm(FgstsmGains {
+            switching: sw,
+            ..FgstsmGains::tuned()
+        }));
     }
     v
 }
@@ -36,9 +47,16 @@ fn positive_error_produces_torque_that_reduces_it_on_every_joint() {
             for j in 0..6 {
                 for sign in [1.0, -1.0] {
                     // Position error e_j = q_d,j − q_j = sign·0.02 rad, everything else exact.
-                    let mut state = JointState { q: q_d, qd: [0.0; 6] };
+                    let mut state = JointState {
+                        q: q_d,
+                        qd: [0.0; 6],
+                    };
                     state.q[j] -= sign * 0.02;
-                    let r = Reference { q: q_d, qd: [0.0; 6], qdd: [0.0; 6] };
+                    let r = Reference {
+                        q: q_d,
+                        qd: [0.0; 6],
+                        qdd: [0.0; 6],
+                    };
                     let mut c = config.build(Ur5).unwrap();
                     let tau = c.torque(0.0, &state, &r);
                     let h = bias(&state.q, &state.qd);
@@ -46,13 +64,25 @@ fn positive_error_produces_torque_that_reduces_it_on_every_joint() {
                     let name = format!("{} joint {} sign {sign}", c.name(), j + 1);
                     // q̈_j has the sign of e_j, so q_j moves towards q_d,j; τ_j − ĥ_j = M_jj v_j too.
                     assert!(qdd[j] * sign > 0.0, "{name}: q̈ = {qdd:?}");
-                    assert!((tau[j] - h[j]) * sign > 0.0, "{name}: τ − ĥ = {}", tau[j] - h[j]);
+                    assert!(
+                        (tau[j] - h[j]) * sign > 0.0,
+                        "{name}: τ − ĥ = {}",
+                        tau[j] - h[j]
+                    );
                     // The exact model decouples: the other joints are not accelerated.
                     for i in (0..6).filter(|&i| i != j) {
-                        assert!(qdd[i].abs() <= 1e-9 * qdd[j].abs().max(1.0), "{name}: q̈_{} = {}", i + 1, qdd[i]);
+                        assert!(
+                            qdd[i].abs() <= 1e-9 * qdd[j].abs().max(1.0),
+                            "{name}: q̈_{} = {}",
+                            i + 1,
+                            qdd[i]
+                        );
                     }
                     // Same for a velocity error ė_j = sign·0.05 rad/s at e = 0.
-                    let mut state = JointState { q: q_d, qd: [0.0; 6] };
+                    let mut state = JointState {
+                        q: q_d,
+                        qd: [0.0; 6],
+                    };
                     state.qd[j] -= sign * 0.05;
                     c.reset();
                     let tau = c.torque(0.0, &state, &r);
@@ -71,7 +101,12 @@ fn random_case(rng: &mut Rng) -> (JointState, Reference) {
     let r = Reference {
         q: std::array::from_fn(|i| q[i] + rng.uniform(-0.1, 0.1)),
         qd: std::array::from_fn(|i| {
-            let ed = rng.uniform(0.01, 0.5) * if rng.uniform(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+            let ed = rng.uniform(0.01, 0.5)
+                * if rng.uniform(0.0, 1.0) < 0.5 {
+                    -1.0
+                } else {
+                    1.0
+                };
             qd[i] + ed
         }),
         qdd: rng.vector(-2.0, 2.0),
@@ -82,11 +117,24 @@ fn random_case(rng: &mut Rng) -> (JointState, Reference) {
 #[test]
 fn equivalent_control_keeps_the_state_on_its_surface() {
     // Note §7: exact model, K1 = K2 = 0, δ = 0 ⇒ ṡ = ė + ψ⊙ë = 0 (NTSM), ṡ = ë + Λė = 0 (SMC).
-    let ntsm_gains = NtsmGains { k1: [0.0; 6], k2: [0.0; 6], ..NtsmGains::paper() };
+    let ntsm_gains = NtsmGains {
+        k1: [0.0; 6],
+        k2: [0.0; 6],
+        ..NtsmGains::paper()
+    };
     let mut ntsm = Ntsm::new(Ur5, ntsm_gains).unwrap();
-    let fg_gains = FgstsmGains { k1_min: [0.0; 6], k1_max: [0.0; 6], k2: [0.0; 6], ..FgstsmGains::paper() };
+    let fg_gains = FgstsmGains {
+        k1_min: [0.0; 6],
+        k1_max: [0.0; 6],
+        k2: [0.0; 6],
+        ..FgstsmGains::paper()
+    };
     let mut fg = Fgstsm::new(Ur5, fg_gains).unwrap();
-    let smc_gains = SmcGains { k1: [0.0; 6], k2: [0.0; 6], ..SmcGains::paper() };
+    let smc_gains = SmcGains {
+        k1: [0.0; 6],
+        k2: [0.0; 6],
+        ..SmcGains::paper()
+    };
     let mut smc = Smc::new(Ur5, smc_gains.clone()).unwrap();
     let mut rng = Rng::new(2024);
     for _ in 0..200 {
@@ -113,9 +161,17 @@ fn equivalent_control_keeps_the_state_on_its_surface() {
 #[test]
 fn reaching_law_signs_match_the_note() {
     // Note §7: exact model, K2 = 0, Sgn ⇒ s_i ṡ_i = −ψ_i k1_i |s_i| (NTSM), −k1_i |s_i| (SMC).
-    let ntsm_gains = NtsmGains { k2: [0.0; 6], switching: Switching::Sgn, ..NtsmGains::paper() };
+    let ntsm_gains = NtsmGains {
+        k2: [0.0; 6],
+        switching: Switching::Sgn,
+        ..NtsmGains::paper()
+    };
     let mut ntsm = Ntsm::new(Ur5, ntsm_gains.clone()).unwrap();
-    let smc_gains = SmcGains { k2: [0.0; 6], switching: Switching::Sgn, ..SmcGains::paper() };
+    let smc_gains = SmcGains {
+        k2: [0.0; 6],
+        switching: Switching::Sgn,
+        ..SmcGains::paper()
+    };
     let mut smc = Smc::new(Ur5, smc_gains.clone()).unwrap();
     let mut rng = Rng::new(99);
     for _ in 0..200 {
@@ -128,8 +184,17 @@ fn reaching_law_signs_match_the_note() {
         for i in 0..6 {
             let s_dot = ed[i] + psi[i] * (r.qdd[i] - qdd[i]);
             let expected = -psi[i] * ntsm_gains.k1[i] * s[i].abs();
-            assert!(s[i] * s_dot < 0.0, "NTSM joint {}: s·ṡ = {}", i + 1, s[i] * s_dot);
-            assert!((s[i] * s_dot - expected).abs() < 1e-9 * (1.0 + expected.abs()), "NTSM joint {}", i + 1);
+            assert!(
+                s[i] * s_dot < 0.0,
+                "NTSM joint {}: s·ṡ = {}",
+                i + 1,
+                s[i] * s_dot
+            );
+            assert!(
+                (s[i] * s_dot - expected).abs() < 1e-9 * (1.0 + expected.abs()),
+                "NTSM joint {}",
+                i + 1
+            );
         }
         let tau = smc.torque(0.0, &state, &r);
         let s = smc.signals().s;
@@ -137,7 +202,10 @@ fn reaching_law_signs_match_the_note() {
         for i in 0..6 {
             let s_dot = (r.qdd[i] - qdd[i]) + smc_gains.lambda[i] * ed[i];
             let expected = -smc_gains.k1[i] * s[i].abs();
-            assert!(s[i] * s_dot < 0.0 && (s[i] * s_dot - expected).abs() < 1e-9 * (1.0 + expected.abs()));
+            assert!(
+                s[i] * s_dot < 0.0
+                    && (s[i] * s_dot - expected).abs() < 1e-9 * (1.0 + expected.abs())
+            );
         }
     }
 }
@@ -145,33 +213,69 @@ fn reaching_law_signs_match_the_note() {
 #[test]
 fn terminal_laws_are_finite_at_zero_error_including_signed_zeros() {
     let zero_combinations = [(0.0, 0.0), (-0.0, 0.0), (0.0, -0.0), (-0.0, -0.0)];
-    let laws: Vec<ControllerConfig> = configs().into_iter().filter(|c| matches!(c.law(), Law::Ntsm | Law::Fgstsm)).collect();
+    let laws: Vec<ControllerConfig> = configs()
+        .into_iter()
+        .filter(|c| matches!(c.law(), Law::Ntsm | Law::Fgstsm))
+        .collect();
     for config in &laws {
         for q_d in [Q_INITIAL, Q_FINAL] {
             for &(zq, zv) in &zero_combinations {
                 // e = q_d − q and ė = q̇_d − q̇ are exactly ±0 (−0.0 − 0.0 = −0.0 where q_d = 0).
-                let r = Reference { q: q_d.map(|x| if x == 0.0 { zq } else { x }), qd: [zv; 6], qdd: [0.3; 6] };
-                let state = JointState { q: q_d, qd: [0.0; 6] };
+                let r = Reference {
+                    q: q_d.map(|x| if x == 0.0 { zq } else { x }),
+                    qd: [zv; 6],
+                    qdd: [0.3; 6],
+                };
+                let state = JointState {
+                    q: q_d,
+                    qd: [0.0; 6],
+                };
                 let mut c = config.build(Ur5).unwrap();
                 let tau = c.torque(0.0, &state, &r);
                 // v = q̈_d exactly, so τ = M̂ q̈_d + ĥ.
                 let (m, h) = mass_matrix_and_bias(&state.q, &state.qd);
                 for i in 0..6 {
                     let expected: f64 = h[i] + (0..6).map(|j| m[i][j] * 0.3).sum::<f64>();
-                    assert!(tau[i].is_finite() && (tau[i] - expected).abs() < 1e-9, "{}: τ = {tau:?}", c.name());
+                    assert!(
+                        tau[i].is_finite() && (tau[i] - expected).abs() < 1e-9,
+                        "{}: τ = {tau:?}",
+                        c.name()
+                    );
                     assert_eq!(c.signals().s[i], 0.0);
                     assert_eq!(c.signals().tau_switching[i], 0.0);
                 }
             }
             // e = 0 with a tiny ė, and ė = 0 with a tiny e: finite, no NaN from 0^negative.
-            for (de, ded) in [(0.0, 1e-300), (0.0, -5e-324), (1e-300, 0.0), (-1e-12, 0.0), (1e-8, -1e-8)] {
-                let r = Reference { q: q_d, qd: [0.0; 6], qdd: [0.0; 6] };
-                let state = JointState { q: q_d.map(|x| x - de), qd: [-ded; 6] };
+            for (de, ded) in [
+                (0.0, 1e-300),
+                (0.0, -5e-324),
+                (1e-300, 0.0),
+                (-1e-12, 0.0),
+                (1e-8, -1e-8),
+            ] {
+                let r = Reference {
+                    q: q_d,
+                    qd: [0.0; 6],
+                    qdd: [0.0; 6],
+                };
+                let state = JointState {
+                    q: q_d.map(|x| x - de),
+                    qd: [-ded; 6],
+                };
                 let mut c = config.build(Ur5).unwrap();
                 let tau = c.torque(0.0, &state, &r);
                 let sig = c.signals();
-                let all = tau.iter().chain(&sig.s).chain(&sig.s_dot).chain(&sig.k1).chain(&sig.tau_equivalent);
-                assert!(all.copied().all(f64::is_finite), "{}: {tau:?} {sig:?}", c.name());
+                let all = tau
+                    .iter()
+                    .chain(&sig.s)
+                    .chain(&sig.s_dot)
+                    .chain(&sig.k1)
+                    .chain(&sig.tau_equivalent);
+                assert!(
+                    all.copied().all(f64::is_finite),
+                    "{}: {tau:?} {sig:?}",
+                    c.name()
+                );
             }
         }
     }
@@ -187,7 +291,12 @@ fn signals_describe_the_step() {
             let tau = c.torque(k as f64 * 1e-3, &state, &r);
             let sig = *c.signals();
             for i in 0..6 {
-                assert_eq!(tau[i], sig.tau_equivalent[i] + sig.tau_switching[i], "{}", c.name());
+                assert_eq!(
+                    tau[i],
+                    sig.tau_equivalent[i] + sig.tau_switching[i],
+                    "{}",
+                    c.name()
+                );
                 let (e, ed) = (r.q[i] - state.q[i], r.qd[i] - state.qd[i]);
                 match &config {
                     ControllerConfig::ComputedTorque(_) => assert_eq!(sig.s[i], 0.0),
@@ -236,13 +345,28 @@ fn steps_are_deterministic_and_reset_clears_state() {
 fn regularization_makes_the_equivalent_term_lipschitz() {
     // Note §2 numerics 3–4: without ε the slope of (βγ)⁻¹sig(ė, 2−γ) is unbounded at ė = 0;
     // with ε = auto it is exactly 1/(2T) there.
-    let reference = Reference { q: Q_INITIAL, ..Reference::default() };
+    let reference = Reference {
+        q: Q_INITIAL,
+        ..Reference::default()
+    };
     let accel = |reg: Regularization, ed: f64| {
-        let gains = NtsmGains { k1: [0.0; 6], k2: [0.0; 6], regularization: reg, ..NtsmGains::paper() };
+        let gains = NtsmGains {
+            k1: [0.0; 6],
+            k2: [0.0; 6],
+            regularization: reg,
+            ..NtsmGains::paper()
+        };
         let mut c = Ntsm::new(Ur5, gains).unwrap();
-        let state = JointState { q: Q_INITIAL, qd: [-ed; 6] };
+        let state = JointState {
+            q: Q_INITIAL,
+            qd: [-ed; 6],
+        };
         let tau = c.torque(0.0, &state, &reference);
-        (c.signals().tau_equivalent, tau, forward_dynamics(&state.q, &state.qd, &tau))
+        (
+            c.signals().tau_equivalent,
+            tau,
+            forward_dynamics(&state.q, &state.qd, &tau),
+        )
     };
     let h = 1e-9; // below every auto ε (the smallest is 1.3e-6 rad/s)
     let (_, _, off) = accel(Regularization::Off, h);
@@ -252,7 +376,17 @@ fn regularization_makes_the_equivalent_term_lipschitz() {
     for i in 0..6 {
         let slope_auto = (auto[i] - rest[i]) / h;
         let slope_off = (off[i] - rest_off[i]) / h;
-        assert!((slope_auto * 1e-3 - 0.5).abs() < 1e-3, "joint {}: slope·T = {}", i + 1, slope_auto * 1e-3);
-        assert!(slope_off * 1e-3 > 5.0, "joint {}: bare slope·T = {}", i + 1, slope_off * 1e-3);
+        assert!(
+            (slope_auto * 1e-3 - 0.5).abs() < 1e-3,
+            "joint {}: slope·T = {}",
+            i + 1,
+            slope_auto * 1e-3
+        );
+        assert!(
+            slope_off * 1e-3 > 5.0,
+            "joint {}: bare slope·T = {}",
+            i + 1,
+            slope_off * 1e-3
+        );
     }
 }

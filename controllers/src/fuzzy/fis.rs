@@ -20,7 +20,9 @@
 
 use std::fmt::{self, Write as _};
 
-use super::membership::{MembershipFunction, TERM_NAMES, TERMS, Trapezoid, Triangle, UniformPartition};
+use super::membership::{
+    MembershipFunction, TERM_NAMES, TERMS, Trapezoid, Triangle, UniformPartition,
+};
 use super::rules::{OutputLabel, RuleTable};
 
 /// A `.fis` text that cannot be read or uses an unsupported feature.
@@ -166,7 +168,11 @@ impl SugenoSystem {
                 }
                 let var = &self.inputs[j];
                 let x = inputs.get(j).copied().unwrap_or(0.0);
-                let x = if x.is_nan() { 0.0 } else { x.clamp(var.range[0], var.range[1]) };
+                let x = if x.is_nan() {
+                    0.0
+                } else {
+                    x.clamp(var.range[0], var.range[1])
+                };
                 let mu = var.mfs[a.unsigned_abs() as usize - 1].1.eval(x);
                 let mu = if a < 0 { 1.0 - mu } else { mu };
                 strength = Some(match (strength, rule.connective) {
@@ -214,7 +220,10 @@ impl SugenoSystem {
         let output = FisOutput {
             name: "k1".to_string(),
             range: [0.0, 1.0],
-            constants: OutputLabel::ALL.iter().map(|l| (l.name().to_string(), singletons[l.index()])).collect(),
+            constants: OutputLabel::ALL
+                .iter()
+                .map(|l| (l.name().to_string(), singletons[l.index()]))
+                .collect(),
         };
         let rules = (0..TERMS)
             .flat_map(|a| (0..TERMS).map(move |b| (a, b)))
@@ -239,7 +248,11 @@ impl SugenoSystem {
     /// Checks that the system can serve as the normalised K1 surface: exactly 2 inputs and every
     /// output constant a fraction in [0, 1].
     pub fn check_normalized_scheduler(&self, origin: &str) -> Result<(), FisError> {
-        let err = |message: String| FisError { origin: origin.to_string(), line: None, message };
+        let err = |message: String| FisError {
+            origin: origin.to_string(),
+            line: None,
+            message,
+        };
         if self.inputs.len() != 2 {
             return Err(err(format!(
                 "a K1 scheduler needs exactly 2 inputs (s/S, ṡ/D), this system has {}",
@@ -266,7 +279,8 @@ impl SugenoSystem {
     /// [`Self::from_fis_str`]).
     pub fn to_fis_string(&self) -> String {
         let mut out = String::new();
-        self.write_fis(&mut out).expect("writing to a String cannot fail");
+        self.write_fis(&mut out)
+            .expect("writing to a String cannot fail");
         out
     }
 
@@ -283,27 +297,58 @@ impl SugenoSystem {
             Defuzzification::WeightedAverage => "wtaver",
             Defuzzification::WeightedSum => "wtsum",
         };
-        writeln!(out, "[System]\nName='{}'\nType='sugeno'\nVersion=2.0", self.name)?;
-        writeln!(out, "NumInputs={}\nNumOutputs=1\nNumRules={}", self.inputs.len(), self.rules.len())?;
-        writeln!(out, "AndMethod='{and}'\nOrMethod='{or}'\nImpMethod='prod'\nAggMethod='sum'")?;
+        writeln!(
+            out,
+            "[System]\nName='{}'\nType='sugeno'\nVersion=2.0",
+            self.name
+        )?;
+        writeln!(
+            out,
+            "NumInputs={}\nNumOutputs=1\nNumRules={}",
+            self.inputs.len(),
+            self.rules.len()
+        )?;
+        writeln!(
+            out,
+            "AndMethod='{and}'\nOrMethod='{or}'\nImpMethod='prod'\nAggMethod='sum'"
+        )?;
         writeln!(out, "DefuzzMethod='{defuzz}'")?;
         for (k, input) in self.inputs.iter().enumerate() {
             writeln!(out, "\n[Input{}]\nName='{}'", k + 1, input.name)?;
-            writeln!(out, "Range=[{} {}]\nNumMFs={}", input.range[0], input.range[1], input.mfs.len())?;
+            writeln!(
+                out,
+                "Range=[{} {}]\nNumMFs={}",
+                input.range[0],
+                input.range[1],
+                input.mfs.len()
+            )?;
             for (j, (name, mf)) in input.mfs.iter().enumerate() {
                 let (kind, params) = match *mf {
-                    InputMembership::Piecewise(MembershipFunction::Triangle(t)) => ("trimf", vec![t.a, t.b, t.c]),
+                    InputMembership::Piecewise(MembershipFunction::Triangle(t)) => {
+                        ("trimf", vec![t.a, t.b, t.c])
+                    }
                     InputMembership::Piecewise(MembershipFunction::Trapezoid(t)) => {
                         ("trapmf", vec![t.a, t.b, t.c, t.d])
                     }
                     InputMembership::Gaussian { sigma, centre } => ("gaussmf", vec![sigma, centre]),
                 };
                 let params: Vec<String> = params.iter().map(f64::to_string).collect();
-                writeln!(out, "MF{}='{}':'{}',[{}]", j + 1, name, kind, params.join(" "))?;
+                writeln!(
+                    out,
+                    "MF{}='{}':'{}',[{}]",
+                    j + 1,
+                    name,
+                    kind,
+                    params.join(" ")
+                )?;
             }
         }
         let o = &self.output;
-        writeln!(out, "\n[Output1]\nName='{}'\nRange=[{} {}]", o.name, o.range[0], o.range[1])?;
+        writeln!(
+            out,
+            "\n[Output1]\nName='{}'\nRange=[{} {}]",
+            o.name, o.range[0], o.range[1]
+        )?;
         writeln!(out, "NumMFs={}", o.constants.len())?;
         for (j, (name, z)) in o.constants.iter().enumerate() {
             writeln!(out, "MF{}='{}':'constant',[{}]", j + 1, name, z)?;
@@ -315,7 +360,14 @@ impl SugenoSystem {
                 Connective::And => 1,
                 Connective::Or => 2,
             };
-            writeln!(out, "{}, {} ({}) : {}", ante.join(" "), rule.consequent + 1, rule.weight, k)?;
+            writeln!(
+                out,
+                "{}, {} ({}) : {}",
+                ante.join(" "),
+                rule.consequent + 1,
+                rule.weight,
+                k
+            )?;
         }
         Ok(())
     }
@@ -343,7 +395,11 @@ struct Parser<'o> {
 
 impl Parser<'_> {
     fn err<T>(&self, line: Option<usize>, message: impl Into<String>) -> Result<T, FisError> {
-        Err(FisError { origin: self.origin.to_string(), line, message: message.into() })
+        Err(FisError {
+            origin: self.origin.to_string(),
+            line,
+            message: message.into(),
+        })
     }
 
     fn parse(&self, text: &str) -> Result<SugenoSystem, FisError> {
@@ -352,8 +408,12 @@ impl Parser<'_> {
         for s in &sections {
             let known = s.name == "System"
                 || s.name == "Rules"
-                || s.name.strip_prefix("Input").is_some_and(|k| k.parse::<usize>().is_ok())
-                || s.name.strip_prefix("Output").is_some_and(|k| k.parse::<usize>().is_ok());
+                || s.name
+                    .strip_prefix("Input")
+                    .is_some_and(|k| k.parse::<usize>().is_ok())
+                || s.name
+                    .strip_prefix("Output")
+                    .is_some_and(|k| k.parse::<usize>().is_ok());
             if !known {
                 return self.err(Some(s.line), format!("unknown section [{}]", s.name));
             }
@@ -388,30 +448,53 @@ impl Parser<'_> {
                     and_method = match self.quoted(e)? {
                         "prod" => AndMethod::Prod,
                         "min" => AndMethod::Min,
-                        other => return self.err(l, format!("AndMethod='{other}' is not supported (prod, min)")),
+                        other => {
+                            return self.err(
+                                l,
+                                format!("AndMethod='{other}' is not supported (prod, min)"),
+                            );
+                        }
                     }
                 }
                 "OrMethod" => {
                     or_method = match self.quoted(e)? {
                         "probor" => OrMethod::Probor,
                         "max" => OrMethod::Max,
-                        other => return self.err(l, format!("OrMethod='{other}' is not supported (probor, max)")),
+                        other => {
+                            return self.err(
+                                l,
+                                format!("OrMethod='{other}' is not supported (probor, max)"),
+                            );
+                        }
                     }
                 }
                 "ImpMethod" => match self.quoted(e)? {
                     "prod" | "min" => {}
-                    other => return self.err(l, format!("ImpMethod='{other}' is not supported (prod, min)")),
+                    other => {
+                        return self.err(
+                            l,
+                            format!("ImpMethod='{other}' is not supported (prod, min)"),
+                        );
+                    }
                 },
                 "AggMethod" => match self.quoted(e)? {
                     "sum" | "max" | "probor" => {}
-                    other => return self.err(l, format!("AggMethod='{other}' is not supported (sum, max, probor)")),
+                    other => {
+                        return self.err(
+                            l,
+                            format!("AggMethod='{other}' is not supported (sum, max, probor)"),
+                        );
+                    }
                 },
                 "DefuzzMethod" => {
                     defuzzification = match self.quoted(e)? {
                         "wtaver" => Defuzzification::WeightedAverage,
                         "wtsum" => Defuzzification::WeightedSum,
                         other => {
-                            return self.err(l, format!("DefuzzMethod='{other}' is not supported (wtaver, wtsum)"));
+                            return self.err(
+                                l,
+                                format!("DefuzzMethod='{other}' is not supported (wtaver, wtsum)"),
+                            );
                         }
                     }
                 }
@@ -429,27 +512,47 @@ impl Parser<'_> {
         }
         match n_outputs {
             Some(1) => {}
-            Some(n) => return self.err(Some(system.line), format!("NumOutputs={n}: only one output is supported")),
+            Some(n) => {
+                return self.err(
+                    Some(system.line),
+                    format!("NumOutputs={n}: only one output is supported"),
+                );
+            }
             None => return self.err(Some(system.line), "[System] has no NumOutputs"),
         }
 
         let mut inputs = Vec::with_capacity(n_inputs);
         for k in 1..=n_inputs {
             let Some(sec) = find(&format!("Input{k}")) else {
-                return self.err(None, format!("NumInputs={n_inputs} but section [Input{k}] is missing"));
+                return self.err(
+                    None,
+                    format!("NumInputs={n_inputs} but section [Input{k}] is missing"),
+                );
             };
             inputs.push(self.input(sec)?);
         }
-        if let Some(extra) =
-            sections.iter().find(|s| s.name.strip_prefix("Input").and_then(|k| k.parse::<usize>().ok()) > Some(n_inputs))
-        {
-            return self.err(Some(extra.line), format!("section [{}] beyond NumInputs={n_inputs}", extra.name));
+        if let Some(extra) = sections.iter().find(|s| {
+            s.name
+                .strip_prefix("Input")
+                .and_then(|k| k.parse::<usize>().ok())
+                > Some(n_inputs)
+        }) {
+            return self.err(
+                Some(extra.line),
+                format!("section [{}] beyond NumInputs={n_inputs}", extra.name),
+            );
         }
         let Some(out_sec) = find("Output1") else {
             return self.err(None, "missing [Output1] section");
         };
-        if let Some(extra) = sections.iter().find(|s| s.name.starts_with("Output") && s.name != "Output1") {
-            return self.err(Some(extra.line), format!("section [{}]: only one output is supported", extra.name));
+        if let Some(extra) = sections
+            .iter()
+            .find(|s| s.name.starts_with("Output") && s.name != "Output1")
+        {
+            return self.err(
+                Some(extra.line),
+                format!("section [{}]: only one output is supported", extra.name),
+            );
         }
         let output = self.output(out_sec)?;
         let Some(rules_sec) = find("Rules") else {
@@ -462,9 +565,20 @@ impl Parser<'_> {
         if let Some(n) = n_rules
             && n != rules.len()
         {
-            return self.err(Some(rules_sec.line), format!("NumRules={n} but [Rules] lists {} rules", rules.len()));
+            return self.err(
+                Some(rules_sec.line),
+                format!("NumRules={n} but [Rules] lists {} rules", rules.len()),
+            );
         }
-        Ok(SugenoSystem { name, inputs, output, rules, and_method, or_method, defuzzification })
+        Ok(SugenoSystem {
+            name,
+            inputs,
+            output,
+            rules,
+            and_method,
+            or_method,
+            defuzzification,
+        })
     }
 
     fn split_sections<'a>(&self, text: &'a str) -> Result<Vec<Section<'a>>, FisError> {
@@ -482,7 +596,12 @@ impl Parser<'_> {
                 if sections.iter().any(|s| s.name == name) {
                     return self.err(Some(line), format!("section [{name}] appears twice"));
                 }
-                sections.push(Section { name, line, entries: Vec::new(), raw: Vec::new() });
+                sections.push(Section {
+                    name,
+                    line,
+                    entries: Vec::new(),
+                    raw: Vec::new(),
+                });
                 continue;
             }
             let Some(sec) = sections.last_mut() else {
@@ -493,9 +612,16 @@ impl Parser<'_> {
             } else if let Some((key, value)) = t.split_once('=') {
                 let key = key.trim();
                 if sec.entries.iter().any(|e| e.key == key) {
-                    return self.err(Some(line), format!("key '{key}' appears twice in [{}]", sec.name));
+                    return self.err(
+                        Some(line),
+                        format!("key '{key}' appears twice in [{}]", sec.name),
+                    );
                 }
-                sec.entries.push(Entry { line, key, value: value.trim() });
+                sec.entries.push(Entry {
+                    line,
+                    key,
+                    value: value.trim(),
+                });
             } else {
                 return self.err(Some(line), format!("expected key=value, found '{t}'"));
             }
@@ -504,22 +630,47 @@ impl Parser<'_> {
     }
 
     fn quoted<'a>(&self, e: &Entry<'a>) -> Result<&'a str, FisError> {
-        match e.value.strip_prefix('\'').and_then(|v| v.strip_suffix('\'')) {
+        match e
+            .value
+            .strip_prefix('\'')
+            .and_then(|v| v.strip_suffix('\''))
+        {
             Some(v) => Ok(v),
-            None => self.err(Some(e.line), format!("{}: expected a quoted string like '…', found {}", e.key, e.value)),
+            None => self.err(
+                Some(e.line),
+                format!(
+                    "{}: expected a quoted string like '…', found {}",
+                    e.key, e.value
+                ),
+            ),
         }
     }
 
     fn count(&self, e: &Entry<'_>) -> Result<usize, FisError> {
-        e.value.parse().or_else(|_| self.err(Some(e.line), format!("{}: expected a count, found {}", e.key, e.value)))
+        e.value.parse().or_else(|_| {
+            self.err(
+                Some(e.line),
+                format!("{}: expected a count, found {}", e.key, e.value),
+            )
+        })
     }
 
     fn numbers(&self, line: usize, text: &str) -> Result<Vec<f64>, FisError> {
-        let Some(inner) = text.trim().strip_prefix('[').and_then(|v| v.strip_suffix(']')) else {
-            return self.err(Some(line), format!("expected a bracketed number list like [0 1], found {text}"));
+        let Some(inner) = text
+            .trim()
+            .strip_prefix('[')
+            .and_then(|v| v.strip_suffix(']'))
+        else {
+            return self.err(
+                Some(line),
+                format!("expected a bracketed number list like [0 1], found {text}"),
+            );
         };
         let mut out = Vec::new();
-        for tok in inner.split(|c: char| c.is_whitespace() || c == ',').filter(|t| !t.is_empty()) {
+        for tok in inner
+            .split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|t| !t.is_empty())
+        {
             match tok.parse::<f64>() {
                 Ok(v) if v.is_finite() => out.push(v),
                 _ => return self.err(Some(line), format!("'{tok}' is not a finite number")),
@@ -531,16 +682,30 @@ impl Parser<'_> {
     fn range(&self, e: &Entry<'_>) -> Result<[f64; 2], FisError> {
         match self.numbers(e.line, e.value)?.as_slice() {
             &[lo, hi] if lo < hi => Ok([lo, hi]),
-            _ => self.err(Some(e.line), format!("Range must be [lo hi] with lo < hi, found {}", e.value)),
+            _ => self.err(
+                Some(e.line),
+                format!("Range must be [lo hi] with lo < hi, found {}", e.value),
+            ),
         }
     }
 
     /// Parses `'name':'type',[params]`.
     fn mf<'a>(&self, e: &Entry<'a>) -> Result<(&'a str, &'a str, Vec<f64>), FisError> {
-        let bad = || self.err(Some(e.line), format!("expected 'name':'type',[params], found {}", e.value));
-        let Some((name, rest)) = e.value.split_once("':'") else { return bad() };
-        let Some(name) = name.strip_prefix('\'') else { return bad() };
-        let Some((kind, params)) = rest.split_once("',") else { return bad() };
+        let bad = || {
+            self.err(
+                Some(e.line),
+                format!("expected 'name':'type',[params], found {}", e.value),
+            )
+        };
+        let Some((name, rest)) = e.value.split_once("':'") else {
+            return bad();
+        };
+        let Some(name) = name.strip_prefix('\'') else {
+            return bad();
+        };
+        let Some((kind, params)) = rest.split_once("',") else {
+            return bad();
+        };
         Ok((name, kind, self.numbers(e.line, params)?))
     }
 
@@ -558,17 +723,34 @@ impl Parser<'_> {
                 "NumMFs" => n_mfs = Some(self.count(e)?),
                 k => match k.strip_prefix("MF").and_then(|j| j.parse::<usize>().ok()) {
                     Some(j) if j >= 1 => mfs.push((j, e)),
-                    _ => return self.err(Some(e.line), format!("unsupported [{}] key '{k}'", sec.name)),
+                    _ => {
+                        return self.err(
+                            Some(e.line),
+                            format!("unsupported [{}] key '{k}'", sec.name),
+                        );
+                    }
                 },
             }
         }
         let at = Some(sec.line);
-        let Some(name) = name else { return self.err(at, format!("[{}] has no Name", sec.name)) };
-        let Some(range) = range else { return self.err(at, format!("[{}] has no Range", sec.name)) };
-        let Some(n_mfs) = n_mfs else { return self.err(at, format!("[{}] has no NumMFs", sec.name)) };
+        let Some(name) = name else {
+            return self.err(at, format!("[{}] has no Name", sec.name));
+        };
+        let Some(range) = range else {
+            return self.err(at, format!("[{}] has no Range", sec.name));
+        };
+        let Some(n_mfs) = n_mfs else {
+            return self.err(at, format!("[{}] has no NumMFs", sec.name));
+        };
         mfs.sort_by_key(|&(j, _)| j);
         if mfs.len() != n_mfs || mfs.iter().enumerate().any(|(k, &(j, _))| j != k + 1) {
-            return self.err(at, format!("[{}]: NumMFs={n_mfs} but MF1…MF{n_mfs} are not all present once", sec.name));
+            return self.err(
+                at,
+                format!(
+                    "[{}]: NumMFs={n_mfs} but MF1…MF{n_mfs} are not all present once",
+                    sec.name
+                ),
+            );
         }
         Ok((name, range, mfs.into_iter().map(|(_, e)| e).collect()))
     }
@@ -585,10 +767,17 @@ impl Parser<'_> {
                 }
                 ("trimf", _) => return self.err(l, "trimf needs [a b c] with a ≤ b ≤ c"),
                 ("trapmf", &[a, b, c, d]) if a <= b && b <= c && c <= d => {
-                    InputMembership::Piecewise(MembershipFunction::Trapezoid(Trapezoid { a, b, c, d }))
+                    InputMembership::Piecewise(MembershipFunction::Trapezoid(Trapezoid {
+                        a,
+                        b,
+                        c,
+                        d,
+                    }))
                 }
                 ("trapmf", _) => return self.err(l, "trapmf needs [a b c d] with a ≤ b ≤ c ≤ d"),
-                ("gaussmf", &[sigma, centre]) if sigma > 0.0 => InputMembership::Gaussian { sigma, centre },
+                ("gaussmf", &[sigma, centre]) if sigma > 0.0 => {
+                    InputMembership::Gaussian { sigma, centre }
+                }
                 ("gaussmf", _) => return self.err(l, "gaussmf needs [sigma c] with sigma > 0"),
                 (other, _) => {
                     return self.err(
@@ -609,7 +798,9 @@ impl Parser<'_> {
             let (mf_name, kind, p) = self.mf(e)?;
             match (kind, p.as_slice()) {
                 ("constant", &[z]) => constants.push((mf_name.to_string(), z)),
-                ("constant", _) => return self.err(Some(e.line), "constant output needs exactly one value [z]"),
+                ("constant", _) => {
+                    return self.err(Some(e.line), "constant output needs exactly one value [z]");
+                }
                 ("linear", _) => {
                     return self.err(
                         Some(e.line),
@@ -618,45 +809,91 @@ impl Parser<'_> {
                     );
                 }
                 (other, _) => {
-                    return self.err(Some(e.line), format!("output type '{other}' is not supported (constant)"));
+                    return self.err(
+                        Some(e.line),
+                        format!("output type '{other}' is not supported (constant)"),
+                    );
                 }
             }
         }
-        Ok(FisOutput { name, range, constants })
+        Ok(FisOutput {
+            name,
+            range,
+            constants,
+        })
     }
 
-    fn rule(&self, line: usize, text: &str, inputs: &[FisInput], output: &FisOutput) -> Result<FisRule, FisError> {
+    fn rule(
+        &self,
+        line: usize,
+        text: &str,
+        inputs: &[FisInput],
+        output: &FisOutput,
+    ) -> Result<FisRule, FisError> {
         let l = Some(line);
-        let bad = || self.err(l, format!("expected a rule like '1 2, 3 (1) : 1', found '{text}'"));
-        let Some((body, conn)) = text.rsplit_once(':') else { return bad() };
+        let bad = || {
+            self.err(
+                l,
+                format!("expected a rule like '1 2, 3 (1) : 1', found '{text}'"),
+            )
+        };
+        let Some((body, conn)) = text.rsplit_once(':') else {
+            return bad();
+        };
         let connective = match conn.trim() {
             "1" => Connective::And,
             "2" => Connective::Or,
-            other => return self.err(l, format!("rule connective must be 1 (AND) or 2 (OR), found '{other}'")),
+            other => {
+                return self.err(
+                    l,
+                    format!("rule connective must be 1 (AND) or 2 (OR), found '{other}'"),
+                );
+            }
         };
-        let Some((ante, rest)) = body.split_once(',') else { return bad() };
-        let Some((cons, weight)) = rest.split_once('(') else { return bad() };
-        let Some(weight) = weight.trim().strip_suffix(')') else { return bad() };
+        let Some((ante, rest)) = body.split_once(',') else {
+            return bad();
+        };
+        let Some((cons, weight)) = rest.split_once('(') else {
+            return bad();
+        };
+        let Some(weight) = weight.trim().strip_suffix(')') else {
+            return bad();
+        };
         let weight: f64 = match weight.trim().parse() {
             Ok(w) if (0.0..=1.0).contains(&w) => w,
-            _ => return self.err(l, format!("rule weight must be in [0, 1], found '{}'", weight.trim())),
+            _ => {
+                return self.err(
+                    l,
+                    format!("rule weight must be in [0, 1], found '{}'", weight.trim()),
+                );
+            }
         };
         let mut antecedents = Vec::with_capacity(inputs.len());
         for tok in ante.split_whitespace() {
-            let Ok(a) = tok.parse::<i32>() else { return bad() };
+            let Ok(a) = tok.parse::<i32>() else {
+                return bad();
+            };
             antecedents.push(a);
         }
         if antecedents.len() != inputs.len() {
             return self.err(
                 l,
-                format!("rule has {} antecedents but the system has {} inputs", antecedents.len(), inputs.len()),
+                format!(
+                    "rule has {} antecedents but the system has {} inputs",
+                    antecedents.len(),
+                    inputs.len()
+                ),
             );
         }
         for (j, &a) in antecedents.iter().enumerate() {
             if a.unsigned_abs() as usize > inputs[j].mfs.len() {
                 return self.err(
                     l,
-                    format!("input {} has {} membership functions, rule uses {a}", j + 1, inputs[j].mfs.len()),
+                    format!(
+                        "input {} has {} membership functions, rule uses {a}",
+                        j + 1,
+                        inputs[j].mfs.len()
+                    ),
                 );
             }
         }
@@ -676,6 +913,11 @@ impl Parser<'_> {
                 );
             }
         };
-        Ok(FisRule { antecedents, consequent, weight, connective })
+        Ok(FisRule {
+            antecedents,
+            consequent,
+            weight,
+            connective,
+        })
     }
 }

@@ -106,7 +106,11 @@ impl UniformPartition {
     /// The k-th triangle as a MATLAB `trimf` (feet ½ beyond the centre, so NB = [−1.5 −1 −0.5]).
     pub fn triangle(k: usize) -> Triangle {
         let c = -1.0 + 0.5 * k as f64;
-        Triangle { a: c - 0.5, b: c, c: c + 0.5 }
+        Triangle {
+            a: c - 0.5,
+            b: c,
+            c: c + 0.5,
+        }
     }
 
     /// All five memberships of `x` (clamped to [−1, 1]; NaN is treated as 0), by evaluating
@@ -133,13 +137,21 @@ mod tests {
 
     #[test]
     fn matlab_trimf_conventions() {
-        let t = Triangle { a: -1.0, b: 0.0, c: 1.0 };
+        let t = Triangle {
+            a: -1.0,
+            b: 0.0,
+            c: 1.0,
+        };
         assert_eq!(t.eval(0.0), 1.0);
         assert_eq!(t.eval(-0.25), 0.75);
         assert_eq!(t.eval(1.0), 0.0);
         assert_eq!(t.eval(f64::NAN), 0.0);
         // Degenerate left side: 1 at the peak, 0 to the left.
-        let shoulder = Triangle { a: -1.0, b: -1.0, c: -0.5 };
+        let shoulder = Triangle {
+            a: -1.0,
+            b: -1.0,
+            c: -0.5,
+        };
         assert_eq!(shoulder.eval(-1.0), 1.0);
         assert_eq!(shoulder.eval(-1.1), 0.0);
         assert_eq!(shoulder.eval(-0.75), 0.5);
@@ -147,7 +159,12 @@ mod tests {
 
     #[test]
     fn trapmf_shape() {
-        let t = Trapezoid { a: 0.0, b: 1.0, c: 2.0, d: 4.0 };
+        let t = Trapezoid {
+            a: 0.0,
+            b: 1.0,
+            c: 2.0,
+            d: 4.0,
+        };
         assert_eq!(t.eval(0.5), 0.5);
         assert_eq!(t.eval(1.5), 1.0);
         assert_eq!(t.eval(3.0), 0.5);
@@ -173,6 +190,9 @@ mod tests {
                 assert!((m - sparse).abs() < 1e-15, "x = {x}, term {term}");
             }
         }
-        assert_eq!(UniformPartition::memberships(f64::NAN), UniformPartition::memberships(0.0));
+        assert_eq!(
+            UniformPartition::memberships(f64::NAN),
+            UniformPartition::memberships(0.0)
+        );
     }
 }

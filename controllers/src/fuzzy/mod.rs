@@ -12,9 +12,11 @@ mod rules;
 mod scheduler;
 
 pub use fis::{
-    AndMethod, Connective, Defuzzification, FisError, FisInput, FisOutput, FisRule, InputMembership, OrMethod,
-    SugenoSystem,
+    AndMethod, Connective, Defuzzification, FisError, FisInput, FisOutput, FisRule,
+    InputMembership, OrMethod, SugenoSystem,
 };
-pub use membership::{MembershipFunction, TERM_NAMES, TERMS, Trapezoid, Triangle, UniformPartition};
+pub use membership::{
+    MembershipFunction, TERM_NAMES, TERMS, Trapezoid, Triangle, UniformPartition,
+};
 pub use rules::{OutputLabel, RuleTable};
 pub use scheduler::{DEFAULT_SINGLETONS, FuzzyGainScheduler, GainSurface, TableScheduler};

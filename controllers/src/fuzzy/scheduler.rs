@@ -46,7 +46,11 @@ impl TableScheduler {
         }
         let consequents =
             std::array::from_fn(|a| std::array::from_fn(|b| singletons[rules.0[a][b].index()]));
-        Ok(Self { rules, singletons, consequents })
+        Ok(Self {
+            rules,
+            singletons,
+            consequents,
+        })
     }
 
     /// The rule table.
@@ -61,7 +65,10 @@ impl TableScheduler {
 
     /// All 25 firing strengths `w_ab = μ_a(x)·μ_b(y)` (dense; for inspection and tests).
     pub fn firing_strengths(&self, x: f64, y: f64) -> [[f64; TERMS]; TERMS] {
-        let (mx, my) = (UniformPartition::memberships(x), UniformPartition::memberships(y));
+        let (mx, my) = (
+            UniformPartition::memberships(x),
+            UniformPartition::memberships(y),
+        );
         std::array::from_fn(|a| std::array::from_fn(|b| mx[a] * my[b]))
     }
 
@@ -79,7 +86,11 @@ impl TableScheduler {
             }
         }
         // Σw = 1 analytically; the guard only protects against a degenerate future change.
-        if den > 0.0 { (num / den).clamp(0.0, 1.0) } else { self.singletons[0] }
+        if den > 0.0 {
+            (num / den).clamp(0.0, 1.0)
+        } else {
+            self.singletons[0]
+        }
     }
 
     /// The same surface as a MATLAB zero-order Sugeno system (inputs `s`, `sdot` on [−1, 1],
@@ -142,7 +153,11 @@ impl FuzzyGainScheduler {
         gains::nonnegative("k1-max", k1_max)?;
         for i in 0..DOF {
             if k1_min[i] > k1_max[i] {
-                return Err(GainError::K1RangeInverted { joint: i + 1, k1_min: k1_min[i], k1_max: k1_max[i] });
+                return Err(GainError::K1RangeInverted {
+                    joint: i + 1,
+                    k1_min: k1_min[i],
+                    k1_max: k1_max[i],
+                });
             }
         }
         if let GainSurface::Fis(fis) = &surface {

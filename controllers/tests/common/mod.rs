@@ -9,9 +9,19 @@ use controllers::{DOF, Dynamics, spd_inverse};
 pub struct ToyArm;
 
 impl Dynamics for ToyArm {
-    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         let m = std::array::from_fn(|i| {
-            std::array::from_fn(|j| if i == j { 1.0 + 0.2 * i as f64 } else { 0.1 * (q[i] - q[j]).cos() })
+            std::array::from_fn(|j| {
+                if i == j {
+                    1.0 + 0.2 * i as f64
+                } else {
+                    0.1 * (q[i] - q[j]).cos()
+                }
+            })
         });
         let h = std::array::from_fn(|i| 9.81 * q[i].sin() + 0.05 * qd[i] * qd[i].abs());
         (m, h)
@@ -19,7 +29,12 @@ impl Dynamics for ToyArm {
 }
 
 /// Plant acceleration `q̈ = M⁻¹(τ − h)` of any model.
-pub fn forward_dynamics<D: Dynamics>(model: &D, q: &[f64; DOF], qd: &[f64; DOF], tau: &[f64; DOF]) -> [f64; DOF] {
+pub fn forward_dynamics<D: Dynamics>(
+    model: &D,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+) -> [f64; DOF] {
     let (m, h) = model.mass_matrix_and_bias(q, qd);
     let inv = spd_inverse(&m).expect("test model is SPD");
     std::array::from_fn(|i| (0..DOF).map(|j| inv[i][j] * (tau[j] - h[j])).sum())
@@ -117,7 +132,9 @@ pub fn run_ur5(
     let steps = (t_end / T_SAMPLE).round() as usize;
     let mut log = Vec::with_capacity(steps + 1);
     controller.reset();
-    let add = |a: &[f64; DOF], b: &[f64; DOF], s: f64| -> [f64; DOF] { std::array::from_fn(|i| a[i] + s * b[i]) };
+    let add = |a: &[f64; DOF], b: &[f64; DOF], s: f64| -> [f64; DOF] {
+        std::array::from_fn(|i| a[i] + s * b[i])
+    };
     for k in 0..=steps {
         let t = k as f64 * T_SAMPLE;
         let r = quintic(t);
@@ -163,7 +180,10 @@ pub fn undisturbed(_: f64) -> [f64; DOF] {
 /// max |e_i| over samples with t ∈ [from, to].
 pub fn max_error(log: &[Sample], from: f64, to: f64) -> [f64; DOF] {
     let mut m = [0.0f64; DOF];
-    for s in log.iter().filter(|s| s.t >= from - 1e-12 && s.t <= to + 1e-12) {
+    for s in log
+        .iter()
+        .filter(|s| s.t >= from - 1e-12 && s.t <= to + 1e-12)
+    {
         for i in 0..DOF {
             m[i] = m[i].max(s.e[i].abs());
         }
@@ -195,7 +215,9 @@ pub fn settling_time(log: &[Sample], i: usize, eps: f64) -> Option<f64> {
 
 /// Reference positions every 10 ms over [0, T_END] (for `acceleration_bound`).
 pub fn reference_positions() -> Vec<[f64; DOF]> {
-    (0..=(T_END / 0.01).round() as usize).map(|k| quintic(k as f64 * 0.01).q).collect()
+    (0..=(T_END / 0.01).round() as usize)
+        .map(|k| quintic(k as f64 * 0.01).q)
+        .collect()
 }
 
 /// The uncertainty a 1 kHz ZOH injects into an exactly linearised loop, as an acceleration
@@ -212,7 +234,8 @@ pub fn zoh_disturbance_bound() -> [f64; DOF] {
     for k in 0..=(T_END / 2e-3).round() as usize {
         let t = k as f64 * 2e-3;
         let (a, b) = (tau_ff(t + dt), tau_ff((t - dt).max(0.0)));
-        let rate: [f64; DOF] = std::array::from_fn(|i| (a[i] - b[i]) / (t + dt - (t - dt).max(0.0)));
+        let rate: [f64; DOF] =
+            std::array::from_fn(|i| (a[i] - b[i]) / (t + dt - (t - dt).max(0.0)));
         let inv = spd_inverse(&mass_matrix(&quintic(t).q)).expect("SPD");
         for i in 0..DOF {
             let acc: f64 = (0..DOF).map(|j| inv[i][j] * rate[j]).sum();

@@ -12,5 +12,5 @@ pub use csv::{CsvWriter, csv_header};
 pub use plots::{FIGURES, Figure, PlotSeries, draw_figures};
 pub use report::write_report;
 pub use summary::{RunSummary, write_json};
-pub use table::metrics_table;
+pub use table::{fmt_num, metrics_table};
 pub use trace::{Trace, TracePoint};
