@@ -48,5 +48,48 @@ fn control_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, control_step);
+/// Where a terminal-law step spends its time beyond M̂/ĥ: the per-joint elementary functions
+/// (six joints each), for comparison with the reference `sig` through libm `powf`.
+fn step_parts(c: &mut Criterion) {
+    let ed = [0.013, -0.2, 0.0007, -0.04, 0.3, 0.00001];
+    let gamma = [1.88, 1.88, 1.75, 1.65, 1.48, 1.4];
+    let mut group = c.benchmark_group("step_parts");
+    group.bench_function("sig_pair x6", |b| {
+        b.iter(|| {
+            let ed = black_box(&ed);
+            (0..6)
+                .map(|i| {
+                    let (a, b) = controllers::sig_pair(ed[i], gamma[i]);
+                    a + b
+                })
+                .sum::<f64>()
+        })
+    });
+    group.bench_function("sig via powf x12", |b| {
+        b.iter(|| {
+            let ed = black_box(&ed);
+            (0..6)
+                .map(|i| {
+                    controllers::sig(ed[i], gamma[i]) + controllers::sig(ed[i], 2.0 - gamma[i])
+                })
+                .sum::<f64>()
+        })
+    });
+    group.bench_function("tanh x6", |b| {
+        b.iter(|| {
+            black_box(&ed)
+                .iter()
+                .map(|&x| controllers::tanh(100.0 * x))
+                .sum::<f64>()
+        })
+    });
+    let gains = controllers::FgstsmGains::tuned();
+    let scheduler = gains.scheduler(gains.table_surface().unwrap()).unwrap();
+    group.bench_function("fuzzy k1 x6", |b| {
+        b.iter(|| scheduler.k1_all(black_box(&ed), black_box(&ed.map(|x| 10.0 * x))))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, control_step, step_parts);
 criterion_main!(benches);

@@ -13,7 +13,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::fuzzy::{FisError, GainSurface, SugenoSystem};
 use crate::gains::GainError;
@@ -136,7 +136,11 @@ impl FromStr for Preset {
 }
 
 /// Any controller's configuration, tagged by `law` in TOML.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// `Deserialize` goes through [`ControllerConfig::from_toml_table`], so a scenario file can
+/// embed a `[controller]` table with `law`, an optional `preset` and overrides, and gets the
+/// same validation and error messages.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(tag = "law", rename_all = "kebab-case")]
 #[allow(clippy::large_enum_variant)] // built once per run, never in a hot loop
 pub enum ControllerConfig {
@@ -298,5 +302,12 @@ impl ControllerConfig {
                 Box::new(Fgstsm::with_surface(model, g.clone(), surface)?)
             }
         })
+    }
+}
+
+impl<'de> Deserialize<'de> for ControllerConfig {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let table = toml::Table::deserialize(deserializer)?;
+        Self::from_toml_table(table).map_err(serde::de::Error::custom)
     }
 }

@@ -341,13 +341,13 @@ impl<M: Dynamics> Controller for Fgstsm<M> {
             v_eq[i] = reference.qdd[i] + a;
         }
         let s_dot = *self.filter.update(&s);
+        let k1 = self.scheduler.k1_all(&s, &s_dot);
         let mut v_sw = [0.0; DOF];
         for i in 0..DOF {
-            let k1 = self.scheduler.k1(i, s[i], s_dot[i]);
-            self.signals.k1[i] = k1;
             v_sw[i] =
-                k1 * self.gains.switching.eval(s[i], self.inv_phi[i]) + self.gains.k2[i] * s[i];
+                k1[i] * self.gains.switching.eval(s[i], self.inv_phi[i]) + self.gains.k2[i] * s[i];
         }
+        self.signals.k1 = k1;
         self.signals.s = s;
         self.signals.s_dot = s_dot;
         linearizing_torque(&self.model, state, &v_eq, &v_sw, &mut self.signals)

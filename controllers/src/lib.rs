@@ -39,4 +39,4 @@ pub use interface::{Controller, ControllerSignals, DOF, Dynamics, JointState, Re
 pub use models::PerturbedModel;
 pub use ntsm::{DEFAULT_SAMPLE_PERIOD, Ntsm, NtsmGains, Regularization};
 pub use smc::{Smc, SmcGains, TUNED_K1};
-pub use switching::{Switching, sat, sgn, sig, sig_pair, sig_regularized};
+pub use switching::{Switching, sat, sgn, sig, sig_pair, sig_regularized, tanh};

@@ -1,4 +1,4 @@
-//! Nonsingular terminal sliding-mode control ([FYM] 2002 / [YYSM] 2005 continuous form, note §2).
+//! Nonsingular terminal sliding-mode control (\[FYM\] 2002 / \[YYSM\] 2005 continuous form, note §2).
 //!
 //! ```text
 //! s = e + B ⊙ sig(ė, Γ)                                                (rad)
@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::gains::{self, GainError};
 use crate::linearizing::linearizing_torque;
 use crate::smc::TUNED_K1;
-use crate::switching::{sig, sig_pair};
+use crate::switching::sig_pair;
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
 /// Default controller sample period T (s): 1 kHz.
@@ -189,7 +189,6 @@ pub(crate) fn validate_terminal(
 pub(crate) struct TerminalSurface {
     beta: [f64; DOF],
     gamma: [f64; DOF],
-    two_minus_gamma: [f64; DOF],
     inv_beta_gamma: [f64; DOF],
     /// Regularisation threshold ε (rad/s); 0 = off.
     eps: [f64; DOF],
@@ -209,7 +208,6 @@ impl TerminalSurface {
         Self {
             beta: *beta,
             gamma: *gamma,
-            two_minus_gamma: gamma.map(|g| 2.0 - g),
             inv_beta_gamma: std::array::from_fn(|i| 1.0 / (beta[i] * gamma[i])),
             eps,
             slope: std::array::from_fn(|i| {
@@ -231,10 +229,11 @@ impl TerminalSurface {
     /// acceleration `a = (βγ)⁻¹·sig_ε(ė, 2−γ)` (rad/s²). Finite for every finite input.
     #[inline]
     pub(crate) fn evaluate(&self, i: usize, e: f64, ed: f64) -> (f64, f64) {
-        let (sig_gamma, sig_eq) = if ed.abs() < self.eps[i] {
-            (sig(ed, self.gamma[i]), ed * self.slope[i])
+        let (sig_gamma, sig_bare) = sig_pair(ed, self.gamma[i]);
+        let sig_eq = if ed.abs() < self.eps[i] {
+            ed * self.slope[i]
         } else {
-            sig_pair(ed, self.gamma[i], self.two_minus_gamma[i])
+            sig_bare
         };
         (
             e + self.beta[i] * sig_gamma,

@@ -1,4 +1,4 @@
-//! Conventional sliding-mode control on the linear surface `s = ė + Λe` ([SL] ch. 7, note §1).
+//! Conventional sliding-mode control on the linear surface `s = ė + Λe` (\[SL\] ch. 7, note §1).
 //!
 //! ```text
 //! s = ė + Λ ⊙ e                                   (rad/s)

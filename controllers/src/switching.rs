@@ -33,19 +33,37 @@ pub fn sig(x: f64, a: f64) -> f64 {
     }
 }
 
-/// Both signed powers `(sig(x, a), sig(x, b))` of the same base from one logarithm.
+/// The two signed powers of the NTSM law, `(sig(x, γ), sig(x, 2−γ))`, from one `ln` and one `exp`.
 ///
-/// `|x|^a = exp(a·ln|x|)`: one `ln` and two `exp` instead of two `powf`, which matters in the
-/// NTSM step where `sig(ė, γ)` and `sig(ė, 2−γ)` are needed for every joint. Relative error
-/// against [`sig`] is a few ulp times `|a·ln|x||`, i.e. ≲ 1e-13 for the arguments of a control
-/// loop. Exactly `(0, 0)` at `x = ±0`.
+/// `b = |x|^{2−γ} = exp((2−γ)·ln|x|)` and then `|x|^γ = (|x|/b)·|x|`. This is safe where the note's
+/// numerics rule forbids `ė/|ė|^{γ−1}`: the divisor is the *positive*-power term, and for
+/// 1 < γ < 2 and x ≠ 0 it is `b ≥ |x|` (|x| ≤ 1) or `b > 1` (|x| > 1), so it never underflows
+/// to 0 (even `(5e-324)^{2−γ} > 0`); the quotient `|x|/b = |x|^{γ−1}` is bounded (≤ 1 for
+/// |x| ≤ 1) and only ever multiplies. Half the cost of two `powf` calls; relative error a few ulp
+/// per unit of |ln|x|| (≤ 6e-15 for |x| ∈ [1e-12, 10] rad/s; tested against [`sig`]). Exactly `(0, 0)` at `x = ±0`.
 #[inline]
-pub fn sig_pair(x: f64, a: f64, b: f64) -> (f64, f64) {
+pub fn sig_pair(x: f64, gamma: f64) -> (f64, f64) {
     if x == 0.0 {
         return (0.0, 0.0);
     }
-    let ln = x.abs().ln();
-    ((a * ln).exp().copysign(x), (b * ln).exp().copysign(x))
+    let b = ((2.0 - gamma) * x.abs().ln()).exp();
+    let ax = x.abs();
+    ((ax / b * ax).copysign(x), b.copysign(x))
+}
+
+/// `tanh x`, odd, relative error ≤ 1e-14: `(1 − e^{−2|x|})/(1 + e^{−2|x|})` with one `exp`
+/// (about twice as fast as libm `tanh`), and the Taylor polynomial `x − x³/3 + 2x⁵/15 −
+/// 17x⁷/315` below |x| = 0.01, where the quotient would cancel.
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    let a = x.abs();
+    if a < 0.01 {
+        let z = x * x;
+        x * (1.0 + z * (-1.0 / 3.0 + z * (2.0 / 15.0 + z * (-17.0 / 315.0))))
+    } else {
+        let e = (-2.0 * a).exp();
+        ((1.0 - e) / (1.0 + e)).copysign(x)
+    }
 }
 
 /// Saturation `sat(x) = clamp(x, −1, 1)` (NaN maps to 0, like [`sgn`]).
@@ -76,7 +94,7 @@ pub enum Switching {
     Sat,
     /// `tanh(s/φ)`: smooth layer; the paper's `tanh(S)` is φ = 1.
     Tanh,
-    /// `sig(s/φ, ρ)` with 0 < ρ < 1: continuous, finite-time reaching ([YYSM] style).
+    /// `sig(s/φ, ρ)` with 0 < ρ < 1: continuous, finite-time reaching (\[YYSM\] style).
     Pow(f64),
 }
 
@@ -87,7 +105,7 @@ impl Switching {
         match self {
             Switching::Sgn => sgn(s),
             Switching::Sat => sat(s * inv_phi),
-            Switching::Tanh => (s * inv_phi).tanh(),
+            Switching::Tanh => tanh(s * inv_phi),
             Switching::Pow(rho) => sig(s * inv_phi, rho),
         }
     }
@@ -165,11 +183,50 @@ mod tests {
 
     #[test]
     fn sig_pair_matches_sig() {
-        for x in [-2.0, -1e-9, -0.0, 0.0, 3e-5, 0.4, 11.0] {
-            let (a, b) = sig_pair(x, 1.88, 0.12);
-            assert!((a - sig(x, 1.88)).abs() <= 1e-14 * sig(x, 1.88).abs());
-            assert!((b - sig(x, 0.12)).abs() <= 1e-14 * sig(x, 0.12).abs());
+        for gamma in [1.001, 1.4, 1.5, 1.88, 1.999] {
+            let mut x = 5e-324f64;
+            while x < 1e100 {
+                for x in [x, -x] {
+                    let (a, b) = sig_pair(x, gamma);
+                    let (ea, eb) = (sig(x, gamma), sig(x, 2.0 - gamma));
+                    assert!(
+                        a.is_finite() && b.is_finite() && b != 0.0,
+                        "x = {x}, γ = {gamma}"
+                    );
+                    // exp(a·ln|x|) inherits the rounding of its argument: allow a few ulp per
+                    // unit of |ln x| (6e-15 for |x| ∈ [1e-12, 10]); absolute below 1e-300.
+                    let tol = 4.5e-16 * (2.0 + 2.0 * x.abs().ln().abs());
+                    assert!(
+                        (a - ea).abs() <= tol * ea.abs() + 1e-300,
+                        "x = {x}, γ = {gamma}: {a} vs {ea}"
+                    );
+                    assert!(
+                        (b - eb).abs() <= tol * eb.abs(),
+                        "x = {x}, γ = {gamma}: {b} vs {eb}"
+                    );
+                }
+                x *= 7.3;
+            }
         }
+        assert_eq!(sig_pair(0.0, 1.5), (0.0, 0.0));
+        assert_eq!(sig_pair(-0.0, 1.5), (0.0, 0.0));
+    }
+
+    #[test]
+    fn tanh_matches_std_and_is_odd() {
+        let mut x = 1e-300f64;
+        while x < 50.0 {
+            for x in [x, x * 1.000_001, 0.01 * (1.0 - 1e-12), 0.01] {
+                let (a, e) = (tanh(x), x.tanh());
+                assert!((a - e).abs() <= 1e-14 * e.abs(), "tanh({x}) = {a} vs {e}");
+                assert_eq!(tanh(-x), -a);
+            }
+            x *= 1.37;
+        }
+        assert_eq!(tanh(0.0), 0.0);
+        assert_eq!(tanh(-0.0), 0.0);
+        assert_eq!(tanh(1e3), 1.0);
+        assert_eq!(tanh(f64::NEG_INFINITY), -1.0);
     }
 
     #[test]

@@ -422,3 +422,30 @@ fn fgstsm_from_a_fis_file_matches_the_table() {
         }
     }
 }
+
+#[test]
+fn embeds_in_a_scenario_file_with_presets() {
+    #[derive(serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Scenario {
+        name: String,
+        controller: ControllerConfig,
+    }
+    let scenario: Scenario = toml::from_str(
+        "name = \"N1\"\n[controller]\nlaw = \"ntsm\"\npreset = \"tuned\"\nsample-period = 0.002\n",
+    )
+    .unwrap();
+    assert_eq!(
+        scenario.controller,
+        ControllerConfig::Ntsm(NtsmGains {
+            sample_period: 0.002,
+            ..NtsmGains::tuned()
+        })
+    );
+    let err = toml::from_str::<Scenario>(
+        "name = \"x\"\n[controller]\nlaw = \"smc\"\npreset = \"paper\"\nk1 = [1, 1, 1, -1, 1, 1]\n",
+    )
+    .err()
+    .unwrap();
+    assert!(err.to_string().contains("`k1` of joint 4"), "{err}");
+}

@@ -47,6 +47,7 @@ pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
     ("paper", include_str!("../scenarios/paper.toml")),
     ("offset", include_str!("../scenarios/offset.toml")),
     ("disturbance", include_str!("../scenarios/disturbance.toml")),
+    ("disturbance-arm", include_str!("../scenarios/disturbance-arm.toml")),
     ("step", include_str!("../scenarios/step.toml")),
     ("mismatch", include_str!("../scenarios/mismatch.toml")),
     ("payload", include_str!("../scenarios/payload.toml")),
@@ -205,6 +206,9 @@ pub struct TimingFile {
     pub min_step: Option<f64>,
     /// Continuous mode: largest step (s, default one sample period).
     pub max_step: Option<f64>,
+    /// Continuous mode: more attempted steps than this in one sample interval count as a
+    /// step-size collapse (default 1000).
+    pub max_steps_per_sample: Option<u64>,
 }
 
 /// `[plant]`.
@@ -685,6 +689,10 @@ impl Scenario {
         let atol = c.positive("timing.atol", t.atol.unwrap_or(1e-10))?;
         let min_step = c.positive("timing.min-step", t.min_step.unwrap_or(1e-9))?;
         let max_step = c.positive("timing.max-step", t.max_step.unwrap_or(period))?;
+        let max_steps_per_sample = t.max_steps_per_sample.unwrap_or(1000);
+        if max_steps_per_sample == 0 {
+            return Err(c.err("timing.max-steps-per-sample", 0, "expected an integer ≥ 1"));
+        }
         if min_step >= max_step {
             return Err(c.err("timing.min-step", min_step, "expected min-step < max-step"));
         }
@@ -706,7 +714,7 @@ impl Scenario {
                 initial_step: (0.1 * period).min(max_step),
                 max_step,
                 min_step,
-                max_steps_per_call: 10_000_000,
+                max_steps_per_call: max_steps_per_sample,
             },
         };
 
@@ -1014,6 +1022,7 @@ impl Scenario {
                 "atol": self.timing.dopri.atol,
                 "min_step_s": self.timing.dopri.min_step,
                 "max_step_s": self.timing.dopri.max_step,
+                "max_steps_per_sample": self.timing.dopri.max_steps_per_call,
             }),
         );
         m.insert("saturation", json!(self.saturation));

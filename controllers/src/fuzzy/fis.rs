@@ -166,14 +166,22 @@ impl SugenoSystem {
                 if a == 0 {
                     continue;
                 }
-                let var = &self.inputs[j];
+                // Indices are validated by the parser; a hand-built inconsistent system reads
+                // a missing input or membership function as μ = 0 instead of panicking.
+                let Some(var) = self.inputs.get(j) else {
+                    continue;
+                };
                 let x = inputs.get(j).copied().unwrap_or(0.0);
+                // (`clamp` would panic on an inverted or NaN range of a hand-built system.)
                 let x = if x.is_nan() {
                     0.0
                 } else {
-                    x.clamp(var.range[0], var.range[1])
+                    x.max(var.range[0]).min(var.range[1])
                 };
-                let mu = var.mfs[a.unsigned_abs() as usize - 1].1.eval(x);
+                let mu = var
+                    .mfs
+                    .get(a.unsigned_abs() as usize - 1)
+                    .map_or(0.0, |(_, mf)| mf.eval(x));
                 let mu = if a < 0 { 1.0 - mu } else { mu };
                 strength = Some(match (strength, rule.connective) {
                     (None, _) => mu,
@@ -188,7 +196,11 @@ impl SugenoSystem {
                 });
             }
             let w = strength.unwrap_or(0.0) * rule.weight;
-            num += w * self.output.constants[rule.consequent].1;
+            num += w * self
+                .output
+                .constants
+                .get(rule.consequent)
+                .map_or(0.0, |c| c.1);
             den += w;
         }
         match self.defuzzification {

@@ -125,7 +125,8 @@ impl UniformPartition {
     #[inline]
     pub fn activation(x: f64) -> (usize, [f64; 2]) {
         let t = (crate::sat(x) + 1.0) * 2.0; // ∈ [0, 4]
-        let k = (t.floor() as usize).min(TERMS - 2);
+        // Truncation = floor for t ≥ 0 (a cast, not a libm `floor` call on baseline x86-64).
+        let k = ((t as u32) as usize).min(TERMS - 2);
         let f = t - k as f64;
         (k, [1.0 - f, f])
     }

@@ -46,7 +46,7 @@ impl OutputLabel {
     }
 }
 
-/// Rule table `R[a][b]`: "IF s is term a AND ṡ is term b THEN k1 = R[a][b]" (rows: s, columns:
+/// Rule table `R[a][b]`: "IF s is term a AND ṡ is term b THEN k1 = `R[a][b]`" (rows: s, columns:
 /// ṡ, both in the order NB, N, ZO, P, PB). TOML: five rows of five labels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(transparent)]

@@ -73,18 +73,17 @@ impl TableScheduler {
     }
 
     /// Normalised gain `u(x, y) ∈ [0, 1]`, evaluating only the ≤ 4 rules that can fire.
+    ///
+    /// With `(k, [μ_k, μ_{k+1}])` the active pair of each input, the weighted average is
+    /// `Σ_ab μ_a(x)μ_b(y)·z_ab / Σ_ab μ_a(x)μ_b(y)` over a ∈ {k_x, k_x+1}, b ∈ {k_y, k_y+1};
+    /// the denominator `(μ_kx + μ_kx+1)(μ_ky + μ_ky+1)` is that sum (1 up to rounding).
     #[inline]
     pub fn eval(&self, x: f64, y: f64) -> f64 {
-        let (ka, ma) = UniformPartition::activation(x);
-        let (kb, mb) = UniformPartition::activation(y);
-        let (mut num, mut den) = (0.0, 0.0);
-        for (da, &wa) in ma.iter().enumerate() {
-            for (db, &wb) in mb.iter().enumerate() {
-                let w = wa * wb;
-                num += w * self.consequents[ka + da][kb + db];
-                den += w;
-            }
-        }
+        let (ka, [a0, a1]) = UniformPartition::activation(x);
+        let (kb, [b0, b1]) = UniformPartition::activation(y);
+        let (r0, r1) = (&self.consequents[ka], &self.consequents[ka + 1]);
+        let num = a0 * (b0 * r0[kb] + b1 * r0[kb + 1]) + a1 * (b0 * r1[kb] + b1 * r1[kb + 1]);
+        let den = (a0 + a1) * (b0 + b1);
         // Σw = 1 analytically; the guard only protects against a degenerate future change.
         if den > 0.0 {
             (num / den).clamp(0.0, 1.0)
@@ -183,5 +182,17 @@ impl FuzzyGainScheduler {
     pub fn k1(&self, i: usize, s: f64, s_dot: f64) -> f64 {
         let u = self.surface.eval(s * self.inv_s[i], s_dot * self.inv_d[i]);
         self.k1_min[i] + self.k1_span[i] * u
+    }
+
+    /// [`Self::k1`] for all joints at once (one dispatch on the surface kind).
+    #[inline]
+    pub fn k1_all(&self, s: &[f64; DOF], s_dot: &[f64; DOF]) -> [f64; DOF] {
+        let x: [f64; DOF] = std::array::from_fn(|i| s[i] * self.inv_s[i]);
+        let y: [f64; DOF] = std::array::from_fn(|i| s_dot[i] * self.inv_d[i]);
+        let u: [f64; DOF] = match &self.surface {
+            GainSurface::Table(t) => std::array::from_fn(|i| t.eval(x[i], y[i])),
+            GainSurface::Fis(f) => std::array::from_fn(|i| f.eval2(x[i], y[i]).clamp(0.0, 1.0)),
+        };
+        std::array::from_fn(|i| self.k1_min[i] + self.k1_span[i] * u[i])
     }
 }

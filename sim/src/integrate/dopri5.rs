@@ -20,7 +20,8 @@ pub struct Dopri5Options {
     pub max_step: f64,
     /// Smallest step (s): a step that must shrink below it is a step-size collapse.
     pub min_step: f64,
-    /// Maximum number of attempted steps in one call of [`Dopri5::integrate`].
+    /// Maximum number of attempted steps in one call of [`Dopri5::integrate`] (one sample
+    /// interval in the simulator): more is treated as a step-size collapse.
     pub max_steps_per_call: u64,
 }
 
@@ -70,8 +71,14 @@ pub enum IntegrateError {
         /// Configured minimum (s).
         min_step: f64,
     },
-    /// Too many attempted steps in one interval.
-    #[error("more than {max_steps} steps between t = {t0:.6} s and t = {t1:.6} s")]
+    /// Too many attempted steps in one call: the step size has collapsed to a tiny but
+    /// still admissible value (a relay-like or non-Lipschitz right-hand side), and the run
+    /// would take hours.
+    #[error(
+        "step size collapsed between t = {t0:.6} s and t = {t1:.6} s: more than {max_steps} \
+         steps (smallest {smallest:.3e} s) for one sample interval (right-hand side not smooth; \
+         run this controller in digital mode)"
+    )]
     TooManySteps {
         /// Interval start (s).
         t0: f64,
@@ -79,6 +86,8 @@ pub enum IntegrateError {
         t1: f64,
         /// The configured limit.
         max_steps: u64,
+        /// Smallest accepted step in this call (s).
+        smallest: f64,
     },
 }
 
@@ -175,6 +184,7 @@ impl<const N: usize> Dopri5<N> {
             }
         };
         let mut attempts = 0_u64;
+        let mut smallest = f64::INFINITY;
         while t < t1 {
             attempts += 1;
             if attempts > o.max_steps_per_call {
@@ -182,6 +192,7 @@ impl<const N: usize> Dopri5<N> {
                     t0,
                     t1,
                     max_steps: o.max_steps_per_call,
+                    smallest,
                 });
             }
             let remaining = t1 - t;
@@ -229,6 +240,7 @@ impl<const N: usize> Dopri5<N> {
                 self.stats.accepted += 1;
                 if !landing {
                     self.stats.smallest_step = self.stats.smallest_step.min(h);
+                    smallest = smallest.min(h);
                 }
                 self.stats.largest_step = self.stats.largest_step.max(h);
                 let fac = if err == 0.0 {

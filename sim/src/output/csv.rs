@@ -40,17 +40,17 @@ pub struct CsvWriter {
     line: String,
 }
 
+/// Appends `,v` in the shortest round-trip form (`zmij`, e.g. `0.25`, `1.5e-7`), `0` for ±0
+/// and `NaN` for any non-finite value.
+#[inline]
 fn push_num(line: &mut String, v: f64) {
-    use std::fmt::Write as _;
     line.push(',');
     if v == 0.0 {
         line.push('0');
     } else if !v.is_finite() {
         line.push_str("NaN");
-    } else if (1e-4..1e15).contains(&v.abs()) {
-        let _ = write!(line, "{v}");
     } else {
-        let _ = write!(line, "{v:e}");
+        line.push_str(zmij::Buffer::new().format_finite(v));
     }
 }
 
@@ -103,10 +103,7 @@ impl SampleSink for CsvWriter {
         }
         let line = &mut self.line;
         line.clear();
-        {
-            use std::fmt::Write as _;
-            let _ = write!(line, "{}", s.t);
-        }
+        line.push_str(zmij::Buffer::new().format(s.t));
         let e = s.error();
         let ed = s.error_rate();
         for block in [

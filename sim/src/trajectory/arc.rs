@@ -35,7 +35,7 @@ pub struct ArcSpec {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ArcError {
     /// Newton's method did not reach the pose: the arc leaves the reachable workspace.
-    #[error("the arc leaves the reachable workspace at θ = {theta:.4} rad (inverse kinematics did not converge)")]
+    #[error("inverse kinematics did not converge at θ = {theta:.4} rad: the arc leaves the reachable workspace or starts at or crosses a kinematic singularity")]
     Unreachable {
         /// Arc angle (rad) where inverse kinematics failed.
         theta: f64,
