@@ -250,22 +250,19 @@ fn emit_function(f: &TracedFunction) -> TokenStream {
         }
     }
     let mut body = TokenStream::new();
-    for j in 0..DOF {
-        if !(sin_used[j] || cos_used[j]) {
-            continue;
+    if sin_used.iter().chain(&cos_used).any(|&u| u) {
+        body.extend(quote!(let (sin_q, cos_q) = T::sin_cos6(q);));
+        for j in 0..DOF {
+            let jl = Literal::usize_unsuffixed(j);
+            if sin_used[j] {
+                let s = format_ident!("s{}", j + 1);
+                body.extend(quote!(let #s = sin_q[#jl];));
+            }
+            if cos_used[j] {
+                let c = format_ident!("c{}", j + 1);
+                body.extend(quote!(let #c = cos_q[#jl];));
+            }
         }
-        let s = if sin_used[j] {
-            format_ident!("s{}", j + 1)
-        } else {
-            format_ident!("_")
-        };
-        let c = if cos_used[j] {
-            format_ident!("c{}", j + 1)
-        } else {
-            format_ident!("_")
-        };
-        let jl = Literal::usize_unsuffixed(j);
-        body.extend(quote!(let (#s, #c) = q[#jl].sin_cos();));
     }
     let mut renderer = Renderer {
         plan: &plan,
@@ -409,43 +406,70 @@ pub fn emit_runtime() -> TokenStream {
             fn lit(x: f64) -> Self;
             /// (sin x, cos x), branch-free.
             fn sin_cos(self) -> (Self, Self);
+            /// (sin xᵢ, cos xᵢ) of six angles at once, branch-free.
+            fn sin_cos6(x: &[Self; 6]) -> ([Self; 6], [Self; 6]);
             /// Hyperbolic tangent.
             fn tanh(self) -> Self;
         }
 
-        /// Branch-free (sin x, cos x) for f64, accurate to about 1 ulp for |x| < 2²⁰·π/2.
+        const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
+        const PIO2_1: f64 = 1.57079632673412561417e+00;
+        const PIO2_2: f64 = 6.07710050630396597660e-11;
+        const PIO2_3: f64 = 2.02226624871116645580e-21;
+        const ROUND: f64 = 6755399441055744.0;
+        const S1: f64 = -1.66666666666666324348e-01;
+        const S2: f64 = 8.33333333332248946124e-03;
+        const S3: f64 = -1.98412698298579493134e-04;
+        const S4: f64 = 2.75573137070700676789e-06;
+        const S5: f64 = -2.50507602534068634195e-08;
+        const S6: f64 = 1.58969099521155010221e-10;
+        const C1: f64 = 4.16666666666666019037e-02;
+        const C2: f64 = -1.38888888888741095749e-03;
+        const C3: f64 = 2.48015872894767294178e-05;
+        const C4: f64 = -2.75573143513906633035e-07;
+        const C5: f64 = 2.08757232129817482790e-09;
+        const C6: f64 = -1.13596475577881948265e-11;
+
+        /// Branch-free (sin x, cos x) for f64, accurate to about 1 ulp for |x| < 2²⁰·π/2:
+        /// x = kπ/2 + y by a three-part Cody–Waite reduction, fdlibm's minimax polynomials for
+        /// sin y and cos y on [−π/4, π/4], and the quadrant k mod 4 applied by bit masks.
+        #[inline(always)]
+        pub fn sin_cos_f64(x: f64) -> (f64, f64) {
+            let (s, c) = sin_cos6_f64(&[x; 6]);
+            (s[0], c[0])
+        }
+
+        /// (sin xᵢ, cos xᵢ) of six angles at once, written stage by stage over the array so the
+        /// compiler can evaluate the six independent polynomials in SIMD lanes.
         #[inline(always)]
         #[allow(clippy::excessive_precision, clippy::unreadable_literal)]
-        pub fn sin_cos_f64(x: f64) -> (f64, f64) {
-            const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
-            const PIO2_1: f64 = 1.57079632673412561417e+00;
-            const PIO2_2: f64 = 6.07710050630396597660e-11;
-            const PIO2_3: f64 = 2.02226624871116645580e-21;
-            const ROUND: f64 = 6755399441055744.0;
-            const S1: f64 = -1.66666666666666324348e-01;
-            const S2: f64 = 8.33333333332248946124e-03;
-            const S3: f64 = -1.98412698298579493134e-04;
-            const S4: f64 = 2.75573137070700676789e-06;
-            const S5: f64 = -2.50507602534068634195e-08;
-            const S6: f64 = 1.58969099521155010221e-10;
-            const C1: f64 = 4.16666666666666019037e-02;
-            const C2: f64 = -1.38888888888741095749e-03;
-            const C3: f64 = 2.48015872894767294178e-05;
-            const C4: f64 = -2.75573143513906633035e-07;
-            const C5: f64 = 2.08757232129817482790e-09;
-            const C6: f64 = -1.13596475577881948265e-11;
-            let shifted = x * FRAC_2_PI + ROUND;
-            let quadrant = shifted.to_bits();
-            let k = shifted - ROUND;
-            let y = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
-            let z = y * y;
-            let sin_y = y + y * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-            let cos_y = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-            let swap = 0u64.wrapping_sub(quadrant & 1);
-            let (sb, cb) = (sin_y.to_bits(), cos_y.to_bits());
-            let sin_bits = ((sb & !swap) | (cb & swap)) ^ ((quadrant & 2) << 62);
-            let cos_bits = ((cb & !swap) | (sb & swap)) ^ (((quadrant + 1) & 2) << 62);
-            (f64::from_bits(sin_bits), f64::from_bits(cos_bits))
+        pub fn sin_cos6_f64(x: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
+            let shifted: [f64; 6] = core::array::from_fn(|i| x[i] * FRAC_2_PI + ROUND);
+            let y: [f64; 6] = core::array::from_fn(|i| {
+                let k = shifted[i] - ROUND;
+                ((x[i] - k * PIO2_1) - k * PIO2_2) - k * PIO2_3
+            });
+            let z: [f64; 6] = core::array::from_fn(|i| y[i] * y[i]);
+            let sin_y: [f64; 6] = core::array::from_fn(|i| {
+                let z = z[i];
+                y[i] + y[i] * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))))
+            });
+            let cos_y: [f64; 6] = core::array::from_fn(|i| {
+                let z = z[i];
+                1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))))
+            });
+            let quadrant: [u64; 6] = core::array::from_fn(|i| shifted[i].to_bits());
+            let sin = core::array::from_fn(|i| {
+                let swap = 0u64.wrapping_sub(quadrant[i] & 1);
+                let (sb, cb) = (sin_y[i].to_bits(), cos_y[i].to_bits());
+                f64::from_bits(((sb & !swap) | (cb & swap)) ^ ((quadrant[i] & 2) << 62))
+            });
+            let cos = core::array::from_fn(|i| {
+                let swap = 0u64.wrapping_sub(quadrant[i] & 1);
+                let (sb, cb) = (sin_y[i].to_bits(), cos_y[i].to_bits());
+                f64::from_bits(((cb & !swap) | (sb & swap)) ^ (((quadrant[i] + 1) & 2) << 62))
+            });
+            (sin, cos)
         }
 
         impl Real for f64 {
@@ -456,6 +480,10 @@ pub fn emit_runtime() -> TokenStream {
             #[inline(always)]
             fn sin_cos(self) -> (Self, Self) {
                 sin_cos_f64(self)
+            }
+            #[inline(always)]
+            fn sin_cos6(x: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
+                sin_cos6_f64(x)
             }
             #[inline(always)]
             fn tanh(self) -> Self {
@@ -476,6 +504,12 @@ pub fn emit_runtime() -> TokenStream {
                 (s as f32, c as f32)
             }
             #[inline(always)]
+            #[allow(clippy::cast_possible_truncation)]
+            fn sin_cos6(x: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
+                let (s, c) = sin_cos6_f64(&x.map(f64::from));
+                (s.map(|v| v as f32), c.map(|v| v as f32))
+            }
+            #[inline(always)]
             fn tanh(self) -> Self {
                 libm::tanhf(self)
             }
@@ -486,10 +520,10 @@ pub fn emit_runtime() -> TokenStream {
 /// Statistics of one generation run.
 #[derive(Clone, Debug)]
 pub struct GenerationStats {
-    /// How M(q) was expanded.
+    /// How M(q) was expanded in `mass_matrix`.
     pub mass_matrix_method: MassMatrixMethod,
-    /// Per function: name and operation counts.
-    pub functions: Vec<(&'static str, OperationCounts)>,
+    /// Per function: name, operation counts, and the M(q) expansion it uses (where it has M).
+    pub functions: Vec<(&'static str, OperationCounts, MassMatrixMethod)>,
 }
 
 /// A generated module: formatted source plus statistics.
@@ -516,8 +550,23 @@ pub fn generate_module(
     runtime: RuntimeLocation,
 ) -> Result<GeneratedModule, syn::Error> {
     let model = Model::new(robot);
-    let method = crate::terms::best_mass_matrix_method(&model);
-    let functions = crate::terms::trace_all(&model, method);
+    // Trace with both M(q) expansions and keep, per function, the one with fewer operations
+    // (the fused functions can share more with the column form than M alone does).
+    let by_crba = crate::terms::trace_all(&model, MassMatrixMethod::CompositeRigidBody);
+    let by_columns = crate::terms::trace_all(&model, MassMatrixMethod::Columns);
+    let mut functions = Vec::new();
+    let mut methods = Vec::new();
+    for (a, b) in by_crba.into_iter().zip(by_columns) {
+        let cost = |f: &TracedFunction| operation_counts(&f.graph, &f.outputs).total();
+        if cost(&b) < cost(&a) {
+            functions.push(b);
+            methods.push(MassMatrixMethod::Columns);
+        } else {
+            functions.push(a);
+            methods.push(MassMatrixMethod::CompositeRigidBody);
+        }
+    }
+    let method = methods[0];
     let mut tokens = match runtime {
         RuntimeLocation::Inline => emit_runtime(),
         RuntimeLocation::Parent => quote!(
@@ -527,9 +576,9 @@ pub fn generate_module(
     };
     tokens.extend(emit_constants(robot, robot_toml));
     let mut stats = Vec::new();
-    for f in &functions {
+    for (f, m) in functions.iter().zip(&methods) {
         tokens.extend(emit_function(f));
-        stats.push((f.name, operation_counts(&f.graph, &f.outputs)));
+        stats.push((f.name, operation_counts(&f.graph, &f.outputs), *m));
     }
     tokens.extend(emit_friction(&model));
     let body = format_tokens(tokens)?;

@@ -33,8 +33,12 @@ fn main() -> Result<()> {
             robot.name, label, module.stats.mass_matrix_method
         );
         println!("{:<22} operation counts", "function");
-        for (name, counts) in &module.stats.functions {
-            println!("{name:<22} {counts}   total {}", counts.total());
+        for (name, counts, method) in &module.stats.functions {
+            let via = match method {
+                codegen::terms::MassMatrixMethod::CompositeRigidBody => "",
+                codegen::terms::MassMatrixMethod::Columns => "  (M by columns)",
+            };
+            println!("{name:<22} {counts}   total {:>5}{via}", counts.total());
         }
     }
     match &args.output {

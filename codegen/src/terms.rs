@@ -134,23 +134,6 @@ fn ids(v: &[Sym<'_>]) -> Vec<ExprId> {
     v.iter().map(|s| s.id).collect()
 }
 
-/// Chooses the M(q) expansion with fewer operations for this robot.
-pub fn best_mass_matrix_method(model: &Model) -> MassMatrixMethod {
-    let cost = |method| {
-        let graph = Graph::new();
-        let outputs = {
-            let t = trig(&graph);
-            flatten(&mass_matrix_sym(model, &graph, &t, method))
-        };
-        crate::emit::operation_counts(&graph, &outputs).total()
-    };
-    if cost(MassMatrixMethod::Columns) < cost(MassMatrixMethod::CompositeRigidBody) {
-        MassMatrixMethod::Columns
-    } else {
-        MassMatrixMethod::CompositeRigidBody
-    }
-}
-
 fn traced(
     name: &'static str,
     doc: &'static str,

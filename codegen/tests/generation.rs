@@ -96,11 +96,16 @@ fn sin_cos_are_computed_once_per_joint_and_unused_joints_are_dropped() {
         .expect("gravity emitted");
     let end = start + source[start..].find("\n}\n").expect("end of gravity");
     let body = &source[start..end];
-    // g(q) of a serial arm with a vertical first axis does not depend on q1
-    assert!(!body.contains("q[0]"), "gravity must not read q1");
+    // one batched sin/cos evaluation; g(q) of an arm with a vertical first axis ignores q1
+    assert_eq!(body.matches("T::sin_cos6(q)").count(), 1);
+    assert!(
+        !body.contains("sin_q[0]") && !body.contains("cos_q[0]"),
+        "gravity must not use q1"
+    );
     for j in 1..6 {
         assert_eq!(
-            body.matches(&format!("q[{j}].sin_cos()")).count(),
+            body.matches(&format!("let s{} = sin_q[{j}];", j + 1))
+                .count(),
             1,
             "joint {}",
             j + 1
@@ -110,7 +115,7 @@ fn sin_cos_are_computed_once_per_joint_and_unused_joints_are_dropped() {
         .stats
         .functions
         .iter()
-        .find(|(n, _)| *n == "gravity")
+        .find(|(n, _, _)| *n == "gravity")
         .expect("stats");
     assert_eq!(stats.1.sincos, 5);
 }

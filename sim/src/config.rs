@@ -47,13 +47,19 @@ pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
     ("paper", include_str!("../scenarios/paper.toml")),
     ("offset", include_str!("../scenarios/offset.toml")),
     ("disturbance", include_str!("../scenarios/disturbance.toml")),
-    ("disturbance-arm", include_str!("../scenarios/disturbance-arm.toml")),
+    (
+        "disturbance-arm",
+        include_str!("../scenarios/disturbance-arm.toml"),
+    ),
     ("step", include_str!("../scenarios/step.toml")),
     ("mismatch", include_str!("../scenarios/mismatch.toml")),
     ("payload", include_str!("../scenarios/payload.toml")),
     ("friction", include_str!("../scenarios/friction.toml")),
     ("noise", include_str!("../scenarios/noise.toml")),
-    ("sampled-500hz", include_str!("../scenarios/sampled-500hz.toml")),
+    (
+        "sampled-500hz",
+        include_str!("../scenarios/sampled-500hz.toml"),
+    ),
     ("saturation", include_str!("../scenarios/saturation.toml")),
     ("all", include_str!("../scenarios/all.toml")),
     ("arc", include_str!("../scenarios/arc.toml")),
@@ -567,7 +573,11 @@ impl Checker<'_> {
             Err(self.err(key, v, "expected finite numbers"))
         }
     }
-    fn nonnegative_all<const N: usize>(&self, key: &str, v: [f64; N]) -> Result<[f64; N], SimError> {
+    fn nonnegative_all<const N: usize>(
+        &self,
+        key: &str,
+        v: [f64; N],
+    ) -> Result<[f64; N], SimError> {
         if v.iter().all(|x| x.is_finite() && *x >= 0.0) {
             Ok(v)
         } else {
@@ -606,6 +616,23 @@ fn controller_from_table(
     Ok(cfg)
 }
 
+/// One-line parser message: `line L, column C (`source line`): what`.
+fn parse_message(text: &str, e: &toml::de::Error) -> String {
+    let what = e.message().trim_end();
+    match e.span() {
+        None => what.to_string(),
+        Some(span) => {
+            let start = span.start.min(text.len());
+            let before = &text[..start];
+            let line = before.matches('\n').count() + 1;
+            let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+            let column = text[line_start..start].chars().count() + 1;
+            let source = text[line_start..].lines().next().unwrap_or("").trim();
+            format!("line {line}, column {column} (`{source}`): {what}")
+        }
+    }
+}
+
 impl Scenario {
     /// Loads a built-in scenario by name, or else a TOML file by path.
     ///
@@ -614,7 +641,12 @@ impl Scenario {
     /// [`Scenario::from_toml_str`].
     pub fn load(name_or_path: &str) -> Result<Scenario, SimError> {
         if let Some((name, text)) = BUILTIN_SCENARIOS.iter().find(|(n, _)| *n == name_or_path) {
-            return Scenario::from_toml_str(text, &format!("built-in scenario `{name}`"), name, None);
+            return Scenario::from_toml_str(
+                text,
+                &format!("built-in scenario `{name}`"),
+                name,
+                None,
+            );
         }
         let path = PathBuf::from(name_or_path);
         if !path.exists() {
@@ -631,9 +663,10 @@ impl Scenario {
             path: path.clone(),
             source,
         })?;
-        let stem = path
-            .file_stem()
-            .map_or_else(|| "scenario".to_string(), |s| s.to_string_lossy().into_owned());
+        let stem = path.file_stem().map_or_else(
+            || "scenario".to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        );
         Scenario::from_toml_str(&text, &path.display().to_string(), &stem, path.parent())
     }
 
@@ -651,7 +684,7 @@ impl Scenario {
     ) -> Result<Scenario, SimError> {
         let raw: ScenarioFile = toml::from_str(text).map_err(|e| SimError::Parse {
             file: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            message: parse_message(text, &e),
         })?;
         Scenario::validate(raw, origin, default_name, base)
     }
@@ -681,7 +714,11 @@ impl Scenario {
         }
         let delay_samples = t.delay_samples.unwrap_or(0);
         if delay_samples > 100 {
-            return Err(c.err("timing.delay-samples", delay_samples, "expected at most 100"));
+            return Err(c.err(
+                "timing.delay-samples",
+                delay_samples,
+                "expected at most 100",
+            ));
         }
         let mode = t.mode.unwrap_or_default();
         let period = 1.0 / rate;
@@ -732,9 +769,13 @@ impl Scenario {
         };
         let cmp = raw.compare.unwrap_or_default();
         let preset_name = cmp.preset.unwrap_or_else(|| "paper".to_string());
-        let preset: Preset = preset_name
-            .parse()
-            .map_err(|_| c.err("compare.preset", &preset_name, "expected `paper` or `tuned`"))?;
+        let preset: Preset = preset_name.parse().map_err(|_| {
+            c.err(
+                "compare.preset",
+                &preset_name,
+                "expected `paper` or `tuned`",
+            )
+        })?;
         let compare = match cmp.run {
             None => Law::ALL
                 .iter()
@@ -757,14 +798,16 @@ impl Scenario {
                     let label = match table.remove("label") {
                         None => None,
                         Some(toml::Value::String(s)) => Some(s),
-                        Some(v) => return Err(c.err(&format!("{key}.label"), v, "expected a string")),
+                        Some(v) => {
+                            return Err(c.err(&format!("{key}.label"), v, "expected a string"));
+                        }
                     };
                     let config = controller_from_table(origin, &key, table, rate, base)?;
                     let label = label.unwrap_or_else(|| config.law().name().to_string());
                     if label.is_empty()
-                        || !label
-                            .chars()
-                            .all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' || ch == '.')
+                        || !label.chars().all(|ch| {
+                            ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' || ch == '.'
+                        })
                     {
                         return Err(c.err(
                             &format!("{key}.label"),
@@ -773,7 +816,11 @@ impl Scenario {
                         ));
                     }
                     if out.iter().any(|r| r.label == label) {
-                        return Err(c.err(&format!("{key}.label"), &label, "labels must be unique"));
+                        return Err(c.err(
+                            &format!("{key}.label"),
+                            &label,
+                            "labels must be unique",
+                        ));
                     }
                     out.push(ControllerRun { label, config });
                 }
@@ -871,7 +918,10 @@ impl Scenario {
             }) => Some(DisturbanceSpec::Sine {
                 amplitude: c.finite("plant.disturbance.amplitude", amplitude)?,
                 frequency: c.nonnegative("plant.disturbance.frequency", frequency)?,
-                phase_step: c.finite("plant.disturbance.phase-step", [phase_step.unwrap_or(PI / 3.0)])?[0],
+                phase_step: c.finite(
+                    "plant.disturbance.phase-step",
+                    [phase_step.unwrap_or(PI / 3.0)],
+                )?[0],
             }),
             Some(DisturbanceFile::Noise {
                 rms,
@@ -922,8 +972,15 @@ impl Scenario {
             ));
         }
         let bands = m.bands.unwrap_or_else(|| vec![1e-2, 1e-3, 1e-4, 1e-5]);
-        if bands.is_empty() || bands.len() > 16 || bands.iter().any(|b| !(b.is_finite() && *b > 0.0)) {
-            return Err(c.err("metrics.bands", &bands, "expected 1 to 16 finite bands > 0 (rad)"));
+        if bands.is_empty()
+            || bands.len() > 16
+            || bands.iter().any(|b| !(b.is_finite() && *b > 0.0))
+        {
+            return Err(c.err(
+                "metrics.bands",
+                &bands,
+                "expected 1 to 16 finite bands > 0 (rad)",
+            ));
         }
         let reaching_band = c.positive("metrics.reaching-band", m.reaching_band.unwrap_or(1e-3))?;
         let design_disturbance_bound = c.nonnegative_all(
@@ -938,9 +995,16 @@ impl Scenario {
         let o = raw.output.unwrap_or_default();
         let record_every = o.record_every.unwrap_or(1);
         if record_every == 0 {
-            return Err(c.err("output.record-every", record_every, "expected an integer ≥ 1"));
+            return Err(c.err(
+                "output.record-every",
+                record_every,
+                "expected an integer ≥ 1",
+            ));
         }
-        let zoom_start = c.nonnegative("output.zoom-start", o.zoom_start.unwrap_or(6.0f64.min(0.75 * duration)))?;
+        let zoom_start = c.nonnegative(
+            "output.zoom-start",
+            o.zoom_start.unwrap_or(6.0f64.min(0.75 * duration)),
+        )?;
         let zoom_length = c.positive("output.zoom-length", o.zoom_length.unwrap_or(0.1))?;
 
         let name = raw.name.unwrap_or_else(|| default_name.to_string());
@@ -1031,7 +1095,10 @@ impl Scenario {
         m.insert("mismatch", json!(self.mismatch));
         m.insert("disturbance", json!(self.disturbance));
         m.insert("sensor", json!(self.sensor));
-        m.insert("design_disturbance_bound_nm", json!(self.design_disturbance_bound));
+        m.insert(
+            "design_disturbance_bound_nm",
+            json!(self.design_disturbance_bound),
+        );
         m
     }
 }
@@ -1058,7 +1125,8 @@ mod tests {
 
     #[test]
     fn bad_value_names_key_and_value() {
-        let e = Scenario::from_toml_str("[timing]\nrate = -5.0\n", "x.toml", "x", None).unwrap_err();
+        let e =
+            Scenario::from_toml_str("[timing]\nrate = -5.0\n", "x.toml", "x", None).unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("timing.rate") && msg.contains("-5"), "{msg}");
     }

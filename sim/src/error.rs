@@ -50,9 +50,7 @@ pub enum SimError {
         message: String,
     },
     /// Neither a built-in scenario nor a readable file.
-    #[error(
-        "unknown scenario `{name}`: not a built-in scenario ({builtins}) and no such file"
-    )]
+    #[error("unknown scenario `{name}`: not a built-in scenario ({builtins}) and no such file")]
     UnknownScenario {
         /// What the user typed.
         name: String,

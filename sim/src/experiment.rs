@@ -10,7 +10,10 @@ use std::path::Path;
 
 use crate::SimError;
 use crate::config::{ControllerRun, Scenario};
-use crate::output::{CsvWriter, Figure, PlotSeries, RunSummary, Trace, draw_figures, metrics_table, write_json, write_report};
+use crate::output::{
+    CsvWriter, Figure, PlotSeries, RunSummary, Trace, draw_figures, metrics_table, write_json,
+    write_report,
+};
 use crate::simulate::{RunResult, Simulation};
 
 /// Output options shared by `run` and `compare`.
@@ -82,7 +85,10 @@ pub fn run_scenario(
     let sim = Simulation::new(scenario)?;
     let run = &scenario.controller;
     let (result, trace) = run_into(&sim, run, dir, opts, &mut |t| progress(&run.label, t))?;
-    write_text(&dir.join("metrics.md"), &metrics_table(std::slice::from_ref(&result)))?;
+    write_text(
+        &dir.join("metrics.md"),
+        &metrics_table(std::slice::from_ref(&result)),
+    )?;
     if opts.plots {
         draw_figures(
             dir,
@@ -111,14 +117,19 @@ pub fn compare(
     let mut results = Vec::with_capacity(scenario.compare.len());
     let mut traces = Vec::with_capacity(scenario.compare.len());
     for run in &scenario.compare {
-        let (r, t) = run_into(&sim, run, &dir.join(&run.label), opts, &mut |t| progress(&run.label, t))?;
+        let (r, t) = run_into(&sim, run, &dir.join(&run.label), opts, &mut |t| {
+            progress(&run.label, t)
+        })?;
         results.push(r);
         traces.push(t);
     }
-    write_json(&dir.join("summary.json"), &serde_json::json!({
-        "scenario": scenario.echo(),
-        "runs": results,
-    }))?;
+    write_json(
+        &dir.join("summary.json"),
+        &serde_json::json!({
+            "scenario": scenario.echo(),
+            "runs": results,
+        }),
+    )?;
     write_text(&dir.join("metrics.md"), &metrics_table(&results))?;
     let figures: Vec<Figure> = if opts.plots {
         let series: Vec<PlotSeries> = results

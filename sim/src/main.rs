@@ -235,7 +235,12 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                         source,
                     })?;
                     let origin = path.display().to_string();
-                    sim::dynamics_io::dynamics_json_lines(robot.into(), BufReader::new(f), &origin, stdout)?;
+                    sim::dynamics_io::dynamics_json_lines(
+                        robot.into(),
+                        BufReader::new(f),
+                        &origin,
+                        stdout,
+                    )?;
                 }
             }
             Ok(())
@@ -338,8 +343,8 @@ fn main() -> ExitCode {
     match execute(cli).map_err(|f| (f.code, f.error)) {
         Ok(()) => ExitCode::SUCCESS,
         Err((code, e)) => {
-            // One paragraph: the chain of causes on one line, no backtrace.
-            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            // One paragraph, no backtrace. Library errors already include their causes.
+            eprintln!("error: {}", e.to_string().replace('\n', " "));
             ExitCode::from(code)
         }
     }

@@ -431,7 +431,13 @@ mod tests {
         let mut m = MetricsAccumulator::new(cfg());
         for k in 0..1000 {
             let t = k as f64 * 1e-3;
-            let e = if k < 300 { 0.05 } else if k < 600 { 0.005 } else { 0.0 };
+            let e = if k < 300 {
+                0.05
+            } else if k < 600 {
+                0.005
+            } else {
+                0.0
+            };
             m.push(&MetricSample {
                 t,
                 e: [e; DOF],

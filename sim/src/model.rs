@@ -106,17 +106,31 @@ macro_rules! dispatch {
 impl RigidBodyModel {
     /// q̈ = M(q)⁻¹(τ − C(q,q̇)q̇ − g(q)) (rad/s²).
     #[inline]
-    pub fn forward_dynamics(&self, q: &[f64; DOF], qd: &[f64; DOF], tau: &[f64; DOF]) -> [f64; DOF] {
+    pub fn forward_dynamics(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        tau: &[f64; DOF],
+    ) -> [f64; DOF] {
         dispatch!(self, forward_dynamics(q, qd, tau))
     }
     /// τ = M(q)q̈ + C(q,q̇)q̇ + g(q) (N·m).
     #[inline]
-    pub fn inverse_dynamics(&self, q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF]) -> [f64; DOF] {
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        qdd: &[f64; DOF],
+    ) -> [f64; DOF] {
         dispatch!(self, inverse_dynamics(q, qd, qdd))
     }
     /// (M(q), h(q,q̇) = C(q,q̇)q̇ + g(q)) (kg·m², N·m).
     #[inline]
-    pub fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    pub fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         dispatch!(self, mass_matrix_and_bias(q, qd))
     }
     /// M(q) (kg·m²).
@@ -143,7 +157,11 @@ impl RigidBodyModel {
 
 impl Dynamics for RigidBodyModel {
     #[inline]
-    fn mass_matrix_and_bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         RigidBodyModel::mass_matrix_and_bias(self, q, qd)
     }
 }

@@ -291,7 +291,10 @@ mod tests {
         let mut a = Sensor::new(spec, 3, 1e-3);
         let mut b = Sensor::new(spec, 3, 1e-3);
         for _ in 0..10 {
-            assert_eq!(a.measure(&[0.0; DOF], &[0.0; DOF]), b.measure(&[0.0; DOF], &[0.0; DOF]));
+            assert_eq!(
+                a.measure(&[0.0; DOF], &[0.0; DOF]),
+                b.measure(&[0.0; DOF], &[0.0; DOF])
+            );
         }
     }
 }

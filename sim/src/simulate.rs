@@ -122,7 +122,10 @@ impl std::fmt::Display for StopReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             StopReason::NonFinite { t, joint } => {
-                write!(f, "diverged at t = {t:.4} s: joint {joint} state is not finite")
+                write!(
+                    f,
+                    "diverged at t = {t:.4} s: joint {joint} state is not finite"
+                )
             }
             StopReason::VelocityLimit {
                 t,
@@ -265,12 +268,13 @@ impl Simulation {
         // d̄ along the reference, sampled every 10 ms.
         let n = (scenario.duration / 0.01).ceil() as usize;
         let qs = (0..=n).map(|k| trajectory.sample(k as f64 * 0.01).q);
-        let d_bar = controllers::acceleration_bound(&nominal, qs, &scenario.design_disturbance_bound)
-            .map_err(|e| SimError::Robot {
-                file: scenario.origin.clone(),
-                key: "robot".into(),
-                message: e.to_string(),
-            })?;
+        let d_bar =
+            controllers::acceleration_bound(&nominal, qs, &scenario.design_disturbance_bound)
+                .map_err(|e| SimError::Robot {
+                    file: scenario.origin.clone(),
+                    key: "robot".into(),
+                    message: e.to_string(),
+                })?;
         Ok(Self {
             scenario: scenario.clone(),
             plant,
@@ -306,7 +310,10 @@ impl Simulation {
     ///
     /// # Errors
     /// [`SimError::Controller`] (e.g. an unreadable `.fis` file).
-    pub fn build_controller(&self, run: &ControllerRun) -> Result<Box<dyn Controller + Send>, SimError> {
+    pub fn build_controller(
+        &self,
+        run: &ControllerRun,
+    ) -> Result<Box<dyn Controller + Send>, SimError> {
         run.config
             .build(self.nominal.clone())
             .map_err(|source| SimError::Controller {
@@ -477,7 +484,11 @@ impl Simulation {
         let m = metrics.finish();
         facts.simulated_time_s = t_reached;
         facts.wall_time_s = wall;
-        facts.real_time_factor = if wall > 0.0 { t_reached / wall } else { f64::INFINITY };
+        facts.real_time_factor = if wall > 0.0 {
+            t_reached / wall
+        } else {
+            f64::INFINITY
+        };
         facts.saturation_engaged = m.saturated_samples > 0;
         let floor = switching_gain_floor(&run.config);
         Ok(RunResult {

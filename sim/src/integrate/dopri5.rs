@@ -226,8 +226,7 @@ impl<const N: usize> Dopri5<N> {
             let mut acc = 0.0;
             for i in 0..N {
                 let d = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
-                        + E7 * k7[i]);
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
                 let sc = o.atol + o.rtol * y[i].abs().max(y_new[i].abs());
                 acc += (d / sc) * (d / sc);
             }
@@ -249,7 +248,11 @@ impl<const N: usize> Dopri5<N> {
                     (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
                 };
                 // A landing step may be artificially short; do not let it shrink the proposal.
-                self.h = if landing { self.h.max(h * fac) } else { h * fac };
+                self.h = if landing {
+                    self.h.max(h * fac)
+                } else {
+                    h * fac
+                };
             } else {
                 self.stats.rejected += 1;
                 let fac = if err.is_finite() {

@@ -38,16 +38,46 @@ pub struct Figure {
 
 /// Every figure, in report order.
 pub const FIGURES: &[Figure] = &[
-    Figure { stem: "joint_positions", title: "Joint positions q (rad): actual vs desired (dashed)" },
-    Figure { stem: "position_errors", title: "Position errors e = q_d − q (rad)" },
-    Figure { stem: "position_errors_log", title: "|e| on a log scale (rad): convergence and t_ε" },
-    Figure { stem: "velocity_errors", title: "Velocity errors ė = q̇_d − q̇ (rad/s)" },
-    Figure { stem: "torques", title: "Applied torques τ (N·m)" },
-    Figure { stem: "torques_zoom", title: "Applied torques τ (N·m), full rate in the zoom window: chattering" },
-    Figure { stem: "sliding_variables", title: "Sliding variables s (rad/s for SMC, rad for NTSM/FGSTSM)" },
-    Figure { stem: "gain_k1", title: "Switching gain k1(t) (rad/s²), scheduled for FGSTSM" },
-    Figure { stem: "flange_xyz", title: "Flange position x, y, z (m): actual vs desired (dashed)" },
-    Figure { stem: "flange_path_3d", title: "Flange path in 3D (m): actual vs desired (black)" },
+    Figure {
+        stem: "joint_positions",
+        title: "Joint positions q (rad): actual vs desired (dashed)",
+    },
+    Figure {
+        stem: "position_errors",
+        title: "Position errors e = q_d − q (rad)",
+    },
+    Figure {
+        stem: "position_errors_log",
+        title: "|e| on a log scale (rad): convergence and t_ε",
+    },
+    Figure {
+        stem: "velocity_errors",
+        title: "Velocity errors ė = q̇_d − q̇ (rad/s)",
+    },
+    Figure {
+        stem: "torques",
+        title: "Applied torques τ (N·m)",
+    },
+    Figure {
+        stem: "torques_zoom",
+        title: "Applied torques τ (N·m), full rate in the zoom window: chattering",
+    },
+    Figure {
+        stem: "sliding_variables",
+        title: "Sliding variables s (rad/s for SMC, rad for NTSM/FGSTSM)",
+    },
+    Figure {
+        stem: "gain_k1",
+        title: "Switching gain k1(t) (rad/s²), scheduled for FGSTSM",
+    },
+    Figure {
+        stem: "flange_xyz",
+        title: "Flange position x, y, z (m): actual vs desired (dashed)",
+    },
+    Figure {
+        stem: "flange_path_3d",
+        title: "Flange path in 3D (m): actual vs desired (black)",
+    },
 ];
 
 /// One run to draw.
@@ -164,7 +194,13 @@ fn figure_data(fig: &Figure, series: &[PlotSeries]) -> FigureData {
         panels,
     };
     match fig.stem {
-        "joint_positions" => grid(joint_panels(series, "q (rad)", |p| p.q, Some(&|p: &TracePoint| p.q_d), false)),
+        "joint_positions" => grid(joint_panels(
+            series,
+            "q (rad)",
+            |p| p.q,
+            Some(&|p: &TracePoint| p.q_d),
+            false,
+        )),
         "position_errors" => grid(joint_panels(series, "e (rad)", |p| p.e, None, false)),
         "position_errors_log" => grid(joint_panels(series, "|e| (rad)", |p| p.e, None, true)),
         "velocity_errors" => grid(joint_panels(series, "ė (rad/s)", |p| p.ed, None, false)),
@@ -203,7 +239,9 @@ fn figure_data(fig: &Figure, series: &[PlotSeries]) -> FigureData {
                             label: (a == 0).then(|| s.label.to_string()),
                             color: color_for(s.label, k),
                             dashed: false,
-                            points: finite_points(s.trace.points.iter().map(|p| (p.t, p.flange[a]))),
+                            points: finite_points(
+                                s.trace.points.iter().map(|p| (p.t, p.flange[a])),
+                            ),
                         })
                         .collect();
                     if let Some(first) = series.first() {
@@ -211,7 +249,9 @@ fn figure_data(fig: &Figure, series: &[PlotSeries]) -> FigureData {
                             label: (a == 0).then(|| "desired".to_string()),
                             color: DESIRED,
                             dashed: true,
-                            points: finite_points(first.trace.points.iter().map(|p| (p.t, p.flange_d[a]))),
+                            points: finite_points(
+                                first.trace.points.iter().map(|p| (p.t, p.flange_d[a])),
+                            ),
                         });
                     }
                     Panel {
@@ -290,11 +330,18 @@ fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, x_range: (f64, f64)) -> DrawResult
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    x_range: (f64, f64),
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    let (y0, y1) = range(p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.1)), p.log_y);
+    let (y0, y1) = range(
+        p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.1)),
+        p.log_y,
+    );
     let mut b = ChartBuilder::on(area);
     b.caption(&p.title, ("sans-serif", 16))
         .margin(6)
@@ -327,7 +374,10 @@ where
                     any_label = true;
                     let c = l.color;
                     anno.label(label.as_str()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], ShapeStyle::from(&c).stroke_width(2))
+                        PathElement::new(
+                            vec![(x, y), (x + 18, y)],
+                            ShapeStyle::from(&c).stroke_width(2),
+                        )
                     });
                 }
             }
@@ -349,7 +399,9 @@ where
             .map_err(err)?;
         body!(chart);
     } else {
-        let mut chart = b.build_cartesian_2d(x_range.0..x_range.1, y0..y1).map_err(err)?;
+        let mut chart = b
+            .build_cartesian_2d(x_range.0..x_range.1, y0..y1)
+            .map_err(err)?;
         body!(chart);
     }
     Ok(())
@@ -419,7 +471,10 @@ where
                 if let Some(label) = label {
                     let c = *color;
                     anno.label(label.as_str()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], ShapeStyle::from(&c).stroke_width(2))
+                        PathElement::new(
+                            vec![(x, y), (x + 18, y)],
+                            ShapeStyle::from(&c).stroke_width(2),
+                        )
                     });
                 }
             }
@@ -472,12 +527,12 @@ pub fn draw_figures(dir: &Path, series: &[PlotSeries]) -> Result<Vec<Figure>, Si
             let data = figure_data(fig, series);
             let size = size_of(&data);
             let png = dir.join(format!("{}.png", fig.stem));
-            render(BitMapBackend::new(&png, size).into_drawing_area(), &data).map_err(|message| {
-                SimError::Plot {
+            render(BitMapBackend::new(&png, size).into_drawing_area(), &data).map_err(
+                |message| SimError::Plot {
                     path: png.clone(),
                     message,
-                }
-            })?;
+                },
+            )?;
             let svg = dir.join(format!("{}.svg", fig.stem));
             render(SVGBackend::new(&svg, size).into_drawing_area(), &data).map_err(|message| {
                 SimError::Plot {

@@ -78,11 +78,12 @@ pub fn write_report(
     for r in &rows {
         h.push_str("<tr>");
         for c in r {
-            let class = if c.starts_with("diverged") || c.starts_with("step collapse") || c == "never" {
-                " class=\"bad\""
-            } else {
-                ""
-            };
+            let class =
+                if c.starts_with("diverged") || c.starts_with("step collapse") || c == "never" {
+                    " class=\"bad\""
+                } else {
+                    ""
+                };
             let _ = write!(h, "<td{class}>{}</td>", esc(c));
         }
         h.push_str("</tr>\n");

@@ -31,7 +31,12 @@ pub struct RunSummary<'a> {
 
 impl<'a> RunSummary<'a> {
     /// Assembles the summary of `result` on `scenario`.
-    pub fn new(scenario: &Scenario, config_toml: String, result: &'a RunResult, csv_rows: Option<u64>) -> Self {
+    pub fn new(
+        scenario: &Scenario,
+        config_toml: String,
+        result: &'a RunResult,
+        csv_rows: Option<u64>,
+    ) -> Self {
         Self {
             scenario: scenario.echo(),
             label: &result.label,

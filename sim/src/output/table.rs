@@ -4,7 +4,10 @@
 use crate::simulate::RunResult;
 
 fn worst(v: &[f64]) -> f64 {
-    v.iter().fold(0.0_f64, |m, x| if x.is_nan() { f64::NAN } else { m.max(*x) })
+    v.iter().fold(
+        0.0_f64,
+        |m, x| if x.is_nan() { f64::NAN } else { m.max(*x) },
+    )
 }
 
 /// Formats a number compactly: 3 significant digits, scientific outside [1e-2, 1e5).
@@ -24,9 +27,7 @@ pub fn fmt_num(v: f64) -> String {
 /// The worst-joint settle time for band index `b`: `None` if a joint never settles.
 pub fn worst_settle(r: &RunResult, b: usize) -> Option<f64> {
     let st = r.metrics.settle_times.get(b)?;
-    st.time
-        .iter()
-        .try_fold(0.0_f64, |m, t| t.map(|t| m.max(t)))
+    st.time.iter().try_fold(0.0_f64, |m, t| t.map(|t| m.max(t)))
 }
 
 /// The column names and one row of cells per run (shared by the text and HTML tables).

@@ -35,7 +35,9 @@ pub struct ArcSpec {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ArcError {
     /// Newton's method did not reach the pose: the arc leaves the reachable workspace.
-    #[error("inverse kinematics did not converge at θ = {theta:.4} rad: the arc leaves the reachable workspace or starts at or crosses a kinematic singularity")]
+    #[error(
+        "inverse kinematics did not converge at θ = {theta:.4} rad: the arc leaves the reachable workspace or starts at or crosses a kinematic singularity"
+    )]
     Unreachable {
         /// Arc angle (rad) where inverse kinematics failed.
         theta: f64,
@@ -128,7 +130,14 @@ impl Ik<'_> {
                 o[k] += 0.5 * c[k];
             }
         }
-        [p[0] - p_d[0], p[1] - p_d[1], p[2] - p_d[2], o[0], o[1], o[2]]
+        [
+            p[0] - p_d[0],
+            p[1] - p_d[1],
+            p[2] - p_d[2],
+            o[0],
+            o[1],
+            o[2],
+        ]
     }
 
     fn solve(&self, mut q: [f64; DOF], p_d: [f64; 3], theta: f64) -> Result<[f64; DOF], ArcError> {
@@ -184,7 +193,9 @@ impl CartesianArc {
         let n = spec.axis;
         let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         if !(norm > 1e-12) || !norm.is_finite() {
-            return Err(ArcError::Geometry("the axis must be a non-zero finite vector"));
+            return Err(ArcError::Geometry(
+                "the axis must be a non-zero finite vector",
+            ));
         }
         if !(spec.move_time > 0.0 && spec.knot_spacing > 0.0 && spec.angle.is_finite()) {
             return Err(ArcError::Geometry(
@@ -329,7 +340,8 @@ mod tests {
 
     #[test]
     fn hermite_reproduces_a_quintic_polynomial() {
-        let p = |t: f64| 1.0 + 2.0 * t - t * t + 0.5 * t.powi(3) - 0.2 * t.powi(4) + 0.1 * t.powi(5);
+        let p =
+            |t: f64| 1.0 + 2.0 * t - t * t + 0.5 * t.powi(3) - 0.2 * t.powi(4) + 0.1 * t.powi(5);
         let dp = |t: f64| 2.0 - 2.0 * t + 1.5 * t * t - 0.8 * t.powi(3) + 0.5 * t.powi(4);
         let ddp = |t: f64| -2.0 + 3.0 * t - 2.4 * t * t + 2.0 * t.powi(3);
         let mk = |t: f64| Reference {

@@ -72,7 +72,11 @@ mod tests {
 
     #[test]
     fn endpoints_are_at_rest_and_derivatives_match_finite_differences() {
-        let q = Quintic::new([0.0, 1.0, -1.0, 0.5, 0.2, 0.0], [1.0, -1.0, 0.0, 0.0, 0.4, 2.0], 5.0);
+        let q = Quintic::new(
+            [0.0, 1.0, -1.0, 0.5, 0.2, 0.0],
+            [1.0, -1.0, 0.0, 0.0, 0.4, 2.0],
+            5.0,
+        );
         let a = q.sample(0.0);
         let b = q.sample(5.0);
         assert_eq!(a.q, q.start);

@@ -1,0 +1,276 @@
+//! Every class of bad input gives its own error, naming the file, the key and the value, and
+//! the CLI turns each into exit code 2 with a one-paragraph message and no panic.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use sim::SimError;
+use sim::config::Scenario;
+use sim::simulate::Simulation;
+
+fn load(text: &str) -> Result<Scenario, SimError> {
+    Scenario::from_toml_str(text, "bad.toml", "bad", None)
+}
+
+/// `(what, file text, substrings the message must contain)`.
+const CASES: &[(&str, &str, &[&str])] = &[
+    ("TOML syntax", "duration = = 3\n", &["bad.toml", "line 1"]),
+    (
+        "unknown top-level key",
+        "durration = 3.0\n",
+        &["bad.toml", "durration"],
+    ),
+    (
+        "unknown nested key",
+        "[timing]\nrat = 5.0\n",
+        &["bad.toml", "rat"],
+    ),
+    (
+        "wrong type",
+        "[timing]\nrate = \"fast\"\n",
+        &["bad.toml", "rate", "fast"],
+    ),
+    (
+        "unknown robot",
+        "robot = \"ur10\"\n",
+        &["bad.toml", "ur10", "ur5-paper"],
+    ),
+    (
+        "wrong array length",
+        "[initial]\noffset = [0.1, 0.2]\n",
+        &["bad.toml", "offset"],
+    ),
+    (
+        "negative rate",
+        "[timing]\nrate = -5.0\n",
+        &["timing.rate", "-5"],
+    ),
+    ("zero duration", "duration = 0.0\n", &["duration", "0.0"]),
+    (
+        "zero substeps",
+        "[timing]\nsubsteps = 0\n",
+        &["timing.substeps", "0"],
+    ),
+    (
+        "NaN value",
+        "[initial]\noffset = [nan, 0.0, 0.0, 0.0, 0.0, 0.0]\n",
+        &["initial.offset", "NaN"],
+    ),
+    (
+        "window after end",
+        "duration = 2.0\n[metrics]\nwindow-start = 3.0\n",
+        &["metrics.window-start", "3.0"],
+    ),
+    (
+        "zero decimation",
+        "[output]\nrecord-every = 0\n",
+        &["output.record-every", "0"],
+    ),
+    (
+        "negative payload",
+        "[plant.payload]\nmass = -1.0\ncom = [0.0, 0.0, 0.0]\n",
+        &["plant.payload.mass", "-1"],
+    ),
+    (
+        "zero mismatch scale",
+        "[plant.mismatch]\nmass-scale = [1.0, 0.0, 1.0, 1.0, 1.0, 1.0]\n",
+        &["plant.mismatch.mass-scale"],
+    ),
+    (
+        "negative friction",
+        "[plant.friction]\nviscous = [1.0, -1.0, 1.0, 1.0, 1.0, 1.0]\ncoulomb = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n",
+        &["plant.friction.viscous"],
+    ),
+    (
+        "unknown disturbance kind",
+        "[plant.disturbance]\nkind = \"chirp\"\n",
+        &["bad.toml", "chirp"],
+    ),
+    (
+        "noise in continuous mode",
+        "[timing]\nmode = \"continuous\"\n[sensor]\nq-std = 1e-4\n",
+        &["timing.mode", "continuous"],
+    ),
+    (
+        "gamma out of range",
+        "[controller]\nlaw = \"ntsm\"\npreset = \"paper\"\ngamma = [2.5, 1.88, 1.75, 1.65, 1.48, 1.4]\n",
+        &["bad.toml", "controller", "gamma", "2.5"],
+    ),
+    (
+        "negative gain",
+        "[controller]\nlaw = \"smc\"\npreset = \"paper\"\nk1 = [-1.0, 16.0, 18.0, 18.0, 18.0, 18.0]\n",
+        &["controller", "k1", "-1"],
+    ),
+    (
+        "unknown law",
+        "[controller]\nlaw = \"pid\"\n",
+        &["controller", "pid"],
+    ),
+    (
+        "unknown preset",
+        "[controller]\nlaw = \"smc\"\npreset = \"best\"\n",
+        &["controller", "best"],
+    ),
+    (
+        "unknown gain key",
+        "[controller]\nlaw = \"smc\"\npreset = \"paper\"\nk3 = 1.0\n",
+        &["controller", "k3"],
+    ),
+    (
+        "duplicate compare label",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\n[[compare.run]]\nlaw = \"smc\"\npreset = \"tuned\"\n",
+        &["compare.run[2].label", "smc"],
+    ),
+    (
+        "bad compare preset",
+        "[compare]\npreset = \"fast\"\n",
+        &["compare.preset", "fast"],
+    ),
+    (
+        "arc keys on a quintic",
+        "[trajectory]\nangle = 1.0\n",
+        &["trajectory.kind", "arc"],
+    ),
+];
+
+#[test]
+fn each_bad_scenario_gives_its_error() {
+    for (what, text, needles) in CASES {
+        let err = match load(text) {
+            Ok(_) => panic!("{what}: accepted"),
+            Err(e) => e.to_string(),
+        };
+        for n in *needles {
+            assert!(err.contains(n), "{what}: `{n}` missing from: {err}");
+        }
+    }
+}
+
+#[test]
+fn an_unreachable_arc_is_rejected_when_the_simulation_is_built() {
+    let sc = load(
+        "[trajectory]\nkind = \"arc\"\ncenter-offset = [0.0, 0.0, 3.0]\naxis = [1.0, 0.0, 0.0]\nangle = 3.0\n",
+    )
+    .expect("the file itself is valid");
+    let err = Simulation::new(&sc).unwrap_err().to_string();
+    assert!(
+        err.contains("bad.toml") && err.contains("trajectory") && err.contains("θ"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_unknown_scenario_name_lists_the_builtins() {
+    let err = Scenario::load("no-such-scenario").unwrap_err().to_string();
+    assert!(
+        err.contains("no-such-scenario") && err.contains("paper") && err.contains("sampled-500hz"),
+        "{err}"
+    );
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("bad-input-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn sim_cli(args: &[&str], stdin: Option<&str>) -> (Option<i32>, String, String) {
+    use std::io::Write;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sim"));
+    cmd.args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    let mut child = cmd.spawn().unwrap();
+    {
+        let mut input = child.stdin.take().unwrap();
+        if let Some(s) = stdin {
+            input.write_all(s.as_bytes()).unwrap();
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn cli_maps_bad_input_to_exit_code_2_without_panicking() {
+    let file = tmp("bad-rate.toml");
+    std::fs::write(&file, "[timing]\nrate = -5.0\n").unwrap();
+    let out = tmp("out");
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (
+            vec![
+                "run".into(),
+                file.display().to_string(),
+                "-o".into(),
+                out.display().to_string(),
+            ],
+            vec!["bad-rate.toml", "timing.rate", "-5"],
+        ),
+        (
+            vec!["compare".into(), "nope".into()],
+            vec!["unknown scenario `nope`"],
+        ),
+        (
+            vec![
+                "run".into(),
+                "paper".into(),
+                "--record-every".into(),
+                "0".into(),
+            ],
+            vec!["record-every"],
+        ),
+        (vec!["frobnicate".into()], vec!["frobnicate"]),
+    ];
+    for (args, needles) in cases {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, _, err) = sim_cli(&a, None);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+            "{err}"
+        );
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: `{n}` missing from {err}");
+        }
+    }
+}
+
+#[test]
+fn dynamics_reads_json_lines_and_names_the_bad_line() {
+    let good = r#"{"q":[0,0,0,0,0,0],"qd":[0,0,0,0,0,0],"qdd":[0,0,0,0,0,0]}"#;
+    let (code, out, err) = sim_cli(
+        &["dynamics", "--robot", "ur5"],
+        Some(&format!("{good}\n\n{good}\n")),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    // At q = 0 the stretched arm holds gravity on joints 2 and 3 only, and τ = g at rest.
+    let g: Vec<f64> = serde_json::from_value(lines[0]["gravity"].clone()).unwrap();
+    let tau: Vec<f64> = serde_json::from_value(lines[0]["tau"].clone()).unwrap();
+    assert!(g[1] < -40.0 && g[2] < -10.0 && g[0].abs() < 1e-9, "{g:?}");
+    assert_eq!(g, tau);
+    let m: Vec<Vec<f64>> = serde_json::from_value(lines[0]["M"].clone()).unwrap();
+    assert!((0..6).all(|i| (0..6).all(|j| (m[i][j] - m[j][i]).abs() < 1e-12)));
+
+    let (code, _, err) = sim_cli(
+        &["dynamics", "--robot", "ur5-paper"],
+        Some(&format!(
+            "{good}\n{{\"q\":[0,0,0],\"qd\":[0,0,0,0,0,0],\"qdd\":[0,0,0,0,0,0]}}\n"
+        )),
+    );
+    assert_eq!(code, Some(2));
+    assert!(
+        err.contains("<stdin>:2") && !err.contains("panicked"),
+        "{err}"
+    );
+}
