@@ -603,7 +603,7 @@ fn controller_from_table(
     let wrap = |source| SimError::Controller {
         file: file.to_string(),
         key: key.to_string(),
-        source,
+        source: Box::new(source),
     };
     let mut cfg = ControllerConfig::from_toml_table(table).map_err(wrap)?;
     // The law's sampled parts (ṡ filter, ε regularisation) must match the loop that runs it.

@@ -36,8 +36,9 @@ pub enum SimError {
         file: String,
         /// Table path, e.g. `controller` or `compare.run[2]`.
         key: String,
-        /// The controllers crate's error (names the gain and joint).
-        source: controllers::ConfigError,
+        /// The controllers crate's error (names the gain and joint), boxed to keep
+        /// `Result<_, SimError>` small.
+        source: Box<controllers::ConfigError>,
     },
     /// The plant variation (payload, mismatch) gives an invalid robot.
     #[error("{file}: in `{key}`: {message}")]

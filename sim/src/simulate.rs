@@ -319,7 +319,7 @@ impl Simulation {
             .map_err(|source| SimError::Controller {
                 file: self.scenario.origin.clone(),
                 key: run.label.clone(),
-                source,
+                source: Box::new(source),
             })
     }
 
