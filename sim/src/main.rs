@@ -180,9 +180,20 @@ fn progress_bar(quiet: bool, duration: f64, runs: usize) -> Option<ProgressBar> 
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    // Only visible on runs longer than about a second.
-    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr_with_hz(4));
+    // Hidden until the run has taken a second (see `tick`), so short runs print nothing.
+    pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     Some(pb)
+}
+
+/// Updates the bar; makes it visible once it has existed for more than a second.
+fn tick(pb: &ProgressBar, label: &str, position: u64) {
+    if pb.is_hidden() && pb.elapsed().as_secs_f64() > 1.0 {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::stderr_with_hz(4));
+    }
+    if pb.message() != label {
+        pb.set_message(label.to_string());
+    }
+    pb.set_position(position);
 }
 
 fn report_stops(results: &[RunResult]) -> Result<(), Failure> {
@@ -266,8 +277,7 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             let pb = progress_bar(common.quiet, sc.duration, 1);
             let result = run_scenario(&sc, &dir, &opts, &mut |label, t| {
                 if let Some(pb) = &pb {
-                    pb.set_message(label.to_string());
-                    pb.set_position((t * 1000.0) as u64);
+                    tick(pb, label, (t * 1000.0) as u64);
                 }
             });
             if let Some(pb) = pb {
@@ -304,9 +314,8 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                             done += (sc.duration * 1000.0) as u64;
                         }
                         last_label = label.to_string();
-                        pb.set_message(last_label.clone());
                     }
-                    pb.set_position(done + (t * 1000.0) as u64);
+                    tick(pb, label, done + (t * 1000.0) as u64);
                 }
             });
             if let Some(pb) = pb {

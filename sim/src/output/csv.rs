@@ -98,7 +98,7 @@ impl SampleSink for CsvWriter {
     fn record(&mut self, s: &Sample) -> Result<(), SimError> {
         let k = self.seen;
         self.seen += 1;
-        if k % self.every != 0 {
+        if !k.is_multiple_of(self.every) {
             return Ok(());
         }
         let line = &mut self.line;

@@ -76,7 +76,7 @@ pub const FIGURES: &[Figure] = &[
     },
     Figure {
         stem: "flange_path_3d",
-        title: "Flange path in 3D (m): actual vs desired (black)",
+        title: "Flange path in 3D (m): actual vs desired (wide grey)",
     },
 ];
 
@@ -105,6 +105,12 @@ struct Panel {
     lines: Vec<Line>,
 }
 
+/// A 3D polyline: legend label, colour, points (x, y, z) in m.
+type Line3 = (Option<String>, RGBColor, Vec<(f64, f64, f64)>);
+
+/// Extracts one per-joint signal from a trace point.
+type JointSignal<'a> = &'a dyn Fn(&TracePoint) -> [f64; DOF];
+
 #[derive(Clone, Debug)]
 enum FigureData {
     Grid {
@@ -115,7 +121,7 @@ enum FigureData {
     },
     Path3d {
         title: String,
-        lines: Vec<(Option<String>, RGBColor, Vec<(f64, f64, f64)>)>,
+        lines: Vec<Line3>,
     },
 }
 
@@ -141,6 +147,7 @@ fn color_for(label: &str, index: usize) -> RGBColor {
 }
 
 const DESIRED: RGBColor = RGBColor(0, 0, 0);
+const DESIRED_3D: RGBColor = RGBColor(170, 170, 170);
 
 fn finite_points(it: impl Iterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
     it.filter(|(x, y)| x.is_finite() && y.is_finite()).collect()
@@ -150,7 +157,7 @@ fn joint_panels(
     series: &[PlotSeries],
     y_label: &str,
     get: impl Fn(&TracePoint) -> [f64; DOF],
-    desired: Option<&dyn Fn(&TracePoint) -> [f64; DOF]>,
+    desired: Option<JointSignal>,
     log_y: bool,
 ) -> Vec<Panel> {
     (0..DOF)
@@ -291,7 +298,8 @@ fn figure_data(fig: &Figure, series: &[PlotSeries]) -> FigureData {
                     .iter()
                     .map(|p| (p.flange_d[0], p.flange_d[1], p.flange_d[2]))
                     .collect();
-                lines.push((Some("desired".into()), DESIRED, pts));
+                // Drawn first (underneath) so the actual paths stay visible on top of it.
+                lines.insert(0, (Some("desired".into()), DESIRED_3D, pts));
             }
             FigureData::Path3d {
                 title: fig.title.to_string(),
@@ -326,6 +334,16 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
 
 type DrawResult = Result<(), String>;
 
+/// A tick label: the value rounded to 10 significant digits, in its shortest form
+/// (`0.00025`, `1e-5`), so axis ticks never show binary round-off like `9.999999e-6`.
+fn tick_label(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return "0".into();
+    }
+    let rounded: f64 = format!("{v:.9e}").parse().unwrap_or(v);
+    zmij::Buffer::new().format_finite(rounded).to_string()
+}
+
 fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
@@ -356,6 +374,7 @@ where
                 .label_style(("sans-serif", 12))
                 .axis_desc_style(("sans-serif", 13))
                 .light_line_style(RGBColor(235, 235, 235))
+                .y_label_formatter(&|v| tick_label(*v))
                 .draw()
                 .map_err(err)?;
             let mut any_label = false;
@@ -430,7 +449,7 @@ where
                     }
                 }
             }
-            if !(x1 > x0) {
+            if x1.partial_cmp(&x0) != Some(std::cmp::Ordering::Greater) {
                 (x0, x1) = (0.0, 1.0);
             }
             for (area, p) in areas.iter().zip(panels) {
@@ -440,9 +459,20 @@ where
         FigureData::Path3d { title, lines } => {
             let inner = root.titled(title, ("sans-serif", 22)).map_err(err)?;
             let all = || lines.iter().flat_map(|l| l.2.iter());
-            let (x0, x1) = range(all().map(|p| p.0), false);
-            let (y0, y1) = range(all().map(|p| p.1), false);
-            let (z0, z1) = range(all().map(|p| p.2), false);
+            // Equal scales on the three axes (a cube around the paths), so the geometry of the
+            // path is not distorted by autoscaling a nearly flat coordinate.
+            let rx = range(all().map(|p| p.0), false);
+            let ry = range(all().map(|p| p.1), false);
+            let rz = range(all().map(|p| p.2), false);
+            let half = [rx, ry, rz]
+                .iter()
+                .map(|r| 0.5 * (r.1 - r.0))
+                .fold(1e-6_f64, f64::max);
+            let cube = |r: (f64, f64)| {
+                let c = 0.5 * (r.0 + r.1);
+                (c - half, c + half)
+            };
+            let ((x0, x1), (y0, y1), (z0, z1)) = (cube(rx), cube(ry), cube(rz));
             let mut chart = ChartBuilder::on(&inner)
                 .margin(20)
                 .build_cartesian_3d(x0..x1, z0..z1, y0..y1)
@@ -465,7 +495,11 @@ where
                 let anno = chart
                     .draw_series(LineSeries::new(
                         pts.iter().map(|p| (p.0, p.2, p.1)),
-                        ShapeStyle::from(color).stroke_width(2),
+                        ShapeStyle::from(color).stroke_width(if *color == DESIRED_3D {
+                            5
+                        } else {
+                            1
+                        }),
                     ))
                     .map_err(err)?;
                 if let Some(label) = label {

@@ -53,7 +53,7 @@ pub fn write_report(
         h,
         "<p>Robot <code>{}</code>, duration {} s, {} mode at {} Hz ({} RK4 substep(s), delay {} \
          sample(s)), seed {}. Metric window starts at {} s. Torques {}clamped at the effort \
-         limits. Source: <code>{}</code>.</p>\n",
+         limits. Source: <code>{}</code>.</p>",
         scenario.robot.name(),
         scenario.duration,
         match scenario.timing.mode {
@@ -68,6 +68,7 @@ pub fn write_report(
         if scenario.saturation { "" } else { "not " },
         esc(&scenario.origin)
     );
+    h.push('\n');
 
     h.push_str("<h2>Metrics</h2>\n<p>Per-joint metrics are the worst joint; effort, TV and HF are summed over joints (controllers.md §5). Full per-joint values are in each run's <code>summary.json</code>.</p>\n<table><tr>");
     let (head, rows) = table_cells(results);
@@ -148,10 +149,11 @@ pub fn write_report(
     for f in figures {
         let _ = write!(
             h,
-            "<figure><img src=\"{s}.png\" alt=\"{t}\"><figcaption>{t} — <a href=\"{s}.svg\">SVG</a></figcaption></figure>\n",
+            "<figure><img src=\"{s}.png\" alt=\"{t}\"><figcaption>{t} — <a href=\"{s}.svg\">SVG</a></figcaption></figure>",
             s = f.stem,
             t = esc(f.title)
         );
+        h.push('\n');
     }
     h.push_str("</body></html>\n");
     let path = dir.join("report.html");

@@ -73,7 +73,7 @@ impl SampleSink for Trace {
         }
         let k = self.seen;
         self.seen += 1;
-        if k % self.stride != 0 {
+        if !k.is_multiple_of(self.stride) {
             return Ok(());
         }
         if self.points.len() == self.max_points {
@@ -83,7 +83,7 @@ impl SampleSink for Trace {
                 i % 2 == 1
             });
             self.stride *= 2;
-            if k % self.stride != 0 {
+            if !k.is_multiple_of(self.stride) {
                 return Ok(());
             }
         }

@@ -84,7 +84,7 @@ pub(crate) fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> 
         .iter()
         .flat_map(|r| r.iter())
         .fold(0.0_f64, |m, v| m.max(v.abs()));
-    if !(scale > 0.0) || !scale.is_finite() {
+    if scale.is_nan() || scale <= 0.0 || !scale.is_finite() {
         return None;
     }
     for col in 0..6 {
@@ -192,7 +192,7 @@ impl CartesianArc {
     ) -> Result<Self, ArcError> {
         let n = spec.axis;
         let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        if !(norm > 1e-12) || !norm.is_finite() {
+        if norm.is_nan() || norm <= 1e-12 || !norm.is_finite() {
             return Err(ArcError::Geometry(
                 "the axis must be a non-zero finite vector",
             ));
@@ -312,7 +312,7 @@ fn hermite5(a: &Reference, b: &Reference, u: f64, h: f64) -> Reference {
 impl Trajectory for CartesianArc {
     fn sample(&self, t: f64) -> Reference {
         let last = self.knots.len() - 1;
-        if !(t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             return Reference {
                 q: self.knots[0].q,
                 ..Reference::default()
