@@ -351,26 +351,6 @@ impl MetricsAccumulator {
     }
 }
 
-/// Design bound of the lumped uncertainty (controllers.md §0):
-/// `d̄_i = max_t Σ_j |(M̂⁻¹(q_d(t)))_ij| τ̄_j` (rad/s²), evaluated at `samples` points of the
-/// reference. `inverse_mass` returns M̂⁻¹(q) (or `None` if M̂ is singular, which is skipped).
-pub fn uncertainty_bound(
-    reference_positions: impl Iterator<Item = [f64; DOF]>,
-    inverse_mass: impl Fn(&[f64; DOF]) -> Option<[[f64; DOF]; DOF]>,
-    tau_bar: &[f64; DOF],
-) -> [f64; DOF] {
-    let mut d = [0.0_f64; DOF];
-    for q in reference_positions {
-        if let Some(minv) = inverse_mass(&q) {
-            for i in 0..DOF {
-                let v: f64 = (0..DOF).map(|j| minv[i][j].abs() * tau_bar[j]).sum();
-                d[i] = d[i].max(v);
-            }
-        }
-    }
-    d
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
