@@ -450,13 +450,18 @@ pub fn emit_runtime() -> TokenStream {
                 ((x[i] - k * PIO2_1) - k * PIO2_2) - k * PIO2_3
             });
             let z: [f64; 6] = core::array::from_fn(|i| y[i] * y[i]);
+            // Estrin's scheme: the same polynomials with a short dependency chain
+            let z2: [f64; 6] = core::array::from_fn(|i| z[i] * z[i]);
+            let z4: [f64; 6] = core::array::from_fn(|i| z2[i] * z2[i]);
             let sin_y: [f64; 6] = core::array::from_fn(|i| {
                 let z = z[i];
-                y[i] + y[i] * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))))
+                let p = (S1 + S2 * z) + z2[i] * (S3 + S4 * z) + z4[i] * (S5 + S6 * z);
+                y[i] + y[i] * z * p
             });
             let cos_y: [f64; 6] = core::array::from_fn(|i| {
                 let z = z[i];
-                1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))))
+                let p = (C1 + C2 * z) + z2[i] * (C3 + C4 * z) + z4[i] * (C5 + C6 * z);
+                1.0 - 0.5 * z + z2[i] * p
             });
             let quadrant: [u64; 6] = core::array::from_fn(|i| shifted[i].to_bits());
             let sin = core::array::from_fn(|i| {
