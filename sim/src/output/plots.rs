@@ -336,8 +336,10 @@ type DrawResult = Result<(), String>;
 
 /// A tick label: the value rounded to 10 significant digits, in its shortest form
 /// (`0.00025`, `1e-5`), so axis ticks never show binary round-off like `9.999999e-6`.
-fn tick_label(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
+/// Tick text for `v` on an axis spanning `span`; values within 1e-9 of the span of zero are the
+/// rounding residue of the tick grid and print as 0.
+fn tick_label(v: f64, span: f64) -> String {
+    if v == 0.0 || !v.is_finite() || v.abs() <= 1e-9 * span.abs() {
         return "0".into();
     }
     let rounded: f64 = format!("{v:.9e}").parse().unwrap_or(v);
@@ -374,7 +376,7 @@ where
                 .label_style(("sans-serif", 12))
                 .axis_desc_style(("sans-serif", 13))
                 .light_line_style(RGBColor(235, 235, 235))
-                .y_label_formatter(&|v| tick_label(*v))
+                .y_label_formatter(&|v| tick_label(*v, y1 - y0))
                 .draw()
                 .map_err(err)?;
             let mut any_label = false;
