@@ -10,29 +10,25 @@ use ur5_dyn_generated::{Ur5, Ur5Paper};
 
 use crate::{DOF, Dynamics};
 
-impl Dynamics for Ur5 {
-    /// Generated `ur5::mass_matrix_and_bias` (robots/ur5.toml).
-    #[inline]
-    fn mass_matrix_and_bias(
-        &self,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
-        ur5_dyn_generated::ur5::mass_matrix_and_bias(q, qd)
-    }
+/// `Dynamics` for a generated model marker: its fused, branch-free `mass_matrix_and_bias`.
+macro_rules! generated_dynamics {
+    ($marker:ty, $module:ident, $file:literal) => {
+        impl Dynamics for $marker {
+            #[doc = concat!("Generated `", stringify!($module), "::mass_matrix_and_bias` (", $file, ").")]
+            #[inline]
+            fn mass_matrix_and_bias(
+                &self,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+            ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+                ur5_dyn_generated::$module::mass_matrix_and_bias(q, qd)
+            }
+        }
+    };
 }
 
-impl Dynamics for Ur5Paper {
-    /// Generated `paper::mass_matrix_and_bias` (robots/ur5-paper.toml).
-    #[inline]
-    fn mass_matrix_and_bias(
-        &self,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
-        ur5_dyn_generated::paper::mass_matrix_and_bias(q, qd)
-    }
-}
+generated_dynamics!(Ur5, ur5, "robots/ur5.toml");
+generated_dynamics!(Ur5Paper, paper, "robots/ur5-paper.toml");
 
 impl Dynamics for NumericModel {
     /// Numeric RNEA + CRBA of the robot the model was built from.

@@ -265,15 +265,7 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             if let Some(l) = law {
                 sc.set_controller_preset(l.into(), preset.map_or(Preset::Paper, Into::into));
             }
-            let dir = common
-                .output
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
-            let opts = OutputOptions {
-                record_every: common.record_every,
-                plots: !common.no_plots,
-                ..OutputOptions::default()
-            };
+            let (dir, opts) = output_target(&common, &sc);
             let pb = progress_bar(common.quiet, sc.duration, 1);
             let result = run_scenario(&sc, &dir, &opts, &mut |label, t| {
                 if let Some(pb) = &pb {
@@ -294,15 +286,7 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             if let Some(p) = preset {
                 sc.set_compare_preset(p.into());
             }
-            let dir = common
-                .output
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
-            let opts = OutputOptions {
-                record_every: common.record_every,
-                plots: !common.no_plots,
-                ..OutputOptions::default()
-            };
+            let (dir, opts) = output_target(&common, &sc);
             let runs = sc.compare.len();
             let pb = progress_bar(common.quiet, sc.duration, runs);
             let mut done = 0_u64;
@@ -357,4 +341,18 @@ fn main() -> ExitCode {
             ExitCode::from(code)
         }
     }
+}
+
+/// Output folder (default `results/<scenario>`) and output options from the common arguments.
+fn output_target(common: &Common, sc: &Scenario) -> (PathBuf, OutputOptions) {
+    let dir = common
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+    let opts = OutputOptions {
+        record_every: common.record_every,
+        plots: !common.no_plots,
+        ..OutputOptions::default()
+    };
+    (dir, opts)
 }
