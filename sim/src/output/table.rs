@@ -39,7 +39,7 @@ pub fn table_cells(results: &[RunResult]) -> (Vec<String>, Vec<Vec<String>>) {
     let mut head = vec![
         "controller".to_string(),
         "RMS e (rad)".into(),
-        "max |e| (rad)".into(),
+        "max abs e (rad)".into(),
         "RMS e hold (rad)".into(),
         "flange RMS (mm)".into(),
     ];
