@@ -25,6 +25,21 @@
 //! The module [`paper`] has the same items for `robots/ur5-paper.toml`, the fitted parameter set
 //! that reproduces the study's g(0) = [0, −51.4896, −14.6133, 0, 0, 0] N·m. The crate root
 //! re-exports [`ur5`]. Editing either robot file regenerates the code on the next build.
+//!
+//! ```
+//! use ur5_dyn_generated::ur5;
+//! let q: [f64; 6] = [0.1, -1.2, 0.8, 0.0, 0.5, 0.0];
+//! let qd: [f64; 6] = [0.3, 0.0, -0.2, 0.1, 0.0, 0.0];
+//! let (m, h) = ur5::mass_matrix_and_bias(&q, &qd); // kg·m², N·m
+//! let tau: [f64; 6] = [0.0, 60.0, 20.0, 0.0, 0.0, 0.0];
+//! let qdd = ur5::forward_dynamics(&q, &qd, &tau); // rad/s²
+//! // the inverse dynamics of that acceleration gives the torque back
+//! let back = ur5::inverse_dynamics(&q, &qd, &qdd);
+//! assert!(back.iter().zip(&tau).all(|(a, b)| (a - b).abs() < 1e-9));
+//! // and M q̈ + h is the same torque
+//! let mqdd_h: Vec<f64> = (0..6).map(|i| (0..6).map(|j| m[i][j] * qdd[j]).sum::<f64>() + h[i]).collect();
+//! assert!(mqdd_h.iter().zip(&tau).all(|(a, b)| (a - b).abs() < 1e-9));
+//! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 
 mod real {
