@@ -134,30 +134,56 @@ fn ids(v: &[Sym<'_>]) -> Vec<ExprId> {
     v.iter().map(|s| s.id).collect()
 }
 
+/// The generated functions whose expansion contains M(q) (and so depends on [`MassMatrixMethod`]).
+pub const USES_MASS_MATRIX: [&str; 4] = [
+    "mass_matrix",
+    "coriolis_matrix",
+    "mass_matrix_and_bias",
+    "forward_dynamics",
+];
+
+/// Which functions [`trace_all`] traces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Selection {
+    /// Every generated function.
+    All,
+    /// Only those listed in [`USES_MASS_MATRIX`].
+    WithMassMatrix,
+}
+
 fn traced(
+    selection: Selection,
     name: &'static str,
     doc: &'static str,
     params: Vec<Param>,
     shape: Shape,
     build: impl for<'g> FnOnce(&'g Graph) -> Vec<ExprId>,
-) -> TracedFunction {
+) -> Option<TracedFunction> {
+    if selection == Selection::WithMassMatrix && !USES_MASS_MATRIX.contains(&name) {
+        return None;
+    }
     let graph = Graph::new();
     let outputs = build(&graph);
-    TracedFunction {
+    Some(TracedFunction {
         name,
         doc,
         params,
         shape,
         graph,
         outputs,
-    }
+    })
 }
 
-/// Traces every generated function of `model`, in emission order.
-pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction> {
+/// Traces the selected generated functions of `model`, in emission order.
+pub fn trace_all(
+    model: &Model,
+    method: MassMatrixMethod,
+    selection: Selection,
+) -> Vec<TracedFunction> {
     use Param::*;
-    vec![
+    [
         traced(
+            selection,
             "mass_matrix",
             "Joint-space mass matrix M(q) (kg·m², symmetric positive definite), armature included.",
             vec![Q],
@@ -165,6 +191,7 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             |g| flatten(&mass_matrix_sym(model, g, &trig(g), method)),
         ),
         traced(
+            selection,
             "gravity",
             "Gravity torque g(q) = ∂V/∂q (N·m).",
             vec![Q],
@@ -181,6 +208,7 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             },
         ),
         traced(
+            selection,
             "coriolis",
             "Coriolis and centrifugal torque C(q, q̇)q̇ (N·m).",
             vec![Q, Qd],
@@ -198,6 +226,7 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             },
         ),
         traced(
+            selection,
             "bias",
             "Bias torque h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m).",
             vec![Q, Qd],
@@ -215,6 +244,7 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             },
         ),
         traced(
+            selection,
             "coriolis_matrix",
             "Coriolis matrix C(q, q̇) from Christoffel symbols (N·m·s/rad): \
              C_ij = ½ Σ_k (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k, so Ṁ − 2C is skew-symmetric.",
@@ -246,6 +276,7 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             },
         ),
         traced(
+            selection,
             "inverse_dynamics",
             "Inverse dynamics τ = M(q)q̈ + C(q, q̇)q̇ + g(q) (N·m), by recursive Newton–Euler.",
             vec![Q, Qd, Qdd],
@@ -257,6 +288,7 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             },
         ),
         traced(
+            selection,
             "mass_matrix_and_bias",
             "M(q) (kg·m²) and h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m) from one fused evaluation.",
             vec![Q, Qd],
@@ -277,6 +309,7 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             },
         ),
         traced(
+            selection,
             "forward_dynamics",
             "Forward dynamics q̈ = M(q)⁻¹(τ − C(q, q̇)q̇ − g(q)) (rad/s²), with an unrolled LDLᵀ solve.",
             vec![Q, Qd, Tau],
@@ -292,6 +325,7 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             },
         ),
         traced(
+            selection,
             "forward_kinematics",
             "Flange pose in the base frame: orientation ^0R_6 (rows) and position ^0p_6 (m).",
             vec![Q],
@@ -304,4 +338,7 @@ pub fn trace_all(model: &Model, method: MassMatrixMethod) -> Vec<TracedFunction>
             },
         ),
     ]
+    .into_iter()
+    .flatten()
+    .collect()
 }

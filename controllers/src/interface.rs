@@ -51,6 +51,16 @@ pub struct ControllerSignals {
     pub tau_switching: [f64; DOF],
 }
 
+impl ControllerSignals {
+    /// Signals before the first step: everything 0 except the switching gain `k1` in effect.
+    pub fn at_rest(k1: [f64; DOF]) -> ControllerSignals {
+        ControllerSignals {
+            k1,
+            ..ControllerSignals::default()
+        }
+    }
+}
+
 /// One digital tracking controller. A step allocates nothing and is deterministic.
 pub trait Controller {
     /// Short name used in tables and file names (e.g. `"fgstsm"`).

@@ -270,10 +270,7 @@ impl<M: Dynamics> Ntsm<M> {
             gains.sample_period,
         );
         let inv_phi = gains::reciprocal(&gains.phi);
-        let signals = ControllerSignals {
-            k1: gains.k1,
-            ..ControllerSignals::default()
-        };
+        let signals = ControllerSignals::at_rest(gains.k1);
         Ok(Self {
             model,
             gains,
@@ -327,10 +324,7 @@ impl<M: Dynamics> Controller for Ntsm<M> {
     }
 
     fn reset(&mut self) {
-        self.signals = ControllerSignals {
-            k1: self.gains.k1,
-            ..ControllerSignals::default()
-        };
+        self.signals = ControllerSignals::at_rest(self.gains.k1);
     }
 }
 

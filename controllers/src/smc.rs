@@ -97,10 +97,7 @@ impl<M: Dynamics> Smc<M> {
     pub fn new(model: M, gains: SmcGains) -> Result<Self, GainError> {
         gains.validate()?;
         let inv_phi = gains::reciprocal(&gains.phi);
-        let signals = ControllerSignals {
-            k1: gains.k1,
-            ..ControllerSignals::default()
-        };
+        let signals = ControllerSignals::at_rest(gains.k1);
         Ok(Self {
             model,
             gains,
@@ -142,9 +139,6 @@ impl<M: Dynamics> Controller for Smc<M> {
     }
 
     fn reset(&mut self) {
-        self.signals = ControllerSignals {
-            k1: self.gains.k1,
-            ..ControllerSignals::default()
-        };
+        self.signals = ControllerSignals::at_rest(self.gains.k1);
     }
 }
