@@ -1,4 +1,5 @@
-//! Runs the `codegen` crate on `robots/ur5.toml` and `robots/ur5-paper.toml` at build time,
+//! Runs the `codegen` crate on `robots/ur5.toml`, `robots/ur5-paper.toml` and
+//! `robots/ur5-geared.toml` at build time,
 //! writing the generated modules into `OUT_DIR`.
 
 use std::path::{Path, PathBuf};
@@ -29,6 +30,12 @@ fn main() {
         &out_dir,
         "robots/ur5-paper.toml",
         "ur5_paper.rs",
+    );
+    generate(
+        &workspace,
+        &out_dir,
+        "robots/ur5-geared.toml",
+        "ur5_geared.rs",
     );
     let runtime = codegen::generate_runtime().expect("runtime tokens parse");
     std::fs::write(out_dir.join("real.rs"), runtime).expect("cannot write real.rs");

@@ -84,6 +84,24 @@ impl<M: Dynamics> ComputedTorque<M> {
     }
 }
 
+impl<M: Dynamics> ComputedTorque<M> {
+    /// The law (memoryless): τ and its signals for one state.
+    fn evaluate(
+        &self,
+        state: &JointState,
+        reference: &Reference,
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF] {
+        let mut v_fb = [0.0; DOF];
+        for (i, v) in v_fb.iter_mut().enumerate() {
+            let e = reference.q[i] - state.q[i];
+            let ed = reference.qd[i] - state.qd[i];
+            *v = self.gains.kd[i] * ed + self.gains.kp[i] * e;
+        }
+        linearizing_torque(&self.model, state, &reference.qdd, &v_fb, signals)
+    }
+}
+
 impl<M: Dynamics> Controller for ComputedTorque<M> {
     fn name(&self) -> &str {
         "computed-torque"
@@ -92,13 +110,23 @@ impl<M: Dynamics> Controller for ComputedTorque<M> {
     /// `τ = M̂(q̈_d + Kd ė + Kp e) + ĥ`. Signals: `tau_equivalent = M̂ q̈_d + ĥ` (feed-forward and
     /// linearisation), `tau_switching = M̂(Kd ė + Kp e)` (the PD feedback); s, ṡ, k1 are 0.
     fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
-        let mut v_fb = [0.0; DOF];
-        for (i, v) in v_fb.iter_mut().enumerate() {
-            let e = reference.q[i] - state.q[i];
-            let ed = reference.qd[i] - state.qd[i];
-            *v = self.gains.kd[i] * ed + self.gains.kp[i] * e;
-        }
-        linearizing_torque(&self.model, state, &reference.qdd, &v_fb, &mut self.signals)
+        let mut signals = self.signals;
+        let tau = self.evaluate(state, reference, &mut signals);
+        self.signals = signals;
+        tau
+    }
+
+    fn torque_continuous(
+        &self,
+        _t: f64,
+        state: &JointState,
+        reference: &Reference,
+        _z: &[f64; DOF],
+        z_dot: &mut [f64; DOF],
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF] {
+        *z_dot = [0.0; DOF];
+        self.evaluate(state, reference, signals)
     }
 
     fn signals(&self) -> &ControllerSignals {

@@ -155,8 +155,15 @@ pub enum ControllerConfig {
 }
 
 impl ControllerConfig {
-    /// The preset gains of a law.
+    /// The preset gains of a law, `tuned` designed for the generated UR5 ([`crate::TUNED_K1`]).
     pub fn preset(law: Law, preset: Preset) -> Self {
+        Self::preset_for(law, preset, &crate::TUNED_K1)
+    }
+
+    /// The preset gains of a law with the `tuned` presets designed for a model whose
+    /// switching-gain basis is `tuned_k1` = 1.25·d̄ (rad/s², see `SmcGains::tuned`); the `paper`
+    /// preset does not depend on the model.
+    pub fn preset_for(law: Law, preset: Preset, tuned_k1: &[f64; crate::DOF]) -> Self {
         match (law, preset) {
             (Law::ComputedTorque, Preset::Paper) => {
                 Self::ComputedTorque(ComputedTorqueGains::paper())
@@ -165,11 +172,11 @@ impl ControllerConfig {
                 Self::ComputedTorque(ComputedTorqueGains::tuned())
             }
             (Law::Smc, Preset::Paper) => Self::Smc(SmcGains::paper()),
-            (Law::Smc, Preset::Tuned) => Self::Smc(SmcGains::tuned()),
+            (Law::Smc, Preset::Tuned) => Self::Smc(SmcGains::tuned_for(tuned_k1)),
             (Law::Ntsm, Preset::Paper) => Self::Ntsm(NtsmGains::paper()),
-            (Law::Ntsm, Preset::Tuned) => Self::Ntsm(NtsmGains::tuned()),
+            (Law::Ntsm, Preset::Tuned) => Self::Ntsm(NtsmGains::tuned_for(tuned_k1)),
             (Law::Fgstsm, Preset::Paper) => Self::Fgstsm(FgstsmGains::paper()),
-            (Law::Fgstsm, Preset::Tuned) => Self::Fgstsm(FgstsmGains::tuned()),
+            (Law::Fgstsm, Preset::Tuned) => Self::Fgstsm(FgstsmGains::tuned_for(tuned_k1)),
         }
     }
 
@@ -185,7 +192,16 @@ impl ControllerConfig {
 
     /// Like [`Self::from_toml_str`] for an already parsed table (e.g. a `[controller]` section of
     /// a scenario file).
-    pub fn from_toml_table(mut table: toml::Table) -> Result<Self, ConfigError> {
+    pub fn from_toml_table(table: toml::Table) -> Result<Self, ConfigError> {
+        Self::from_toml_table_for(table, &crate::TUNED_K1)
+    }
+
+    /// Like [`Self::from_toml_table`], with a `preset = "tuned"` designed for the model whose
+    /// switching-gain basis is `tuned_k1` (see [`Self::preset_for`]).
+    pub fn from_toml_table_for(
+        mut table: toml::Table,
+        tuned_k1: &[f64; crate::DOF],
+    ) -> Result<Self, ConfigError> {
         let Some(toml::Value::String(law)) = table.get("law") else {
             return Err(ConfigError::MissingLaw);
         };
@@ -193,7 +209,7 @@ impl ControllerConfig {
         let merged = match table.remove("preset") {
             None => table,
             Some(toml::Value::String(preset)) => {
-                let base = Self::preset(law, preset.parse()?);
+                let base = Self::preset_for(law, preset.parse()?, tuned_k1);
                 let mut merged = toml::Table::try_from(&base).expect("presets serialise to TOML");
                 merged.extend(table);
                 merged

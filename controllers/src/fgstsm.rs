@@ -186,13 +186,19 @@ impl FgstsmGains {
     ///
     /// Fair comparison (note §5): fixed-gain `NtsmGains::tuned` is FGSTSM at k1 = k1_max.
     pub fn tuned() -> Self {
-        let phi = tuned_phi();
+        Self::tuned_for(&TUNED_K1)
+    }
+
+    /// [`Self::tuned`] designed for another model: `k1_max` = 1.25·d̄ of that model (rad/s²);
+    /// k1_min, φ and the universes follow from it by the same rules.
+    pub fn tuned_for(k1_max: &[f64; DOF]) -> Self {
+        let phi = tuned_phi(k1_max);
         Self {
             switching: Switching::Tanh,
             phi,
             regularization: Regularization::Auto,
-            k1_min: TUNED_K1.map(|k| k / 3.0),
-            k1_max: TUNED_K1,
+            k1_min: k1_max.map(|k| k / 3.0),
+            k1_max: *k1_max,
             s_universe: phi.map(|p| 5.0 * p),
             s_dot_universe: phi.map(|p| 50.0 * p),
             ..Self::paper()
@@ -323,14 +329,13 @@ impl<M: Dynamics> Fgstsm<M> {
     }
 }
 
-impl<M: Dynamics> Controller for Fgstsm<M> {
-    fn name(&self) -> &str {
-        "fgstsm"
-    }
-
-    /// One FGSTSM step. Signals: `s` (rad), `s_dot` (filtered, rad/s), `k1` (scheduled),
-    /// `tau_equivalent = M̂(q̈_d + (BΓ)⁻¹ sig(ė, 2−Γ)) + ĥ`, `tau_switching = M̂(k1 sw(s) + K2 s)`.
-    fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
+impl<M: Dynamics> Fgstsm<M> {
+    /// s (rad) and the equivalent acceleration `q̈_d + (BΓ)⁻¹ sig(ė, 2−Γ)` (rad/s²).
+    fn surface_and_equivalent(
+        &self,
+        state: &JointState,
+        reference: &Reference,
+    ) -> ([f64; DOF], [f64; DOF]) {
         let mut v_eq = [0.0; DOF];
         let mut s = [0.0; DOF];
         for i in 0..DOF {
@@ -340,17 +345,68 @@ impl<M: Dynamics> Controller for Fgstsm<M> {
             s[i] = si;
             v_eq[i] = reference.qdd[i] + a;
         }
-        let s_dot = *self.filter.update(&s);
-        let k1 = self.scheduler.k1_all(&s, &s_dot);
+        (s, v_eq)
+    }
+
+    /// Schedules k1 from (s, ṡ) and returns τ = M̂(v_eq + k1 sw(s) + K2 s) + ĥ.
+    fn finish(
+        &self,
+        state: &JointState,
+        s: &[f64; DOF],
+        s_dot: &[f64; DOF],
+        v_eq: &[f64; DOF],
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF] {
+        let k1 = self.scheduler.k1_all(s, s_dot);
         let mut v_sw = [0.0; DOF];
         for i in 0..DOF {
             v_sw[i] =
                 k1[i] * self.gains.switching.eval(s[i], self.inv_phi[i]) + self.gains.k2[i] * s[i];
         }
-        self.signals.k1 = k1;
-        self.signals.s = s;
-        self.signals.s_dot = s_dot;
-        linearizing_torque(&self.model, state, &v_eq, &v_sw, &mut self.signals)
+        signals.k1 = k1;
+        signals.s = *s;
+        signals.s_dot = *s_dot;
+        linearizing_torque(&self.model, state, v_eq, &v_sw, signals)
+    }
+}
+
+impl<M: Dynamics> Controller for Fgstsm<M> {
+    fn name(&self) -> &str {
+        "fgstsm"
+    }
+
+    /// One FGSTSM step. Signals: `s` (rad), `s_dot` (filtered, rad/s), `k1` (scheduled),
+    /// `tau_equivalent = M̂(q̈_d + (BΓ)⁻¹ sig(ė, 2−Γ)) + ĥ`, `tau_switching = M̂(k1 sw(s) + K2 s)`.
+    fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
+        let (s, v_eq) = self.surface_and_equivalent(state, reference);
+        let s_dot = *self.filter.update(&s);
+        let mut signals = self.signals;
+        let tau = self.finish(state, &s, &s_dot, &v_eq, &mut signals);
+        self.signals = signals;
+        tau
+    }
+
+    /// Continuous-time form: the ṡ filter is the state `z` of a first-order low-pass of s,
+    /// `ż = (s − z)/τ_f`, and `ṡ_f = (s − z)/τ_f` is the derivative of the low-passed s (the
+    /// continuous counterpart of the filtered backward difference; docs/controllers.md §3).
+    fn torque_continuous(
+        &self,
+        _t: f64,
+        state: &JointState,
+        reference: &Reference,
+        z: &[f64; DOF],
+        z_dot: &mut [f64; DOF],
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF] {
+        let (s, v_eq) = self.surface_and_equivalent(state, reference);
+        let inv_tf = 1.0 / self.gains.s_dot_time_constant;
+        let s_dot: [f64; DOF] = std::array::from_fn(|i| (s[i] - z[i]) * inv_tf);
+        *z_dot = s_dot;
+        self.finish(state, &s, &s_dot, &v_eq, signals)
+    }
+
+    fn initial_continuous_state(&self, state: &JointState, reference: &Reference) -> [f64; DOF] {
+        self.surface_and_equivalent(state, reference).0
     }
 
     fn signals(&self) -> &ControllerSignals {

@@ -61,12 +61,38 @@ impl ControllerSignals {
     }
 }
 
-/// One digital tracking controller. A step allocates nothing and is deterministic.
+/// One tracking controller. A step allocates nothing and is deterministic.
+///
+/// Two forms of the same law:
+///
+/// * digital ([`Controller::torque`]): one step per sample instant; internal states (the FGSTSM
+///   ṡ filter) advance by one sample per call;
+/// * continuous-time ([`Controller::torque_continuous`]): `τ = κ(t, x, z)` and `ż = ζ(t, x, z)`,
+///   a pure function of time, the plant state and the law's own continuous state `z ∈ ℝ⁶`
+///   (zero-dimensional in effect for laws without one), so an adaptive integrator can call it at
+///   stage times and on rejected steps without leaving a trace (docs/controllers.md §3).
 pub trait Controller {
     /// Short name used in tables and file names (e.g. `"fgstsm"`).
     fn name(&self) -> &str;
     /// Computes the joint torque τ (N·m) at time `t` (s) for the measured state and reference.
     fn torque(&mut self, t: f64, state: &JointState, reference: &Reference) -> [f64; DOF];
+    /// The continuous-time law: returns τ (N·m) and writes the law state's derivative ż (units
+    /// of z per second) and the step's signals. Pure: the result depends only on the arguments
+    /// and nothing in `self` changes.
+    fn torque_continuous(
+        &self,
+        t: f64,
+        state: &JointState,
+        reference: &Reference,
+        z: &[f64; DOF],
+        z_dot: &mut [f64; DOF],
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF];
+    /// The law state z(0) for the initial plant state (the FGSTSM filter starts at s(0), so
+    /// ṡ_f(0) = 0 as in the digital filter); zeros for laws without state.
+    fn initial_continuous_state(&self, _state: &JointState, _reference: &Reference) -> [f64; DOF] {
+        [0.0; DOF]
+    }
     /// Signals of the most recent `torque` call.
     fn signals(&self) -> &ControllerSignals;
     /// Clears all internal state (filters, previous samples) before a new run.
@@ -101,6 +127,20 @@ impl<C: Controller + ?Sized> Controller for Box<C> {
     }
     fn torque(&mut self, t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
         (**self).torque(t, state, reference)
+    }
+    fn torque_continuous(
+        &self,
+        t: f64,
+        state: &JointState,
+        reference: &Reference,
+        z: &[f64; DOF],
+        z_dot: &mut [f64; DOF],
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF] {
+        (**self).torque_continuous(t, state, reference, z, z_dot, signals)
+    }
+    fn initial_continuous_state(&self, state: &JointState, reference: &Reference) -> [f64; DOF] {
+        (**self).initial_continuous_state(state, reference)
     }
     fn signals(&self) -> &ControllerSignals {
         (**self).signals()

@@ -27,6 +27,7 @@ mod interface;
 mod linearizing;
 mod models;
 mod ntsm;
+mod reaching;
 mod smc;
 mod switching;
 
@@ -37,6 +38,7 @@ pub use fgstsm::{DEFAULT_S_DOT_TIME_CONSTANT, Fgstsm, FgstsmGains, SDotFilter};
 pub use gains::GainError;
 pub use interface::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference};
 pub use models::PerturbedModel;
+pub use reaching::{NoBand, reaching_band};
 pub use ntsm::{DEFAULT_SAMPLE_PERIOD, Ntsm, NtsmGains, Regularization};
 pub use smc::{Smc, SmcGains, TUNED_K1};
 pub use switching::{Switching, sat, sgn, sig, sig_pair, sig_regularized, tanh};

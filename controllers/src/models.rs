@@ -6,7 +6,7 @@
 //! controller whose belief differs from the plant (scaled links, payload, another file).
 
 use codegen::{NumericModel, Robot, RobotError};
-use ur5_dyn_generated::{Ur5, Ur5Paper};
+use ur5_dyn_generated::{Ur5, Ur5Geared, Ur5Paper};
 
 use crate::{DOF, Dynamics};
 
@@ -29,6 +29,7 @@ macro_rules! generated_dynamics {
 
 generated_dynamics!(Ur5, ur5, "robots/ur5.toml");
 generated_dynamics!(Ur5Paper, paper, "robots/ur5-paper.toml");
+generated_dynamics!(Ur5Geared, geared, "robots/ur5-geared.toml");
 
 impl Dynamics for NumericModel {
     /// Numeric RNEA + CRBA of the robot the model was built from.

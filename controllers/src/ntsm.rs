@@ -125,13 +125,19 @@ impl NtsmGains {
     /// Predicted band under the design disturbance: `|s_i| ≤ Δ_i = φ_i·artanh(d̄_i/k1_i) =
     /// 1.10·φ_i`, hence `|e_i| ≤ 2Δ_i` (0.022 rad on joints 1–3); exact convergence without one.
     pub fn tuned() -> Self {
+        Self::tuned_for(&TUNED_K1)
+    }
+
+    /// [`Self::tuned`] designed for another model: `k1` = 1.25·d̄ of that model (rad/s²); φ
+    /// follows from it by the same rule.
+    pub fn tuned_for(k1: &[f64; DOF]) -> Self {
         Self {
             beta: PAPER_BETA,
             gamma: PAPER_GAMMA,
-            k1: TUNED_K1,
+            k1: *k1,
             k2: PAPER_K2,
             switching: Switching::Tanh,
-            phi: tuned_phi(),
+            phi: tuned_phi(k1),
             regularization: Regularization::Auto,
             sample_period: DEFAULT_SAMPLE_PERIOD,
         }
@@ -153,8 +159,8 @@ impl NtsmGains {
 }
 
 /// Tanh width of the tuned NTSM/FGSTSM presets: `max(0.01 rad, k1/5000 s⁻²)` per joint.
-pub(crate) fn tuned_phi() -> [f64; DOF] {
-    TUNED_K1.map(|k| (k / 5000.0).max(0.01))
+pub(crate) fn tuned_phi(k1: &[f64; DOF]) -> [f64; DOF] {
+    k1.map(|k| (k / 5000.0).max(0.01))
 }
 
 /// Validation shared by NTSM and FGSTSM (everything except K1).
@@ -296,6 +302,29 @@ impl<M: Dynamics> Ntsm<M> {
     }
 }
 
+impl<M: Dynamics> Ntsm<M> {
+    /// The law (memoryless): τ and its signals for one state.
+    fn evaluate(
+        &self,
+        state: &JointState,
+        reference: &Reference,
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF] {
+        let g = &self.gains;
+        let mut v_eq = [0.0; DOF];
+        let mut v_sw = [0.0; DOF];
+        for i in 0..DOF {
+            let e = reference.q[i] - state.q[i];
+            let ed = reference.qd[i] - state.qd[i];
+            let (s, a) = self.surface.evaluate(i, e, ed);
+            signals.s[i] = s;
+            v_eq[i] = reference.qdd[i] + a;
+            v_sw[i] = g.k1[i] * g.switching.eval(s, self.inv_phi[i]) + g.k2[i] * s;
+        }
+        linearizing_torque(&self.model, state, &v_eq, &v_sw, signals)
+    }
+}
+
 impl<M: Dynamics> Controller for Ntsm<M> {
     fn name(&self) -> &str {
         "ntsm"
@@ -305,18 +334,23 @@ impl<M: Dynamics> Controller for Ntsm<M> {
     /// `tau_equivalent = M̂(q̈_d + (BΓ)⁻¹ sig(ė, 2−Γ)) + ĥ`, `tau_switching = M̂(K1 sw(s) + K2 s)`;
     /// `s_dot` is 0.
     fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
-        let g = &self.gains;
-        let mut v_eq = [0.0; DOF];
-        let mut v_sw = [0.0; DOF];
-        for i in 0..DOF {
-            let e = reference.q[i] - state.q[i];
-            let ed = reference.qd[i] - state.qd[i];
-            let (s, a) = self.surface.evaluate(i, e, ed);
-            self.signals.s[i] = s;
-            v_eq[i] = reference.qdd[i] + a;
-            v_sw[i] = g.k1[i] * g.switching.eval(s, self.inv_phi[i]) + g.k2[i] * s;
-        }
-        linearizing_torque(&self.model, state, &v_eq, &v_sw, &mut self.signals)
+        let mut signals = self.signals;
+        let tau = self.evaluate(state, reference, &mut signals);
+        self.signals = signals;
+        tau
+    }
+
+    fn torque_continuous(
+        &self,
+        _t: f64,
+        state: &JointState,
+        reference: &Reference,
+        _z: &[f64; DOF],
+        z_dot: &mut [f64; DOF],
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF] {
+        *z_dot = [0.0; DOF];
+        self.evaluate(state, reference, signals)
     }
 
     fn signals(&self) -> &ControllerSignals {

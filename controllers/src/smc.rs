@@ -65,12 +65,18 @@ impl SmcGains {
     ///
     /// Predicted steady band under the design disturbance: `|s_i| ≤ d̄_i/405`, `|e_i| ≤ d̄_i/2025`.
     pub fn tuned() -> Self {
+        Self::tuned_for(&TUNED_K1)
+    }
+
+    /// [`Self::tuned`] designed for another model: `k1` = 1.25·d̄ of that model for the same
+    /// τ̄ (rad/s²); φ, Λ and K2 follow from it by the same rules.
+    pub fn tuned_for(k1: &[f64; DOF]) -> Self {
         Self {
             lambda: [5.0; DOF],
-            k1: TUNED_K1,
+            k1: *k1,
             k2: [5.0; DOF],
             switching: Switching::Sat,
-            phi: TUNED_K1.map(|k| k / 400.0),
+            phi: k1.map(|k| (k / 400.0).max(1e-6)),
         }
     }
 
@@ -112,6 +118,29 @@ impl<M: Dynamics> Smc<M> {
     }
 }
 
+impl<M: Dynamics> Smc<M> {
+    /// The law (memoryless): τ and its signals for one state.
+    fn evaluate(
+        &self,
+        state: &JointState,
+        reference: &Reference,
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF] {
+        let g = &self.gains;
+        let mut v_eq = [0.0; DOF];
+        let mut v_sw = [0.0; DOF];
+        for i in 0..DOF {
+            let e = reference.q[i] - state.q[i];
+            let ed = reference.qd[i] - state.qd[i];
+            let s = ed + g.lambda[i] * e;
+            signals.s[i] = s;
+            v_eq[i] = reference.qdd[i] + g.lambda[i] * ed;
+            v_sw[i] = g.k1[i] * g.switching.eval(s, self.inv_phi[i]) + g.k2[i] * s;
+        }
+        linearizing_torque(&self.model, state, &v_eq, &v_sw, signals)
+    }
+}
+
 impl<M: Dynamics> Controller for Smc<M> {
     fn name(&self) -> &str {
         "smc"
@@ -120,18 +149,23 @@ impl<M: Dynamics> Controller for Smc<M> {
     /// One SMC step. Signals: `s` (rad/s), `k1` (constant), `tau_equivalent = M̂(q̈_d + Λė) + ĥ`,
     /// `tau_switching = M̂(K1 sw(s) + K2 s)`; `s_dot` is 0.
     fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
-        let g = &self.gains;
-        let mut v_eq = [0.0; DOF];
-        let mut v_sw = [0.0; DOF];
-        for i in 0..DOF {
-            let e = reference.q[i] - state.q[i];
-            let ed = reference.qd[i] - state.qd[i];
-            let s = ed + g.lambda[i] * e;
-            self.signals.s[i] = s;
-            v_eq[i] = reference.qdd[i] + g.lambda[i] * ed;
-            v_sw[i] = g.k1[i] * g.switching.eval(s, self.inv_phi[i]) + g.k2[i] * s;
-        }
-        linearizing_torque(&self.model, state, &v_eq, &v_sw, &mut self.signals)
+        let mut signals = self.signals;
+        let tau = self.evaluate(state, reference, &mut signals);
+        self.signals = signals;
+        tau
+    }
+
+    fn torque_continuous(
+        &self,
+        _t: f64,
+        state: &JointState,
+        reference: &Reference,
+        _z: &[f64; DOF],
+        z_dot: &mut [f64; DOF],
+        signals: &mut ControllerSignals,
+    ) -> [f64; DOF] {
+        *z_dot = [0.0; DOF];
+        self.evaluate(state, reference, signals)
     }
 
     fn signals(&self) -> &ControllerSignals {

@@ -10,7 +10,7 @@
 //!
 //! ```toml
 //! name = "paper"
-//! robot = "ur5"                 # ur5 | ur5-paper (plant and the controllers' nominal model)
+//! robot = "ur5"                 # ur5 | ur5-paper | ur5-geared (plant and nominal model)
 //! duration = 8.0                # t_end (s)
 //! seed = 0
 //! [controller]
@@ -39,6 +39,8 @@ use crate::integrate::Dopri5Options;
 pub const PAPER_START: [f64; DOF] = [PI / 6.0, -PI / 6.0, 0.0, PI / 4.0, PI / 8.0, 0.0];
 /// The study's goal configuration q_f = (π, −π/2, −π/4, 0, π/4, 0) rad.
 pub const PAPER_GOAL: [f64; DOF] = [PI, -PI / 2.0, -PI / 4.0, 0.0, PI / 4.0, 0.0];
+/// Largest RK4 substep count per control period (explicit or automatic).
+pub const MAX_SUBSTEPS: u32 = 10_000;
 /// Default design disturbance bound τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m for d̄ (controllers.md §0).
 pub const DEFAULT_TAU_BAR: [f64; DOF] = [5.0, 5.0, 5.0, 0.5, 0.5, 0.5];
 
@@ -75,17 +77,20 @@ pub enum RobotName {
     Ur5,
     /// The fitted set reproducing the paper's g(0), `robots/ur5-paper.toml`.
     Ur5Paper,
+    /// UR5 plus estimated rotor inertia and joint friction, `robots/ur5-geared.toml`.
+    Ur5Geared,
 }
 
 impl RobotName {
-    /// Both robots.
-    pub const ALL: [RobotName; 2] = [RobotName::Ur5, RobotName::Ur5Paper];
+    /// Every compiled-in robot.
+    pub const ALL: [RobotName; 3] = [RobotName::Ur5, RobotName::Ur5Paper, RobotName::Ur5Geared];
 
-    /// The CLI / file name (`ur5`, `ur5-paper`).
+    /// The CLI / file name (`ur5`, `ur5-paper`, `ur5-geared`).
     pub fn name(self) -> &'static str {
         match self {
             RobotName::Ur5 => "ur5",
             RobotName::Ur5Paper => "ur5-paper",
+            RobotName::Ur5Geared => "ur5-geared",
         }
     }
 }
@@ -200,8 +205,12 @@ pub struct TimingFile {
     pub mode: Option<Mode>,
     /// Controller (and recording) rate f_c (Hz, default 1000).
     pub rate: Option<f64>,
-    /// RK4 substeps per control period (default 1).
-    pub substeps: Option<u32>,
+    /// RK4 substeps per control period: `"auto"` (default: chosen from the plant's stiffness) or
+    /// a count.
+    pub substeps: Option<SubstepsFile>,
+    /// Run even if an explicit `substeps` is outside RK4's stability region (default false;
+    /// the CLI's `--allow-unstable` sets it).
+    pub allow_unstable: Option<bool>,
     /// Computation delay in samples (0 or more; default 0).
     pub delay_samples: Option<u32>,
     /// Continuous mode: relative tolerance (default 1e-8).
@@ -215,6 +224,16 @@ pub struct TimingFile {
     /// Continuous mode: more attempted steps than this in one sample interval count as a
     /// step-size collapse (default 1000).
     pub max_steps_per_sample: Option<u64>,
+}
+
+/// `timing.substeps`: `"auto"` or a positive count.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum SubstepsFile {
+    /// An explicit count.
+    Count(i64),
+    /// A word (only `"auto"` is valid).
+    Word(String),
 }
 
 /// `[plant]`.
@@ -320,10 +339,21 @@ pub struct MetricsFile {
     pub window_start: Option<f64>,
     /// Bands ε for t_ε (rad, default 1e-2, 1e-3, 1e-4, 1e-5).
     pub bands: Option<Vec<f64>>,
-    /// Reaching band on |s| (default 1e-3).
-    pub reaching_band: Option<f64>,
+    /// Reaching band on |s_i|, one value or one per joint (units of each law's s; default: the
+    /// law's own band Δ_i, see `controllers::reaching_band`).
+    pub reaching_band: Option<BandFile>,
     /// τ̄ of the d̄ bound (N·m; default from the disturbance, else (5, 5, 5, 0.5, 0.5, 0.5)).
     pub design_disturbance_bound: Option<[f64; DOF]>,
+}
+
+/// `metrics.reaching-band`: one number for every joint or six.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum BandFile {
+    /// The same band on every joint.
+    All(f64),
+    /// One band per joint.
+    PerJoint([f64; DOF]),
 }
 
 /// `[output]`.
@@ -460,8 +490,10 @@ pub struct Timing {
     pub mode: Mode,
     /// f_c (Hz).
     pub rate: f64,
-    /// RK4 substeps.
-    pub substeps: u32,
+    /// RK4 substeps per period: `None` = automatic (from the stiffness estimate).
+    pub substeps: Option<u32>,
+    /// Run even if an explicit substep count is unstable (with a warning).
+    pub allow_unstable: bool,
     /// Computation delay (samples).
     pub delay_samples: u32,
     /// Adaptive integrator options (continuous mode).
@@ -527,8 +559,8 @@ pub struct Scenario {
     pub window_start: f64,
     /// t_ε bands (rad).
     pub bands: Vec<f64>,
-    /// Reaching band.
-    pub reaching_band: f64,
+    /// Reaching band override per joint (units of each law's s); `None` = each law's Δ_i.
+    pub reaching_band: Option<[f64; DOF]>,
     /// τ̄ for d̄ (N·m).
     pub design_disturbance_bound: [f64; DOF],
     /// CSV decimation.
@@ -599,13 +631,14 @@ fn controller_from_table(
     table: toml::Table,
     rate: f64,
     base: Option<&Path>,
+    tuned_k1: &[f64; DOF],
 ) -> Result<ControllerConfig, SimError> {
     let wrap = |source| SimError::Controller {
         file: file.to_string(),
         key: key.to_string(),
         source: Box::new(source),
     };
-    let mut cfg = ControllerConfig::from_toml_table(table).map_err(wrap)?;
+    let mut cfg = ControllerConfig::from_toml_table_for(table, tuned_k1).map_err(wrap)?;
     // The law's sampled parts (ṡ filter, ε regularisation) must match the loop that runs it.
     cfg.set_sample_period(1.0 / rate);
     if let Some(base) = base {
@@ -640,12 +673,22 @@ impl Scenario {
     /// [`SimError::UnknownScenario`] if it is neither; otherwise any error of
     /// [`Scenario::from_toml_str`].
     pub fn load(name_or_path: &str) -> Result<Scenario, SimError> {
+        Scenario::load_for(name_or_path, None)
+    }
+
+    /// Like [`Scenario::load`] with the robot replaced before validation (CLI `--robot`), so the
+    /// `tuned` presets are designed for that robot.
+    ///
+    /// # Errors
+    /// As [`Scenario::load`].
+    pub fn load_for(name_or_path: &str, robot: Option<RobotName>) -> Result<Scenario, SimError> {
         if let Some((name, text)) = BUILTIN_SCENARIOS.iter().find(|(n, _)| *n == name_or_path) {
-            return Scenario::from_toml_str(
+            return Scenario::from_toml_str_for(
                 text,
                 &format!("built-in scenario `{name}`"),
                 name,
                 None,
+                robot,
             );
         }
         let path = PathBuf::from(name_or_path);
@@ -667,7 +710,13 @@ impl Scenario {
             || "scenario".to_string(),
             |s| s.to_string_lossy().into_owned(),
         );
-        Scenario::from_toml_str(&text, &path.display().to_string(), &stem, path.parent())
+        Scenario::from_toml_str_for(
+            &text,
+            &path.display().to_string(),
+            &stem,
+            path.parent(),
+            robot,
+        )
     }
 
     /// Parses and validates a scenario. `origin` names the file in messages, `default_name` is
@@ -682,10 +731,27 @@ impl Scenario {
         default_name: &str,
         base: Option<&Path>,
     ) -> Result<Scenario, SimError> {
-        let raw: ScenarioFile = toml::from_str(text).map_err(|e| SimError::Parse {
+        Scenario::from_toml_str_for(text, origin, default_name, base, None)
+    }
+
+    /// Like [`Scenario::from_toml_str`] with the file's `robot` replaced by `robot` if given.
+    ///
+    /// # Errors
+    /// As [`Scenario::from_toml_str`].
+    pub fn from_toml_str_for(
+        text: &str,
+        origin: &str,
+        default_name: &str,
+        base: Option<&Path>,
+        robot: Option<RobotName>,
+    ) -> Result<Scenario, SimError> {
+        let mut raw: ScenarioFile = toml::from_str(text).map_err(|e| SimError::Parse {
             file: origin.to_string(),
             message: parse_message(text, &e),
         })?;
+        if robot.is_some() {
+            raw.robot = robot;
+        }
         Scenario::validate(raw, origin, default_name, base)
     }
 
@@ -708,10 +774,27 @@ impl Scenario {
         if samples > 1e10 {
             return Err(c.err("duration", duration, "duration × rate exceeds 1e10 samples"));
         }
-        let substeps = t.substeps.unwrap_or(1);
-        if substeps == 0 || substeps > 10_000 {
-            return Err(c.err("timing.substeps", substeps, "expected 1 ≤ substeps ≤ 10000"));
-        }
+        let substeps = match t.substeps {
+            None => None,
+            Some(SubstepsFile::Word(w)) if w == "auto" => None,
+            Some(SubstepsFile::Word(w)) => {
+                return Err(c.err(
+                    "timing.substeps",
+                    w,
+                    "expected \"auto\" or an integer 1 ≤ substeps ≤ 10000",
+                ));
+            }
+            Some(SubstepsFile::Count(n)) => {
+                if !(1..=MAX_SUBSTEPS as i64).contains(&n) {
+                    return Err(c.err(
+                        "timing.substeps",
+                        n,
+                        "expected \"auto\" or an integer 1 ≤ substeps ≤ 10000",
+                    ));
+                }
+                Some(n as u32)
+            }
+        };
         let delay_samples = t.delay_samples.unwrap_or(0);
         if delay_samples > 100 {
             return Err(c.err(
@@ -744,6 +827,7 @@ impl Scenario {
             mode,
             rate,
             substeps,
+            allow_unstable: t.allow_unstable.unwrap_or(false),
             delay_samples,
             dopri: Dopri5Options {
                 rtol,
@@ -755,14 +839,16 @@ impl Scenario {
             },
         };
 
-        // Controllers.
+        // Controllers (the `tuned` presets are designed for the scenario's robot).
+        let robot = raw.robot.unwrap_or_default();
+        let tuned_k1 = robot.tuned_k1();
         let ctrl_table = raw.controller.unwrap_or_else(|| {
             let mut t = toml::Table::new();
             t.insert("law".into(), "fgstsm".into());
             t.insert("preset".into(), "paper".into());
             t
         });
-        let controller_cfg = controller_from_table(origin, "controller", ctrl_table, rate, base)?;
+        let controller_cfg = controller_from_table(origin, "controller", ctrl_table, rate, base, &tuned_k1)?;
         let controller = ControllerRun {
             label: controller_cfg.law().name().to_string(),
             config: controller_cfg,
@@ -780,7 +866,7 @@ impl Scenario {
             None => Law::ALL
                 .iter()
                 .map(|&law| {
-                    let mut cfg = ControllerConfig::preset(law, preset);
+                    let mut cfg = ControllerConfig::preset_for(law, preset, &tuned_k1);
                     cfg.set_sample_period(period);
                     ControllerRun {
                         label: law.name().to_string(),
@@ -802,7 +888,7 @@ impl Scenario {
                             return Err(c.err(&format!("{key}.label"), v, "expected a string"));
                         }
                     };
-                    let config = controller_from_table(origin, &key, table, rate, base)?;
+                    let config = controller_from_table(origin, &key, table, rate, base, &tuned_k1)?;
                     let label = label.unwrap_or_else(|| config.law().name().to_string());
                     if label.is_empty()
                         || !label.chars().all(|ch| {
@@ -982,7 +1068,11 @@ impl Scenario {
                 "expected 1 to 16 finite bands > 0 (rad)",
             ));
         }
-        let reaching_band = c.positive("metrics.reaching-band", m.reaching_band.unwrap_or(1e-3))?;
+        let reaching_band = match m.reaching_band {
+            None => None,
+            Some(BandFile::All(b)) => Some([c.positive("metrics.reaching-band", b)?; DOF]),
+            Some(BandFile::PerJoint(b)) => Some(c.positive_all("metrics.reaching-band", b)?),
+        };
         let design_disturbance_bound = c.nonnegative_all(
             "metrics.design-disturbance-bound",
             m.design_disturbance_bound.unwrap_or_else(|| {
@@ -1012,7 +1102,7 @@ impl Scenario {
             origin: origin.to_string(),
             description: raw.description.unwrap_or_default(),
             name,
-            robot: raw.robot.unwrap_or_default(),
+            robot,
             duration,
             seed: raw.seed.unwrap_or(0),
             controller,
@@ -1039,7 +1129,7 @@ impl Scenario {
 
     /// Replaces the controller of `sim run` by a preset of `law` (CLI `--law/--preset`).
     pub fn set_controller_preset(&mut self, law: Law, preset: Preset) {
-        let mut cfg = ControllerConfig::preset(law, preset);
+        let mut cfg = ControllerConfig::preset_for(law, preset, &self.robot.tuned_k1());
         cfg.set_sample_period(self.timing.period());
         self.controller = ControllerRun {
             label: law.name().to_string(),
@@ -1049,10 +1139,11 @@ impl Scenario {
 
     /// Replaces the comparison set by the four laws at `preset` (CLI `compare --preset`).
     pub fn set_compare_preset(&mut self, preset: Preset) {
+        let tuned_k1 = self.robot.tuned_k1();
         self.compare = Law::ALL
             .iter()
             .map(|&law| {
-                let mut cfg = ControllerConfig::preset(law, preset);
+                let mut cfg = ControllerConfig::preset_for(law, preset, &tuned_k1);
                 cfg.set_sample_period(self.timing.period());
                 ControllerRun {
                     label: law.name().to_string(),
@@ -1080,7 +1171,8 @@ impl Scenario {
             json!({
                 "mode": self.timing.mode,
                 "rate_hz": self.timing.rate,
-                "substeps": self.timing.substeps,
+                "substeps": self.timing.substeps.map_or_else(|| json!("auto"), |n| json!(n)),
+                "allow_unstable": self.timing.allow_unstable,
                 "delay_samples": self.timing.delay_samples,
                 "rtol": self.timing.dopri.rtol,
                 "atol": self.timing.dopri.atol,

@@ -74,6 +74,14 @@ pub enum SimError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The output folder holds something this command must not overwrite.
+    #[error("output folder {}: {reason}", path.display())]
+    OutputInUse {
+        /// The folder.
+        path: PathBuf,
+        /// Why, and what to do.
+        reason: String,
+    },
     /// Drawing a figure failed.
     #[error("cannot draw {}: {message}", path.display())]
     Plot {

@@ -3,11 +3,15 @@
 //!
 //! Exit codes: 0 success; 1 an output could not be written; 2 bad input (arguments, scenario
 //! file, key or value); 3 a run stopped early (diverged or step-size collapse) — its outputs up
-//! to that point are written.
+//! to that point are written; 4 `--check-convergence` found a run that is not converged;
+//! 130 interrupted by SIGINT/SIGTERM — the run stopped at its next sample and wrote its outputs
+//! with `completed: false`.
 
 use std::io::{BufReader, IsTerminal};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand, ValueEnum};
 use controllers::{Law, Preset};
@@ -27,7 +31,9 @@ use sim::simulate::RunResult;
                   (FGSTSM), the study's comparison and its robustness scenarios.\n\n\
                   SCENARIO is a built-in name (see `sim list`) or a path to a TOML scenario file.\n\n\
                   Exit codes: 0 success, 1 output error, 2 bad input, 3 a run stopped early \
-                  (diverged or step-size collapse; outputs so far are written)."
+                  (diverged or step-size collapse; outputs so far are written), 4 \
+                  --check-convergence found an unconverged run, 130 interrupted (SIGINT/SIGTERM; \
+                  outputs so far are written, summary.json says completed: false)."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -72,6 +78,7 @@ impl From<PresetArg> for Preset {
 enum RobotArg {
     Ur5,
     Ur5Paper,
+    Ur5Geared,
 }
 
 impl From<RobotArg> for RobotName {
@@ -79,6 +86,7 @@ impl From<RobotArg> for RobotName {
         match r {
             RobotArg::Ur5 => RobotName::Ur5,
             RobotArg::Ur5Paper => RobotName::Ur5Paper,
+            RobotArg::Ur5Geared => RobotName::Ur5Geared,
         }
     }
 }
@@ -87,9 +95,24 @@ impl From<RobotArg> for RobotName {
 struct Common {
     /// Built-in scenario name or path to a scenario TOML file.
     scenario: String,
-    /// Output directory (created; default results/<scenario>).
+    /// Output directory [default: results/<scenario>/<run|compare>]. Refused if it holds
+    /// anything but a previous output of the same command (see --force).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Write into a non-empty output directory that is not a previous output of this command
+    /// (only the files this command writes are replaced).
+    #[arg(long)]
+    force: bool,
+    /// After each run, rerun it at half the integration step and report max |Δq| and |Δτ|
+    /// against the rounding floor; exit 4 if a run is not converged.
+    #[arg(long)]
+    check_convergence: bool,
+    /// Tolerance of --check-convergence on max |Δq| (rad).
+    #[arg(long, value_name = "RAD", default_value_t = sim::simulate::DEFAULT_CONVERGENCE_TOLERANCE)]
+    convergence_tolerance: f64,
+    /// Run even if an explicit timing.substeps is outside RK4's stability region (warns).
+    #[arg(long)]
+    allow_unstable: bool,
     /// Write every N-th controller sample to timeseries.csv (overrides the scenario).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     record_every: Option<u64>,
@@ -113,11 +136,11 @@ enum Command {
     Run {
         #[command(flatten)]
         common: Common,
-        /// Use this law (with --preset, default paper) instead of the scenario's [controller].
+        /// Use this law instead of the scenario's [controller] [default with --preset: fgstsm].
         #[arg(long, value_enum)]
         law: Option<LawArg>,
-        /// Preset for --law.
-        #[arg(long, value_enum, requires = "law")]
+        /// Gain preset for --law [default with --law: paper].
+        #[arg(long, value_enum)]
         preset: Option<PresetArg>,
     },
     /// Run computed torque, SMC, NTSM and FGSTSM on one scenario; overlays, report.html, table.
@@ -159,14 +182,34 @@ impl From<SimError> for Failure {
 }
 
 fn load(common: &Common) -> Result<Scenario, Failure> {
-    let mut sc = Scenario::load(&common.scenario)?;
-    if let Some(r) = common.robot {
-        sc.robot = r.into();
-    }
+    let mut sc = Scenario::load_for(&common.scenario, common.robot.map(Into::into))?;
     if let Some(s) = common.seed {
         sc.seed = s;
     }
+    if common.allow_unstable {
+        sc.timing.allow_unstable = true;
+    }
     Ok(sc)
+}
+
+/// Installs the SIGINT/SIGTERM handler: the first signal asks every run to stop at its next
+/// sample (outputs are then written); a second one exits at once.
+fn interrupt_flag() -> Option<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    ctrlc::set_handler(move || {
+        if f.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    })
+    .ok()?;
+    Some(flag)
+}
+
+fn was_interrupted(results: &[RunResult]) -> bool {
+    results
+        .iter()
+        .any(|r| matches!(r.stop, Some(sim::simulate::StopReason::Interrupted { .. })))
 }
 
 fn progress_bar(quiet: bool, duration: f64, runs: usize) -> Option<ProgressBar> {
@@ -197,6 +240,15 @@ fn tick(pb: &ProgressBar, label: &str, position: u64) {
 }
 
 fn report_stops(results: &[RunResult]) -> Result<(), Failure> {
+    if was_interrupted(results) {
+        return Err(Failure {
+            code: 130,
+            error: anyhow::anyhow!(
+                "interrupted: the runs so far and the interrupted one's samples up to the stop \
+                 are written (summary.json: completed: false)"
+            ),
+        });
+    }
     let stopped: Vec<String> = results
         .iter()
         .filter_map(|r| r.stop.as_ref().map(|s| format!("{}: {s}", r.label)))
@@ -262,10 +314,13 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             preset,
         } => {
             let mut sc = load(&common)?;
-            if let Some(l) = law {
-                sc.set_controller_preset(l.into(), preset.map_or(Preset::Paper, Into::into));
+            if law.is_some() || preset.is_some() {
+                sc.set_controller_preset(
+                    law.map_or(Law::Fgstsm, Into::into),
+                    preset.map_or(Preset::Paper, Into::into),
+                );
             }
-            let (dir, opts) = output_target(&common, &sc);
+            let (dir, opts) = output_target(&common, &sc, "run");
             let pb = progress_bar(common.quiet, sc.duration, 1);
             let result = run_scenario(&sc, &dir, &opts, &mut |label, t| {
                 if let Some(pb) = &pb {
@@ -279,14 +334,18 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             print_header(&sc, &result);
             print!("{}", metrics_table(std::slice::from_ref(&result)));
             println!("outputs: {}", dir.display());
-            report_stops(std::slice::from_ref(&result))
+            report_stops(std::slice::from_ref(&result))?;
+            if common.check_convergence {
+                check_convergence(&sc, std::slice::from_ref(&sc.controller), &common)?;
+            }
+            Ok(())
         }
         Command::Compare { common, preset } => {
             let mut sc = load(&common)?;
             if let Some(p) = preset {
                 sc.set_compare_preset(p.into());
             }
-            let (dir, opts) = output_target(&common, &sc);
+            let (dir, opts) = output_target(&common, &sc, "compare");
             let runs = sc.compare.len();
             let pb = progress_bar(common.quiet, sc.duration, runs);
             let mut done = 0_u64;
@@ -311,12 +370,21 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             }
             print!("{}", metrics_table(&results));
             println!("outputs: {} (report.html)", dir.display());
-            report_stops(&results)
+            report_stops(&results)?;
+            if common.check_convergence {
+                check_convergence(&sc, &sc.compare, &common)?;
+            }
+            Ok(())
         }
     }
 }
 
 fn print_header(sc: &Scenario, r: &RunResult) {
+    if let Ok(sim) = sim::simulate::Simulation::new(sc) {
+        for w in sim.warnings() {
+            eprintln!("warning: {w}");
+        }
+    }
     let f = |v: &[f64; 6]| {
         v.iter()
             .map(|x| sim::output::fmt_num(*x))
@@ -329,6 +397,18 @@ fn print_header(sc: &Scenario, r: &RunResult) {
         f(&r.d_bar),
         f(&sc.design_disturbance_bound)
     );
+    match r.facts.substeps {
+        Some(n) => println!(
+            "plant: RK4, {n} substep(s) per {} s control period{}",
+            sim::output::fmt_num(sc.timing.period()),
+            if sc.timing.substeps.is_none() {
+                " (auto, from the plant's stiffness)"
+            } else {
+                ""
+            }
+        ),
+        None => println!("plant: adaptive Dormand–Prince 5(4), controller in the right-hand side"),
+    }
 }
 
 fn main() -> ExitCode {
@@ -343,16 +423,45 @@ fn main() -> ExitCode {
     }
 }
 
-/// Output folder (default `results/<scenario>`) and output options from the common arguments.
-fn output_target(common: &Common, sc: &Scenario) -> (PathBuf, OutputOptions) {
+/// Output folder (default `results/<scenario>/<command>`, so `run` and `compare` never share
+/// one) and output options from the common arguments.
+fn output_target(common: &Common, sc: &Scenario, command: &str) -> (PathBuf, OutputOptions) {
     let dir = common
         .output
         .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name).join(command));
     let opts = OutputOptions {
         record_every: common.record_every,
         plots: !common.no_plots,
+        force: common.force,
+        interrupt: interrupt_flag(),
         ..OutputOptions::default()
     };
     (dir, opts)
+}
+
+/// `--check-convergence`: reruns every run at half the step and prints the comparison.
+fn check_convergence(
+    sc: &Scenario,
+    runs: &[sim::config::ControllerRun],
+    common: &Common,
+) -> Result<(), Failure> {
+    let sim = sim::simulate::Simulation::new(sc)?;
+    let mut failed = Vec::new();
+    println!("convergence check (step halved; rounding floor from q(0) + 1e-12 rad):");
+    for run in runs {
+        let report = sim.check_convergence(run, common.convergence_tolerance)?;
+        println!("  {report}");
+        if !report.converged {
+            failed.push(run.label.clone());
+        }
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure {
+            code: 4,
+            error: anyhow::anyhow!("not converged: {}", failed.join(", ")),
+        })
+    }
 }

@@ -1,4 +1,4 @@
-//! The rigid-body models the simulator uses: the generated UR5 / paper code (fast, the nominal
+//! The rigid-body models the simulator uses: the generated UR5 / paper / geared code (fast, the nominal
 //! plant and the controllers' belief) or the numeric reference of a modified robot (payload,
 //! link scaling), behind one `match`-dispatched type.
 //!
@@ -10,7 +10,7 @@ use std::sync::Arc;
 use codegen::{NumericModel, Robot};
 use controllers::{DOF, Dynamics};
 
-use crate::config::{Mismatch, Payload, RobotName};
+use crate::config::{Friction, Mismatch, Payload, RobotName};
 
 /// Flange pose: rotation (base frame) and position (m).
 pub type Pose = ([[f64; 3]; 3], [f64; 3]);
@@ -22,6 +22,8 @@ pub enum RigidBodyModel {
     Ur5,
     /// Generated code for `robots/ur5-paper.toml`.
     Ur5Paper,
+    /// Generated code for `robots/ur5-geared.toml`.
+    Ur5Geared,
     /// Numeric recursive Newton–Euler / CRBA of a modified robot (≈5–10× slower).
     Numeric(Arc<NumericModel>),
 }
@@ -32,6 +34,7 @@ impl RobotName {
         match self {
             RobotName::Ur5 => ur5_dyn_generated::ur5::ROBOT_TOML,
             RobotName::Ur5Paper => ur5_dyn_generated::paper::ROBOT_TOML,
+            RobotName::Ur5Geared => ur5_dyn_generated::geared::ROBOT_TOML,
         }
     }
     /// The robot's display name from its file.
@@ -39,6 +42,7 @@ impl RobotName {
         match self {
             RobotName::Ur5 => ur5_dyn_generated::ur5::NAME,
             RobotName::Ur5Paper => ur5_dyn_generated::paper::NAME,
+            RobotName::Ur5Geared => ur5_dyn_generated::geared::NAME,
         }
     }
     /// Joint effort limits τ_max (N·m).
@@ -46,6 +50,7 @@ impl RobotName {
         match self {
             RobotName::Ur5 => ur5_dyn_generated::ur5::EFFORT_LIMIT,
             RobotName::Ur5Paper => ur5_dyn_generated::paper::EFFORT_LIMIT,
+            RobotName::Ur5Geared => ur5_dyn_generated::geared::EFFORT_LIMIT,
         }
     }
     /// Joint velocity limits q̇_max (rad/s).
@@ -53,6 +58,7 @@ impl RobotName {
         match self {
             RobotName::Ur5 => ur5_dyn_generated::ur5::VELOCITY_LIMIT,
             RobotName::Ur5Paper => ur5_dyn_generated::paper::VELOCITY_LIMIT,
+            RobotName::Ur5Geared => ur5_dyn_generated::geared::VELOCITY_LIMIT,
         }
     }
     /// The generated model of this robot.
@@ -60,6 +66,46 @@ impl RobotName {
         match self {
             RobotName::Ur5 => RigidBodyModel::Ur5,
             RobotName::Ur5Paper => RigidBodyModel::Ur5Paper,
+            RobotName::Ur5Geared => RigidBodyModel::Ur5Geared,
+        }
+    }
+
+    /// The validated robot description compiled in.
+    ///
+    /// # Errors
+    /// The validator's message (cannot happen for the compiled-in files, which were validated
+    /// when the crate was built).
+    pub fn robot(self) -> Result<Robot, String> {
+        Robot::from_toml_str(self.robot_toml(), self.name()).map_err(|e| e.to_string())
+    }
+
+    /// The joint friction of the robot file, `None` if the file has none (the UR files), as
+    /// the plant's default friction: `τ_f = F_v q̇ + F_c tanh(q̇/v_s)`.
+    pub fn file_friction(self) -> Option<Friction> {
+        let robot = self.robot().ok()?;
+        let viscous: [f64; DOF] = std::array::from_fn(|i| robot.joints[i].viscous_friction);
+        let coulomb: [f64; DOF] = std::array::from_fn(|i| robot.joints[i].coulomb_friction);
+        (viscous.iter().chain(&coulomb).any(|v| *v != 0.0)).then_some(Friction {
+            viscous,
+            coulomb,
+            smoothing_velocity: robot.coulomb_velocity_scale,
+        })
+    }
+
+    /// The switching-gain basis of this robot's `tuned` presets (rad/s²): `1.25·d̄` for the
+    /// design bound τ̄/2 = (2.5, 2.5, 2.5, 0.25, 0.25, 0.25) N·m along the study's reference
+    /// (the `paper` quintic, 5 s), rounded to 3 significant digits (docs/controllers.md §4,
+    /// "Presets"). A property of the robot, never of the scenario being scored.
+    pub fn tuned_k1(self) -> [f64; DOF] {
+        use crate::trajectory::{Quintic, Trajectory};
+        let reference = Quintic::new(crate::config::PAPER_START, crate::config::PAPER_GOAL, 5.0);
+        let tau_bar = crate::config::DEFAULT_TAU_BAR.map(|t| 0.5 * t);
+        let qs = (0..=500).map(|k| reference.sample(k as f64 * 0.01).q);
+        let model = self.generated();
+        match controllers::acceleration_bound(&model, qs, &tau_bar) {
+            Ok(d_bar) => d_bar.map(|d| round_significant(1.25 * d, 3)),
+            // The compiled-in models are positive definite along the reference (tested).
+            Err(_) => controllers::TUNED_K1,
         }
     }
 
@@ -77,8 +123,7 @@ impl RobotName {
         if mismatch.is_none() && payload.is_none() {
             return Ok(self.generated());
         }
-        let mut robot =
-            Robot::from_toml_str(self.robot_toml(), self.name()).map_err(|e| e.to_string())?;
+        let mut robot = self.robot()?;
         if let Some(m) = mismatch {
             robot = robot
                 .with_link_scaling(&m.mass_scale, &m.inertia_scale)
@@ -93,11 +138,21 @@ impl RobotName {
     }
 }
 
+/// `x` rounded to `digits` significant digits.
+fn round_significant(x: f64, digits: i32) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
+    (x * scale).round() / scale
+}
+
 macro_rules! dispatch {
     ($self:ident, $f:ident ( $($a:expr),* )) => {
         match $self {
             RigidBodyModel::Ur5 => ur5_dyn_generated::ur5::$f($($a),*),
             RigidBodyModel::Ur5Paper => ur5_dyn_generated::paper::$f($($a),*),
+            RigidBodyModel::Ur5Geared => ur5_dyn_generated::geared::$f($($a),*),
             RigidBodyModel::Numeric(m) => m.$f($($a),*),
         }
     };

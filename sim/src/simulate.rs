@@ -1,24 +1,38 @@
 //! The closed loop: reference → (sensor) → controller → (delay, saturation) → plant, in the
-//! digital mode (ZOH at f_c, RK4 with substeps) or the continuous mode (controller inside the
-//! right-hand side of adaptive Dormand–Prince 5(4)), with divergence detection.
+//! digital mode (ZOH at f_c, RK4 with substeps sized from the plant's stiffness) or the
+//! continuous mode (the controller's continuous-time law inside the right-hand side of adaptive
+//! Dormand–Prince 5(4), with its own state integrated beside the plant's), with divergence
+//! detection and interruption.
 //!
 //! Every controller of a comparison sees the same reference, initial state, f_c, plant,
-//! integrator and noise seed (controllers.md §5 fairness rules): the [`Simulation`] is built
+//! integrator and noise seed (docs/scenarios.md, fairness rules): the [`Simulation`] is built
 //! once per scenario and [`Simulation::run`] resets everything per controller.
+//!
+//! In the continuous mode the right-hand side is a pure function of `(t, x, z)`: `x` the
+//! plant state, `z` the law's continuous state (the FGSTSM ṡ filter), so stage evaluations and
+//! rejected steps leave no trace (see [`ClosedLoopRhs`]).
 
 use std::collections::VecDeque;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use controllers::{Controller, ControllerConfig, ControllerSignals, DOF, JointState, Reference};
 use serde::Serialize;
 
 use crate::SimError;
-use crate::config::{ControllerRun, Mode, Scenario, TrajectoryKind};
-use crate::integrate::{Dopri5, StepStats, rk4_substeps};
+use crate::config::{ControllerRun, MAX_SUBSTEPS, Mode, Scenario, TrajectoryKind};
+use crate::integrate::{Dopri5, Dopri5Options, StepStats, rk4_substeps};
 use crate::metrics::{MetricSample, Metrics, MetricsAccumulator, MetricsConfig};
 use crate::model::RigidBodyModel;
 use crate::plant::{Disturbance, Plant, STATE, Sensor};
+use crate::stiffness::{RK4_STABLE_H_RHO, StiffnessEstimate, estimate_stiffness};
 use crate::trajectory::{AnyTrajectory, ArcSpec, CartesianArc, Quintic, Trajectory};
+
+/// Dimension of the continuous-mode state: plant (q, q̇) and the law's state z.
+pub const AUGMENTED: usize = STATE + DOF;
+/// Points along the reference at which d̄ is evaluated (at most; independent of `duration`).
+pub const D_BAR_POINTS: usize = 2001;
 
 /// A run stops early when the state is not finite or a joint speed exceeds this multiple of its
 /// velocity limit.
@@ -116,6 +130,23 @@ pub enum StopReason {
         /// The integrator's message.
         message: String,
     },
+    /// Interrupted (SIGINT/SIGTERM or a caller's flag) before the end.
+    Interrupted {
+        /// Time of the last recorded sample (s).
+        t: f64,
+    },
+}
+
+impl StopReason {
+    /// Time at which the run stopped (s).
+    pub fn time(&self) -> f64 {
+        match self {
+            StopReason::NonFinite { t, .. }
+            | StopReason::VelocityLimit { t, .. }
+            | StopReason::IntegratorFailed { t, .. }
+            | StopReason::Interrupted { t } => *t,
+        }
+    }
 }
 
 impl std::fmt::Display for StopReason {
@@ -140,6 +171,7 @@ impl std::fmt::Display for StopReason {
             StopReason::IntegratorFailed { t, message } => {
                 write!(f, "integrator failed at t = {t:.6} s: {message}")
             }
+            StopReason::Interrupted { t } => write!(f, "interrupted at t = {t:.4} s"),
         }
     }
 }
@@ -165,6 +197,8 @@ pub struct RunFacts {
     pub real_time_factor: f64,
     /// Whether torque saturation engaged at least once.
     pub saturation_engaged: bool,
+    /// RK4 substeps per control period (digital mode).
+    pub substeps: Option<u32>,
 }
 
 /// The result of one controller on one scenario.
@@ -185,7 +219,8 @@ pub struct RunResult {
     /// The smallest switching gain the law can apply (k1, or k1_min for FGSTSM) (rad/s²);
     /// `None` for computed torque.
     pub switching_gain_floor: Option<[f64; DOF]>,
-    /// Per joint, whether that floor exceeds d̄ (the reaching condition of §1–§3).
+    /// Per joint, whether that floor exceeds d̄ (the reaching condition, docs/controllers.md
+    /// §1–§3).
     pub reaching_condition_holds: Option<[bool; DOF]>,
 }
 
@@ -199,8 +234,8 @@ pub fn switching_gain_floor(cfg: &ControllerConfig) -> Option<[f64; DOF]> {
     }
 }
 
-/// A scenario made ready to run: plant, nominal model, reference and d̄, shared by every
-/// controller of a comparison.
+/// A scenario made ready to run: plant, nominal model, reference, d̄ and the RK4 substep count,
+/// shared by every controller of a comparison.
 #[derive(Clone, Debug)]
 pub struct Simulation {
     scenario: Scenario,
@@ -209,14 +244,28 @@ pub struct Simulation {
     trajectory: AnyTrajectory,
     velocity_limit: [f64; DOF],
     d_bar: [f64; DOF],
+    stiffness: StiffnessEstimate,
+    substeps: u32,
+    warnings: Vec<String>,
+    interrupt: Option<Arc<AtomicBool>>,
+}
+
+/// Per-run integration settings (the scenario's, or the convergence check's refinements).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Integration {
+    substeps: u32,
+    dopri: Dopri5Options,
+    /// Added to every q(0) (rad): the convergence check's rounding-floor probe.
+    initial_perturbation: f64,
 }
 
 impl Simulation {
-    /// Builds plant, nominal model and reference for `scenario`.
+    /// Builds plant, nominal model, reference, d̄ and the RK4 substep count for `scenario`.
     ///
     /// # Errors
     /// [`SimError::Robot`] if a plant variation is not physical, [`SimError::InvalidValue`] if
-    /// the arc cannot be tracked.
+    /// the arc cannot be tracked or an explicit `timing.substeps` is outside RK4's stability
+    /// region (unless `timing.allow-unstable`), or if no admissible substep count is stable.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
         let robot = scenario.robot;
         let plant_model = robot
@@ -258,23 +307,24 @@ impl Simulation {
                 })?)
             }
         };
+        // The scenario's friction replaces the robot file's (the UR files have none).
+        let friction = scenario.friction.or_else(|| robot.file_friction());
         let plant = Plant {
             model: plant_model,
-            friction: scenario.friction,
+            friction,
             disturbance: Disturbance::new(scenario.disturbance.as_ref(), scenario.seed),
             effort_limit: robot.effort_limit(),
             saturation: scenario.saturation,
         };
-        // d̄ along the reference, sampled every 10 ms.
-        let n = (scenario.duration / 0.01).ceil() as usize;
-        let qs = (0..=n).map(|k| trajectory.sample(k as f64 * 0.01).q);
-        let d_bar =
-            controllers::acceleration_bound(&nominal, qs, &scenario.design_disturbance_bound)
-                .map_err(|e| SimError::Robot {
-                    file: scenario.origin.clone(),
-                    key: "robot".into(),
-                    message: e.to_string(),
-                })?;
+        let d_bar = design_bound(scenario, &nominal, &trajectory)?;
+        let stiffness = estimate_stiffness(
+            &plant,
+            &trajectory,
+            scenario.duration,
+            &scenario.initial_offset,
+        );
+        let mut warnings = Vec::new();
+        let substeps = choose_substeps(scenario, &stiffness, friction.is_some(), &mut warnings)?;
         Ok(Self {
             scenario: scenario.clone(),
             plant,
@@ -282,7 +332,18 @@ impl Simulation {
             trajectory,
             velocity_limit: robot.velocity_limit(),
             d_bar,
+            stiffness,
+            substeps,
+            warnings,
+            interrupt: None,
         })
+    }
+
+    /// Stops every run at its next sample once `flag` is set (e.g. by a SIGINT handler); the
+    /// run ends with [`StopReason::Interrupted`] and keeps what it recorded.
+    pub fn with_interrupt(mut self, flag: Arc<AtomicBool>) -> Self {
+        self.interrupt = Some(flag);
+        self
     }
 
     /// The scenario.
@@ -304,6 +365,26 @@ impl Simulation {
     /// d̄ (rad/s²) for the scenario's design disturbance bound.
     pub fn d_bar(&self) -> [f64; DOF] {
         self.d_bar
+    }
+    /// The plant's stiffness estimate.
+    pub fn stiffness(&self) -> &StiffnessEstimate {
+        &self.stiffness
+    }
+    /// RK4 substeps per control period in use (digital mode).
+    pub fn substeps(&self) -> u32 {
+        self.substeps
+    }
+    /// Warnings of the set-up (an unstable explicit substep count allowed by the user).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    fn integration(&self) -> Integration {
+        Integration {
+            substeps: self.substeps,
+            dopri: self.scenario.timing.dopri,
+            initial_perturbation: 0.0,
+        }
     }
 
     /// Builds the controller of `run` over the nominal model.
@@ -327,8 +408,8 @@ impl Simulation {
     /// metrics. `progress` is called now and then with the simulated time (s).
     ///
     /// # Errors
-    /// Only set-up and sink errors; divergence and integrator failure end the run with a
-    /// [`StopReason`] in the result, after every sample so far has been recorded.
+    /// Only set-up and sink errors; divergence, integrator failure and interruption end the run
+    /// with a [`StopReason`] in the result, after every sample so far has been recorded.
     pub fn run(
         &self,
         run: &ControllerRun,
@@ -350,138 +431,79 @@ impl Simulation {
         sink: &mut dyn SampleSink,
         progress: &mut dyn FnMut(f64),
     ) -> Result<RunResult, SimError> {
-        controller.reset();
+        self.run_integrated(run, controller, sink, progress, self.integration())
+    }
+
+    fn metrics_config(&self, run: &ControllerRun) -> MetricsConfig {
         let sc = &self.scenario;
         let period = sc.timing.period();
-        let n_steps = (sc.duration * sc.timing.rate).round() as u64;
-        let mut metrics = MetricsAccumulator::new(MetricsConfig {
+        let law_bands = controllers::reaching_band(&run.config, &self.d_bar, period);
+        let reaching_band = std::array::from_fn(|i| match (&sc.reaching_band, law_bands[i]) {
+            (Some(b), Err(controllers::NoBand::NoSlidingVariable)) => {
+                let _ = b;
+                Err("the law has no sliding variable".to_string())
+            }
+            (Some(b), _) => Ok(b[i]),
+            (None, Ok(b)) => Ok(b),
+            (None, Err(controllers::NoBand::NoSlidingVariable)) => {
+                Err("the law has no sliding variable".to_string())
+            }
+            (None, Err(controllers::NoBand::GainsBelowBound)) => Err(format!(
+                "no reaching band: k1 ≤ d̄ = {:.3} rad/s² and K2 = 0 on joint {}",
+                self.d_bar[i],
+                i + 1
+            )),
+        });
+        MetricsConfig {
             sample_period: period,
             window_start: sc.window_start,
             hold_start: self.trajectory.settle_time(),
+            duration: sc.duration,
             bands: sc.bands.clone(),
-            reaching_band: sc.reaching_band,
+            reaching_band,
             effort_limit: self.plant.effort_limit,
-        });
-        let r0 = self.trajectory.sample(0.0);
-        let mut x = [0.0; STATE];
-        for i in 0..DOF {
-            x[i] = r0.q[i] + sc.initial_offset[i];
-            x[DOF + i] = r0.qd[i] + sc.initial_velocity[i];
+            has_switching_gain: switching_gain_floor(&run.config).is_some(),
         }
-        let mut sensor = Sensor::new(sc.sensor, sc.seed, period);
-        let mut facts = RunFacts::default();
-        let mut stop = None;
-        let mut dopri = Dopri5::<STATE>::new(sc.timing.dopri);
-        // Computation delay: the command computed at step k is applied at step k + d. Until the
-        // first command arrives, the drive holds the nominal gravity/bias torque of q(0).
-        let mut delay: VecDeque<[f64; DOF]> = VecDeque::new();
-        if sc.timing.delay_samples > 0 {
-            let (q0, qd0) = split(&x);
-            let hold = self.nominal.mass_matrix_and_bias(&q0, &qd0).1;
-            delay.extend(std::iter::repeat_n(hold, sc.timing.delay_samples as usize));
-        }
+    }
+
+    fn run_integrated(
+        &self,
+        run: &ControllerRun,
+        controller: &mut dyn Controller,
+        sink: &mut dyn SampleSink,
+        progress: &mut dyn FnMut(f64),
+        integration: Integration,
+    ) -> Result<RunResult, SimError> {
+        let mut metrics = MetricsAccumulator::new(self.metrics_config(run));
         let start = Instant::now();
-        let mut t_reached = 0.0;
-        for k in 0..=n_steps {
-            let t = k as f64 * period;
-            let reference = self.trajectory.sample(t);
-            let (q, qd) = split(&x);
-            let measured = sensor.measure(&q, &qd);
-            let command = controller.torque(t, &measured, &reference);
-            facts.controller_steps += 1;
-            facts.controller_evaluations += 1;
-            let (limited, clipped) = self.plant.saturate(&command);
-            let applied = if sc.timing.delay_samples > 0 {
-                delay.push_back(limited);
-                delay.pop_front().unwrap_or(limited)
-            } else {
-                limited
-            };
-            let signals = *controller.signals();
-            let flange = self.nominal.forward_kinematics(&q).1;
-            let flange_desired = self.nominal.forward_kinematics(&reference.q).1;
-            let sample = Sample {
-                t,
-                q,
-                qd,
-                reference,
-                tau: applied,
-                tau_command: command,
-                signals,
-                flange,
-                flange_desired,
-            };
-            let tau_ff = self
-                .nominal
-                .inverse_dynamics(&reference.q, &reference.qd, &reference.qdd);
-            let cart = ((flange[0] - flange_desired[0]).powi(2)
-                + (flange[1] - flange_desired[1]).powi(2)
-                + (flange[2] - flange_desired[2]).powi(2))
-            .sqrt();
-            metrics.push(&MetricSample {
-                t,
-                e: sample.error(),
-                tau: applied,
-                tau_command: command,
-                tau_ff,
-                s: signals.s,
-                k1: signals.k1,
-                cartesian_error: cart,
-                saturated: clipped,
-            });
+        let mut lp = ClosedLoop::new(self, controller, integration);
+        let mut stop = None;
+        let mut t_reached;
+        loop {
+            let sample = lp.sample();
+            let last = lp.is_last();
+            metrics.push(&lp.metric_sample(&sample, !last));
             sink.record(&sample)?;
-            t_reached = t;
-            if k == n_steps {
+            t_reached = sample.t;
+            if last {
                 break;
             }
-            if k % 1024 == 0 {
-                progress(t);
+            if lp.k.is_multiple_of(1024) {
+                progress(sample.t);
             }
-            match sc.timing.mode {
-                Mode::Digital => {
-                    let plant = &self.plant;
-                    let mut f = |tt: f64, xx: &[f64; STATE]| plant.derivative(tt, xx, &applied);
-                    x = rk4_substeps(&mut f, t, &x, period, sc.timing.substeps);
-                    facts.plant_steps += u64::from(sc.timing.substeps);
-                    facts.rhs_evaluations += 4 * u64::from(sc.timing.substeps);
-                }
-                Mode::Continuous => {
-                    let plant = &self.plant;
-                    let traj = &self.trajectory;
-                    let mut evals = 0_u64;
-                    let mut f = |tt: f64, xx: &[f64; STATE]| {
-                        let (q, qd) = split(xx);
-                        let r = traj.sample(tt);
-                        let c = controller.torque(tt, &JointState { q, qd }, &r);
-                        evals += 1;
-                        let (a, _) = plant.saturate(&c);
-                        plant.derivative(tt, xx, &a)
-                    };
-                    let res = dopri.integrate(&mut f, t, t + period, &mut x);
-                    facts.controller_evaluations += evals;
-                    if let Err(e) = res {
-                        stop = Some(StopReason::IntegratorFailed {
-                            t,
-                            message: e.to_string(),
-                        });
-                        break;
-                    }
-                }
-            }
-            if let Some(reason) = self.divergence(&x, t + period) {
+            if let Some(reason) = lp.advance(&sample.tau) {
                 stop = Some(reason);
                 break;
             }
-        }
-        if let Mode::Continuous = sc.timing.mode {
-            let s = dopri.stats();
-            facts.plant_steps = s.accepted;
-            facts.rhs_evaluations = s.rhs_evaluations;
-            facts.adaptive = Some(s);
+            if self.interrupted() {
+                stop = Some(StopReason::Interrupted { t: t_reached });
+                break;
+            }
         }
         progress(t_reached);
         let wall = start.elapsed().as_secs_f64();
-        let m = metrics.finish();
+        let mut facts = lp.finish();
+        let m = metrics.finish(stop.as_ref().map(StopReason::time));
         facts.simulated_time_s = t_reached;
         facts.wall_time_s = wall;
         facts.real_time_factor = if wall > 0.0 {
@@ -503,6 +525,487 @@ impl Simulation {
         })
     }
 
+    fn interrupted(&self) -> bool {
+        self.interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// The convergence check of `--check-convergence`: runs `run` at the scenario's step, at
+    /// half of it (twice the RK4 substeps; in continuous mode tolerances ÷ 32, which halves a
+    /// fifth-order step), and once more at the scenario's step from q(0) + 1e-12 rad (the
+    /// rounding-amplification floor), in lockstep, and compares them sample by sample.
+    ///
+    /// # Errors
+    /// Set-up errors of the controller.
+    pub fn check_convergence(
+        &self,
+        run: &ControllerRun,
+        tolerance: f64,
+    ) -> Result<ConvergenceReport, SimError> {
+        let base = self.integration();
+        let mut fine = base;
+        fine.substeps = base.substeps.saturating_mul(2).min(2 * MAX_SUBSTEPS);
+        fine.dopri.rtol /= 32.0;
+        fine.dopri.atol /= 32.0;
+        fine.dopri.max_steps_per_call = fine.dopri.max_steps_per_call.saturating_mul(2);
+        let mut probe = base;
+        probe.initial_perturbation = CONVERGENCE_PROBE;
+        let mut c0 = self.build_controller(run)?;
+        let mut c1 = self.build_controller(run)?;
+        let mut c2 = self.build_controller(run)?;
+        let mut a = ClosedLoop::new(self, c0.as_mut(), base);
+        let mut b = ClosedLoop::new(self, c1.as_mut(), fine);
+        let mut p = ClosedLoop::new(self, c2.as_mut(), probe);
+        let mut report = ConvergenceReport {
+            label: run.label.clone(),
+            mode: self.scenario.timing.mode,
+            substeps: [base.substeps, fine.substeps],
+            rtol: [base.dopri.rtol, fine.dopri.rtol],
+            max_dq: 0.0,
+            max_dq_at: 0.0,
+            max_dtau: 0.0,
+            floor_dq: 0.0,
+            floor_dtau: 0.0,
+            tolerance,
+            compared_until: 0.0,
+            stopped: None,
+            converged: false,
+        };
+        loop {
+            let (sa, sb, sp) = (a.sample(), b.sample(), p.sample());
+            for i in 0..DOF {
+                let dq = (sa.q[i] - sb.q[i]).abs();
+                if dq > report.max_dq || dq.is_nan() {
+                    report.max_dq = dq;
+                    report.max_dq_at = sa.t;
+                }
+                report.max_dtau = report.max_dtau.max((sa.tau[i] - sb.tau[i]).abs());
+                report.floor_dq = report.floor_dq.max((sa.q[i] - sp.q[i]).abs());
+                report.floor_dtau = report.floor_dtau.max((sa.tau[i] - sp.tau[i]).abs());
+            }
+            report.compared_until = sa.t;
+            if a.is_last() {
+                break;
+            }
+            let stops = [a.advance(&sa.tau), b.advance(&sb.tau), p.advance(&sp.tau)];
+            if let Some(reason) = stops.into_iter().flatten().next() {
+                report.stopped = Some(reason.to_string());
+                break;
+            }
+            if self.interrupted() {
+                report.stopped = Some(StopReason::Interrupted { t: sa.t }.to_string());
+                break;
+            }
+        }
+        report.converged = report.stopped.is_none()
+            && report.max_dq.is_finite()
+            && report.max_dq <= tolerance.max(FLOOR_FACTOR * report.floor_dq);
+        Ok(report)
+    }
+}
+
+/// q(0) perturbation of the rounding-floor probe of the convergence check (rad).
+pub const CONVERGENCE_PROBE: f64 = 1e-12;
+/// A step-halving difference up to this multiple of the rounding floor counts as converged.
+pub const FLOOR_FACTOR: f64 = 10.0;
+/// Default tolerance of the convergence check on max |Δq| (rad).
+pub const DEFAULT_CONVERGENCE_TOLERANCE: f64 = 1e-9;
+
+/// What `--check-convergence` reports for one controller.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ConvergenceReport {
+    /// Controller label.
+    pub label: String,
+    /// Mode.
+    pub mode: Mode,
+    /// RK4 substeps per period of the two runs (digital mode).
+    pub substeps: [u32; 2],
+    /// Relative tolerances of the two runs (continuous mode).
+    pub rtol: [f64; 2],
+    /// max over samples and joints of |q_h − q_{h/2}| (rad).
+    pub max_dq: f64,
+    /// Time of that maximum (s).
+    pub max_dq_at: f64,
+    /// max |τ_h − τ_{h/2}| (N·m).
+    pub max_dtau: f64,
+    /// max |q_h − q_h(q(0) + 1e-12 rad)| (rad): how much the closed loop amplifies a rounding-
+    /// sized perturbation; step-halving differences below `FLOOR_FACTOR ×` this are rounding.
+    pub floor_dq: f64,
+    /// The same for τ (N·m).
+    pub floor_dtau: f64,
+    /// The absolute tolerance on max |Δq| (rad).
+    pub tolerance: f64,
+    /// Last compared sample time (s).
+    pub compared_until: f64,
+    /// Why the comparison stopped early, if it did.
+    pub stopped: Option<String>,
+    /// `max_dq ≤ max(tolerance, FLOOR_FACTOR · floor_dq)` over the whole run.
+    pub converged: bool,
+}
+
+impl std::fmt::Display for ConvergenceReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let how = match self.mode {
+            Mode::Digital => format!(
+                "RK4 {} vs {} substeps",
+                self.substeps[0], self.substeps[1]
+            ),
+            Mode::Continuous => format!("rtol {:.1e} vs {:.1e}", self.rtol[0], self.rtol[1]),
+        };
+        let verdict = if self.converged {
+            if self.max_dq <= self.tolerance {
+                "converged".to_string()
+            } else {
+                format!(
+                    "converged to the rounding floor (the closed loop amplifies a 1e-12 rad \
+                     perturbation to {:.2e} rad)",
+                    self.floor_dq
+                )
+            }
+        } else if let Some(s) = &self.stopped {
+            format!("not checked to the end: {s}")
+        } else {
+            "NOT CONVERGED".to_string()
+        };
+        write!(
+            f,
+            "{}: {how}: max |Δq| = {:.2e} rad (at t = {:.3} s), max |Δτ| = {:.2e} N·m; rounding \
+             floor {:.2e} rad / {:.2e} N·m; tolerance {:.0e} rad: {verdict}",
+            self.label,
+            self.max_dq,
+            self.max_dq_at,
+            self.max_dtau,
+            self.floor_dq,
+            self.floor_dtau,
+            self.tolerance
+        )
+    }
+}
+
+/// d̄ along the reference at a bounded number of points (the reference is constant after its
+/// settle time, so the points cover `[0, min(duration, settle)]` and the end).
+fn design_bound(
+    scenario: &Scenario,
+    nominal: &RigidBodyModel,
+    trajectory: &AnyTrajectory,
+) -> Result<[f64; DOF], SimError> {
+    let span = scenario.duration.min(trajectory.settle_time()).max(0.0);
+    let n = ((span / 0.01).ceil() as usize).clamp(1, D_BAR_POINTS - 1);
+    let qs = (0..=n)
+        .map(|k| trajectory.sample(span * k as f64 / n as f64).q)
+        .chain(std::iter::once(trajectory.sample(scenario.duration).q));
+    controllers::acceleration_bound(nominal, qs, &scenario.design_disturbance_bound).map_err(|e| {
+        SimError::Robot {
+            file: scenario.origin.clone(),
+            key: "robot".into(),
+            message: e.to_string(),
+        }
+    })
+}
+
+/// The RK4 substep count: automatic from the stiffness, or the explicit count if it is stable.
+fn choose_substeps(
+    scenario: &Scenario,
+    stiffness: &StiffnessEstimate,
+    friction: bool,
+    warnings: &mut Vec<String>,
+) -> Result<u32, SimError> {
+    let timing = &scenario.timing;
+    let period = timing.period();
+    let required = stiffness.required_substeps(period);
+    let cause = match stiffness.dominant_friction_joint() {
+        Some(j) => format!(
+            "the smoothed Coulomb/viscous friction of joint {j}: (F_v + F_c/v_s)/M_{j}{j} = \
+             {:.3e} 1/s",
+            stiffness.friction_rate[j - 1]
+        ),
+        None => "the rigid-body dynamics".to_string(),
+    };
+    let fix_keys = if friction {
+        "a larger `plant.friction.smoothing-velocity`, a lower `timing.rate` is no help; raise \
+         `timing.substeps`"
+    } else {
+        "raise `timing.substeps`"
+    };
+    if timing.mode == Mode::Continuous {
+        return Ok(1);
+    }
+    match timing.substeps {
+        None => {
+            if required > u64::from(MAX_SUBSTEPS) {
+                return Err(SimError::InvalidValue {
+                    file: scenario.origin.clone(),
+                    key: "timing.substeps".into(),
+                    value: "\"auto\"".into(),
+                    reason: format!(
+                        "the plant's stiffest mode is {:.3e} 1/s ({cause}); RK4 needs h·ρ ≤ \
+                         {RK4_STABLE_H_RHO}, i.e. {required} substeps per {period:.3e} s period, \
+                         more than the limit of {MAX_SUBSTEPS}: use a larger \
+                         `plant.friction.smoothing-velocity` or a higher `timing.rate`",
+                        stiffness.spectral_radius
+                    ),
+                });
+            }
+            Ok(required as u32)
+        }
+        Some(n) => {
+            let h_rho = stiffness.h_rho(period, n);
+            if h_rho <= RK4_STABLE_H_RHO {
+                return Ok(n);
+            }
+            let message = format!(
+                "{n} RK4 substeps per {period:.3e} s period give h·ρ = {h_rho:.3} > \
+                 {RK4_STABLE_H_RHO} (the plant's stiffest mode is {:.3e} 1/s: {cause}); RK4 is \
+                 unstable or far from converged there: use `substeps = \"auto\"` or at least \
+                 {required} ({fix_keys})",
+                stiffness.spectral_radius
+            );
+            if timing.allow_unstable {
+                warnings.push(format!(
+                    "{}: `timing.substeps`: {message}; running anyway (--allow-unstable)",
+                    scenario.origin
+                ));
+                Ok(n)
+            } else {
+                Err(SimError::InvalidValue {
+                    file: scenario.origin.clone(),
+                    key: "timing.substeps".into(),
+                    value: n.to_string(),
+                    reason: format!("{message}; or pass --allow-unstable"),
+                })
+            }
+        }
+    }
+}
+
+/// The closed-loop right-hand side of the continuous mode, `ẏ = F(t, y)` with
+/// `y = (q, q̇, z)`: the law's continuous-time torque (saturated if the scenario clamps)
+/// drives the plant, and the law's state derivative is appended. A pure function of `(t, y)`.
+pub struct ClosedLoopRhs<'a> {
+    plant: &'a Plant,
+    trajectory: &'a AnyTrajectory,
+    controller: &'a dyn Controller,
+}
+
+impl<'a> ClosedLoopRhs<'a> {
+    /// The right-hand side over `plant`, `trajectory` and `controller`.
+    pub fn new(
+        plant: &'a Plant,
+        trajectory: &'a AnyTrajectory,
+        controller: &'a dyn Controller,
+    ) -> Self {
+        Self {
+            plant,
+            trajectory,
+            controller,
+        }
+    }
+
+    /// `F(t, y)`; also returns the applied torque and the law's signals.
+    #[inline]
+    pub fn eval(
+        &self,
+        t: f64,
+        y: &[f64; AUGMENTED],
+    ) -> ([f64; AUGMENTED], [f64; DOF], [f64; DOF], ControllerSignals) {
+        let x: [f64; STATE] = std::array::from_fn(|i| y[i]);
+        let z: [f64; DOF] = std::array::from_fn(|i| y[STATE + i]);
+        let (q, qd) = split(&x);
+        let r = self.trajectory.sample(t);
+        let mut z_dot = [0.0; DOF];
+        let mut signals = ControllerSignals::default();
+        let command = self.controller.torque_continuous(
+            t,
+            &JointState { q, qd },
+            &r,
+            &z,
+            &mut z_dot,
+            &mut signals,
+        );
+        let (applied, _) = self.plant.saturate(&command);
+        let xd = self.plant.derivative(t, &x, &applied);
+        let mut out = [0.0; AUGMENTED];
+        out[..STATE].copy_from_slice(&xd);
+        out[STATE..].copy_from_slice(&z_dot);
+        (out, applied, command, signals)
+    }
+}
+
+/// One closed loop in progress: state, controller, sensor, delay line and integrator.
+struct ClosedLoop<'a> {
+    sim: &'a Simulation,
+    controller: &'a mut dyn Controller,
+    integration: Integration,
+    y: [f64; AUGMENTED],
+    sensor: Sensor,
+    delay: VecDeque<[f64; DOF]>,
+    dopri: Dopri5<AUGMENTED>,
+    k: u64,
+    n_steps: u64,
+    period: f64,
+    facts: RunFacts,
+    last_clipped: bool,
+}
+
+impl<'a> ClosedLoop<'a> {
+    fn new(
+        sim: &'a Simulation,
+        controller: &'a mut dyn Controller,
+        integration: Integration,
+    ) -> Self {
+        controller.reset();
+        let sc = &sim.scenario;
+        let period = sc.timing.period();
+        let r0 = sim.trajectory.sample(0.0);
+        let mut y = [0.0; AUGMENTED];
+        for i in 0..DOF {
+            y[i] = r0.q[i] + sc.initial_offset[i] + integration.initial_perturbation;
+            y[DOF + i] = r0.qd[i] + sc.initial_velocity[i];
+        }
+        let (q0, qd0) = split(&std::array::from_fn(|i| y[i]));
+        let z0 = controller.initial_continuous_state(&JointState { q: q0, qd: qd0 }, &r0);
+        y[STATE..].copy_from_slice(&z0);
+        // Computation delay: the command computed at step k is applied at step k + d. Until the
+        // first command arrives, the drive holds the nominal gravity/bias torque of q(0).
+        let mut delay = VecDeque::with_capacity(sc.timing.delay_samples as usize + 1);
+        if sc.timing.delay_samples > 0 {
+            let hold = sim.nominal.mass_matrix_and_bias(&q0, &qd0).1;
+            delay.extend(std::iter::repeat_n(hold, sc.timing.delay_samples as usize));
+        }
+        Self {
+            sim,
+            controller,
+            integration,
+            y,
+            sensor: Sensor::new(sc.sensor, sc.seed, period),
+            delay,
+            dopri: Dopri5::new(integration.dopri),
+            k: 0,
+            n_steps: (sc.duration * sc.timing.rate).round() as u64,
+            period,
+            facts: RunFacts {
+                substeps: (sc.timing.mode == Mode::Digital).then_some(integration.substeps),
+                ..RunFacts::default()
+            },
+            last_clipped: false,
+        }
+    }
+
+    fn is_last(&self) -> bool {
+        self.k >= self.n_steps
+    }
+
+    fn plant_state(&self) -> [f64; STATE] {
+        std::array::from_fn(|i| self.y[i])
+    }
+
+    /// The sample at t_k: measures, evaluates the controller (digital mode: advances its
+    /// discrete state), saturates and delays.
+    fn sample(&mut self) -> Sample {
+        let sim = self.sim;
+        let t = self.k as f64 * self.period;
+        let reference = sim.trajectory.sample(t);
+        let (q, qd) = split(&self.plant_state());
+        let (command, signals) = match sim.scenario.timing.mode {
+            Mode::Digital => {
+                let measured = self.sensor.measure(&q, &qd);
+                let c = self.controller.torque(t, &measured, &reference);
+                (c, *self.controller.signals())
+            }
+            Mode::Continuous => {
+                let rhs = ClosedLoopRhs::new(&sim.plant, &sim.trajectory, &*self.controller);
+                let (_, _, c, s) = rhs.eval(t, &self.y);
+                (c, s)
+            }
+        };
+        self.facts.controller_steps += 1;
+        self.facts.controller_evaluations += 1;
+        let (limited, clipped) = sim.plant.saturate(&command);
+        self.last_clipped = clipped;
+        let applied = if sim.scenario.timing.delay_samples > 0 {
+            self.delay.push_back(limited);
+            self.delay.pop_front().unwrap_or(limited)
+        } else {
+            limited
+        };
+        Sample {
+            t,
+            q,
+            qd,
+            reference,
+            tau: applied,
+            tau_command: command,
+            signals,
+            flange: sim.nominal.forward_kinematics(&q).1,
+            flange_desired: sim.nominal.forward_kinematics(&reference.q).1,
+        }
+    }
+
+    fn metric_sample(&self, sample: &Sample, applied: bool) -> MetricSample {
+        let r = &sample.reference;
+        let tau_ff = self.sim.nominal.inverse_dynamics(&r.q, &r.qd, &r.qdd);
+        let (p, pd) = (sample.flange, sample.flange_desired);
+        let cart =
+            ((p[0] - pd[0]).powi(2) + (p[1] - pd[1]).powi(2) + (p[2] - pd[2]).powi(2)).sqrt();
+        MetricSample {
+            t: sample.t,
+            e: sample.error(),
+            tau: sample.tau,
+            tau_command: sample.tau_command,
+            tau_ff,
+            s: sample.signals.s,
+            k1: sample.signals.k1,
+            cartesian_error: cart,
+            saturated: self.last_clipped,
+            applied,
+        }
+    }
+
+    /// Integrates the plant over [t_k, t_k+1) with the held torque `applied` (digital mode) or
+    /// the continuous-time law (continuous mode); then checks for divergence.
+    fn advance(&mut self, applied: &[f64; DOF]) -> Option<StopReason> {
+        let sim = self.sim;
+        let t = self.k as f64 * self.period;
+        match sim.scenario.timing.mode {
+            Mode::Digital => {
+                let plant = &sim.plant;
+                let mut f = |tt: f64, xx: &[f64; STATE]| plant.derivative(tt, xx, applied);
+                let n = self.integration.substeps;
+                let x = rk4_substeps(&mut f, t, &self.plant_state(), self.period, n);
+                self.y[..STATE].copy_from_slice(&x);
+                self.facts.plant_steps += u64::from(n);
+                self.facts.rhs_evaluations += 4 * u64::from(n);
+            }
+            Mode::Continuous => {
+                let rhs = ClosedLoopRhs::new(&sim.plant, &sim.trajectory, &*self.controller);
+                let mut f = |tt: f64, yy: &[f64; AUGMENTED]| rhs.eval(tt, yy).0;
+                let res = self.dopri.integrate(&mut f, t, t + self.period, &mut self.y);
+                if let Err(e) = res {
+                    return Some(StopReason::IntegratorFailed {
+                        t,
+                        message: e.to_string(),
+                    });
+                }
+            }
+        }
+        self.k += 1;
+        sim.divergence(&self.plant_state(), t + self.period)
+    }
+
+    fn finish(mut self) -> RunFacts {
+        if self.sim.scenario.timing.mode == Mode::Continuous {
+            let s = self.dopri.stats();
+            self.facts.plant_steps = s.accepted;
+            self.facts.rhs_evaluations = s.rhs_evaluations;
+            self.facts.controller_evaluations += s.rhs_evaluations;
+            self.facts.adaptive = Some(s);
+        }
+        self.facts
+    }
+}
+
+impl Simulation {
     fn divergence(&self, x: &[f64; STATE], t: f64) -> Option<StopReason> {
         for i in 0..DOF {
             if !(x[i].is_finite() && x[DOF + i].is_finite()) {
@@ -530,4 +1033,44 @@ fn split(x: &[f64; STATE]) -> ([f64; DOF], [f64; DOF]) {
         std::array::from_fn(|i| x[i]),
         std::array::from_fn(|i| x[DOF + i]),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Scenario;
+    use controllers::{ControllerConfig, Law, Preset};
+
+    #[test]
+    fn continuous_rhs_is_a_pure_function_of_time_and_state() {
+        let sc = Scenario::load("continuous").unwrap();
+        let sim = Simulation::new(&sc).unwrap();
+        let mut cfg = ControllerConfig::preset(Law::Fgstsm, Preset::Paper);
+        cfg.set_sample_period(sc.timing.period());
+        let controller = cfg.build(sim.nominal().clone()).unwrap();
+        let rhs = ClosedLoopRhs::new(sim.plant(), sim.trajectory(), &*controller);
+        let r = sim.trajectory().sample(0.3);
+        let mut y = [0.0; AUGMENTED];
+        for i in 0..DOF {
+            y[i] = r.q[i] + 0.01;
+            y[DOF + i] = r.qd[i] - 0.02;
+            y[STATE + i] = 0.003 * i as f64;
+        }
+        let first = rhs.eval(0.3, &y);
+        // Evaluations elsewhere (stage points, rejected steps) leave no trace.
+        for k in 0..50 {
+            let mut other = y;
+            other[k % AUGMENTED] += 0.1 * k as f64;
+            let _ = rhs.eval(0.3 + 1e-4 * k as f64, &other);
+        }
+        let again = rhs.eval(0.3, &y);
+        assert_eq!(first.0, again.0);
+        assert_eq!(first.1, again.1);
+        // The filter state is part of the state: its derivative is (s − z)/τ_f.
+        let s = first.3.s;
+        for i in 0..DOF {
+            let expected = (s[i] - y[STATE + i]) / controllers::DEFAULT_S_DOT_TIME_CONSTANT;
+            assert!((first.0[STATE + i] - expected).abs() <= 1e-9 * expected.abs().max(1.0));
+        }
+    }
 }

@@ -24,7 +24,8 @@
 //!
 //! The module [`paper`] has the same items for `robots/ur5-paper.toml`, the fitted parameter set
 //! that reproduces the study's g(0) = [0, −51.4896, −14.6133, 0, 0, 0] N·m. The crate root
-//! re-exports [`ur5`]. Editing either robot file regenerates the code on the next build.
+//! re-exports [`ur5`]. The module [`geared`] is `robots/ur5-geared.toml`: the same arm with
+//! estimated rotor inertia and friction. Editing either robot file regenerates the code on the next build.
 //!
 //! ```
 //! use ur5_dyn_generated::ur5;
@@ -61,11 +62,23 @@ pub mod paper {
     include!(concat!(env!("OUT_DIR"), "/ur5_paper.rs"));
 }
 
+/// Dynamics generated from `robots/ur5-geared.toml`: `robots/ur5.toml` plus estimated rotor
+/// (armature) inertia and joint friction (derived estimates, not a UR5 identification; see the
+/// file). The armature is part of `mass_matrix`; `friction` returns the file's friction.
+#[allow(missing_docs)]
+pub mod geared {
+    include!(concat!(env!("OUT_DIR"), "/ur5_geared.rs"));
+}
+
 pub use ur5::*;
 
 /// Marker for the generated UR5 model (`robots/ur5.toml`), for trait implementations.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Ur5;
+
+/// Marker for the generated geared model (`robots/ur5-geared.toml`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Ur5Geared;
 
 /// Marker for the generated paper model (`robots/ur5-paper.toml`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -120,6 +133,7 @@ macro_rules! model_methods {
 
 model_methods!(Ur5, ur5);
 model_methods!(Ur5Paper, paper);
+model_methods!(Ur5Geared, geared);
 
 /// nalgebra adapters: the same functions on `nalgebra` fixed-size types.
 #[cfg(feature = "nalgebra")]

@@ -1,10 +1,13 @@
 //! Streaming `timeseries.csv`: one row per recorded controller sample, written through a
 //! buffer as the run goes (memory stays bounded), flushed when the run ends or stops early.
 //!
-//! Columns (joint i = 1…6; plain ASCII names that pandas and MATLAB's `readtable` accept):
-//! `t` (s); `q_i`, `q_d_i` (rad); `qd_i`, `qd_d_i` (rad/s); `e_i` (rad); `ed_i` (rad/s);
-//! `tau_i` (applied, N·m); `s_i`; `k1_i` (rad/s²); `x, y, z` and `x_d, y_d, z_d` (flange
-//! position actual and desired, base frame, m). Non-finite values are written as `NaN`.
+//! Columns (joint i = 1…6; plain ASCII names that pandas and MATLAB's `readtable` accept, each
+//! ending in its unit): `t_s`; `q_i_rad`, `q_des_i_rad`; `qd_i_rad_s`, `qd_des_i_rad_s`;
+//! `e_i_rad`; `ed_i_rad_s`; `tau_i_Nm` (applied over [t, t + T)); `tau_cmd_i_Nm` (commanded,
+//! before saturation and delay); `s_i` (`s_i_rad_s` for SMC, `s_i_rad` for NTSM/FGSTSM, empty
+//! unit `s_i_none` for computed torque, which has none: 0); `k1_i_rad_s2`; `x_m, y_m, z_m` and
+//! `x_des_m, y_des_m, z_des_m` (flange position actual and desired, base frame). Non-finite
+//! values are written as `NaN`.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -15,15 +18,27 @@ use controllers::DOF;
 use crate::SimError;
 use crate::simulate::{Sample, SampleSink};
 
-/// The header line (without newline).
-pub fn csv_header() -> String {
-    let mut cols = vec!["t".to_string()];
-    for name in ["q", "q_d", "qd", "qd_d", "e", "ed", "tau", "s", "k1"] {
+/// The header line (without newline); `s_unit` is the unit suffix of the sliding variable
+/// (`rad_s`, `rad` or `none`).
+pub fn csv_header(s_unit: &str) -> String {
+    let mut cols = vec!["t_s".to_string()];
+    for (name, unit) in [
+        ("q", "rad"),
+        ("q_des", "rad"),
+        ("qd", "rad_s"),
+        ("qd_des", "rad_s"),
+        ("e", "rad"),
+        ("ed", "rad_s"),
+        ("tau", "Nm"),
+        ("tau_cmd", "Nm"),
+        ("s", s_unit),
+        ("k1", "rad_s2"),
+    ] {
         for i in 1..=DOF {
-            cols.push(format!("{name}_{i}"));
+            cols.push(format!("{name}_{i}_{unit}"));
         }
     }
-    for c in ["x", "y", "z", "x_d", "y_d", "z_d"] {
+    for c in ["x_m", "y_m", "z_m", "x_des_m", "y_des_m", "z_des_m"] {
         cols.push(c.to_string());
     }
     cols.join(",")
@@ -55,18 +70,18 @@ fn push_num(line: &mut String, v: f64) {
 }
 
 impl CsvWriter {
-    /// Creates (truncates) `path` and writes the header.
+    /// Creates (truncates) `path` and writes the header (`s_unit`: see [`csv_header`]).
     ///
     /// # Errors
     /// [`SimError::Write`] if the file cannot be created.
-    pub fn create(path: &Path, every: u64) -> Result<Self, SimError> {
+    pub fn create(path: &Path, every: u64, s_unit: &str) -> Result<Self, SimError> {
         let err = |source| SimError::Write {
             path: path.to_path_buf(),
             source,
         };
         let file = File::create(path).map_err(err)?;
         let mut out = BufWriter::with_capacity(1 << 16, file);
-        writeln!(out, "{}", csv_header()).map_err(err)?;
+        writeln!(out, "{}", csv_header(s_unit)).map_err(err)?;
         Ok(Self {
             out,
             path: path.to_path_buf(),
@@ -114,6 +129,7 @@ impl SampleSink for CsvWriter {
             &e,
             &ed,
             &s.tau,
+            &s.tau_command,
             &s.signals.s,
             &s.signals.k1,
         ] {

@@ -12,5 +12,8 @@ pub use csv::{CsvWriter, csv_header};
 pub use plots::{FIGURES, Figure, PlotSeries, draw_figures};
 pub use report::write_report;
 pub use summary::{RunSummary, write_json};
-pub use table::{fmt_num, metrics_table};
+pub use table::{
+    JointTable, MISSING, fmt_num, joint_tables, metrics_markdown, metrics_table, missing_notes,
+    status_cell, table_cells, worst_joint,
+};
 pub use trace::{Trace, TracePoint};

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::plots::Figure;
-use super::table::{fmt_num, table_cells};
+use super::table::{MISSING, fmt_num, joint_tables, missing_notes, table_cells};
 use crate::SimError;
 use crate::config::Scenario;
 use crate::simulate::RunResult;
@@ -51,7 +51,7 @@ pub fn write_report(
     );
     let _ = write!(
         h,
-        "<p>Robot <code>{}</code>, duration {} s, {} mode at {} Hz ({} RK4 substep(s), delay {} \
+        "<p>Robot <code>{}</code>, duration {} s, {} mode at {} Hz ({}, delay {} \
          sample(s)), seed {}. Metric window starts at {} s. Torques {}clamped at the effort \
          limits. Source: <code>{}</code>.</p>",
         scenario.robot.name(),
@@ -61,7 +61,10 @@ pub fn write_report(
             crate::config::Mode::Continuous => "continuous (Dormand–Prince 5(4))",
         },
         scenario.timing.rate,
-        scenario.timing.substeps,
+        match results.first().and_then(|r| r.facts.substeps) {
+            Some(n) => format!("{n} RK4 substep(s) per period"),
+            None => "adaptive step".to_string(),
+        },
         scenario.timing.delay_samples,
         scenario.seed,
         scenario.window_start,
@@ -70,7 +73,7 @@ pub fn write_report(
     );
     h.push('\n');
 
-    h.push_str("<h2>Metrics</h2>\n<p>Per-joint metrics are the worst joint; effort, TV and HF are summed over joints (controllers.md §5). Full per-joint values are in each run's <code>summary.json</code>.</p>\n<table><tr>");
+    h.push_str("<h2>Metrics</h2>\n<p>Per-joint metrics are the worst joint, named in brackets; effort, TV and HF are summed over joints; t_ε is measured from t = 0 (docs/metrics.md). The per-joint tables follow; every value is also in each run's <code>summary.json</code>. A dash (—) is a metric that was not computed, with the reason below the table.</p>\n<table><tr>");
     let (head, rows) = table_cells(results);
     for c in &head {
         let _ = write!(h, "<th>{}</th>", esc(c));
@@ -79,8 +82,11 @@ pub fn write_report(
     for r in &rows {
         h.push_str("<tr>");
         for c in r {
-            let class =
-                if c.starts_with("diverged") || c.starts_with("step collapse") || c == "never" {
+            let class = if c.starts_with("diverged")
+                || c.starts_with("step collapse")
+                || c.starts_with("interrupted")
+                || c == MISSING
+            {
                     " class=\"bad\""
                 } else {
                     ""
@@ -90,6 +96,30 @@ pub fn write_report(
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n");
+    let notes = missing_notes(results);
+    if !notes.is_empty() {
+        h.push_str("<p>Missing (—):</p>\n<ul>\n");
+        for n in notes {
+            let _ = writeln!(h, "<li>{}</li>", esc(&n));
+        }
+        h.push_str("</ul>\n");
+    }
+    h.push_str("<h3>Per joint</h3>\n");
+    for t in joint_tables(results) {
+        let _ = write!(h, "<table><caption>{}</caption><tr><th>controller</th>", esc(&t.title));
+        for j in 1..=6 {
+            let _ = write!(h, "<th>joint {j}</th>");
+        }
+        h.push_str("</tr>\n");
+        for row in &t.rows {
+            h.push_str("<tr>");
+            for c in row {
+                let _ = write!(h, "<td>{}</td>", esc(c));
+            }
+            h.push_str("</tr>\n");
+        }
+        h.push_str("</table>\n");
+    }
 
     if let Some(first) = results.first() {
         h.push_str("<h2>Uncertainty bound and reaching condition</h2>\n<table><tr><th></th>");
@@ -113,7 +143,7 @@ pub fn write_report(
                 h.push_str("</tr>\n");
             }
         }
-        h.push_str("</table>\n<p>Red: k1 ≤ d̄, the reaching condition of the note's proofs does not hold for that joint.</p>\n");
+        h.push_str("</table>\n<p>Red: k1 ≤ d̄, the reaching condition k1 &gt; d̄ of the convergence proofs (docs/controllers.md §1–§3) does not hold for that joint.</p>\n");
     }
 
     h.push_str("<h2>Runs</h2>\n<ul>\n");

@@ -6,9 +6,11 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use controllers::ControllerConfig;
+
 use crate::SimError;
-use crate::config::Scenario;
-use crate::simulate::RunResult;
+use crate::simulate::{RunResult, Simulation};
+use crate::stiffness::StiffnessEstimate;
 
 /// What `summary.json` holds for one run.
 #[derive(Clone, Debug, Serialize)]
@@ -17,8 +19,14 @@ pub struct RunSummary<'a> {
     pub scenario: BTreeMap<&'static str, serde_json::Value>,
     /// Controller label.
     pub label: &'a str,
-    /// Controller configuration as TOML (every key explicit).
-    pub controller_config: String,
+    /// Controller configuration (every key explicit, `law` first).
+    pub controller_config: serde_json::Value,
+    /// RK4 substeps per control period in use (digital mode).
+    pub substeps: Option<u32>,
+    /// The plant's stiffness estimate behind the substep count.
+    pub stiffness: StiffnessEstimate,
+    /// Set-up warnings (e.g. an unstable substep count allowed with --allow-unstable).
+    pub warnings: Vec<String>,
     /// True if the run reached `duration`.
     pub completed: bool,
     /// Why it stopped early, as text (also in `result.stop`).
@@ -30,17 +38,20 @@ pub struct RunSummary<'a> {
 }
 
 impl<'a> RunSummary<'a> {
-    /// Assembles the summary of `result` on `scenario`.
+    /// Assembles the summary of `result` of `config` on `sim`.
     pub fn new(
-        scenario: &Scenario,
-        config_toml: String,
+        sim: &Simulation,
+        config: &ControllerConfig,
         result: &'a RunResult,
         csv_rows: Option<u64>,
     ) -> Self {
         Self {
-            scenario: scenario.echo(),
+            scenario: sim.scenario().echo(),
             label: &result.label,
-            controller_config: config_toml,
+            controller_config: serde_json::to_value(config).unwrap_or(serde_json::Value::Null),
+            substeps: result.facts.substeps,
+            stiffness: sim.stiffness().clone(),
+            warnings: sim.warnings().to_vec(),
             completed: result.stop.is_none(),
             stop_message: result.stop.as_ref().map(ToString::to_string),
             result,
