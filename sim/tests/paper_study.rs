@@ -48,16 +48,16 @@ fn fgstsm_chatters_less_than_smc_sgn_on_the_paper_scenario() {
     ));
     assert!(smc.stop.is_none() && fgstsm.stop.is_none());
     assert!(
-        fgstsm.metrics.chattering_index < smc.metrics.chattering_index,
+        fgstsm.metrics.chattering_index.unwrap() < smc.metrics.chattering_index.unwrap(),
         "TV: fgstsm {} vs smc {}",
-        fgstsm.metrics.chattering_index,
-        smc.metrics.chattering_index
+        fgstsm.metrics.chattering_index.unwrap(),
+        smc.metrics.chattering_index.unwrap()
     );
     assert!(
-        fgstsm.metrics.hf_total < smc.metrics.hf_total,
+        fgstsm.metrics.hf_total.unwrap() < smc.metrics.hf_total.unwrap(),
         "HF: fgstsm {} vs smc {}",
-        fgstsm.metrics.hf_total,
-        smc.metrics.hf_total
+        fgstsm.metrics.hf_total.unwrap(),
+        smc.metrics.hf_total.unwrap()
     );
 }
 
