@@ -334,11 +334,13 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             print_header(&sc, &result);
             print!("{}", metrics_table(std::slice::from_ref(&result)));
             println!("outputs: {}", dir.display());
+            let checked = if common.check_convergence && !was_interrupted(std::slice::from_ref(&result)) {
+                check_convergence(&sc, std::slice::from_ref(&sc.controller), &common)
+            } else {
+                Ok(())
+            };
             report_stops(std::slice::from_ref(&result))?;
-            if common.check_convergence {
-                check_convergence(&sc, std::slice::from_ref(&sc.controller), &common)?;
-            }
-            Ok(())
+            checked
         }
         Command::Compare { common, preset } => {
             let mut sc = load(&common)?;
@@ -370,11 +372,13 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             }
             print!("{}", metrics_table(&results));
             println!("outputs: {} (report.html)", dir.display());
+            let checked = if common.check_convergence && !was_interrupted(&results) {
+                check_convergence(&sc, &sc.compare, &common)
+            } else {
+                Ok(())
+            };
             report_stops(&results)?;
-            if common.check_convergence {
-                check_convergence(&sc, &sc.compare, &common)?;
-            }
-            Ok(())
+            checked
         }
     }
 }

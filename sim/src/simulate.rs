@@ -533,7 +533,7 @@ impl Simulation {
 
     /// The convergence check of `--check-convergence`: runs `run` at the scenario's step, at
     /// half of it (twice the RK4 substeps; in continuous mode tolerances ÷ 32, which halves a
-    /// fifth-order step), and once more at the scenario's step from q(0) + 1e-12 rad (the
+    /// fifth-order step), and once more at half the step from q(0) + 1e-12 rad (the
     /// rounding-amplification floor), in lockstep, and compares them sample by sample.
     ///
     /// # Errors
@@ -549,7 +549,9 @@ impl Simulation {
         fine.dopri.rtol /= 32.0;
         fine.dopri.atol /= 32.0;
         fine.dopri.max_steps_per_call = fine.dopri.max_steps_per_call.saturating_mul(2);
-        let mut probe = base;
+        // The rounding floor is measured at the finer step, where the integration is at least
+        // as stable as at the base step.
+        let mut probe = fine;
         probe.initial_perturbation = CONVERGENCE_PROBE;
         let mut c0 = self.build_controller(run)?;
         let mut c1 = self.build_controller(run)?;
@@ -570,37 +572,103 @@ impl Simulation {
             tolerance,
             compared_until: 0.0,
             stopped: None,
+            h_rho: None,
+            within_tolerance: false,
             converged: false,
         };
+        // Differences of the last `guard` samples are held back: if the runs stop (diverge),
+        // the divergence itself is not compared, only the motion up to 10 ms before it.
+        let guard = ((0.01 / self.scenario.timing.period()).ceil() as usize).max(10);
+        let mut pending: VecDeque<(f64, f64, f64, f64, f64)> = VecDeque::with_capacity(guard + 1);
+        let fold = |report: &mut ConvergenceReport, d: (f64, f64, f64, f64, f64)| {
+            let (t, dq, dtau, fdq, fdtau) = d;
+            if dq > report.max_dq || dq.is_nan() {
+                report.max_dq = dq;
+                report.max_dq_at = t;
+            }
+            report.max_dtau = report.max_dtau.max(dtau);
+            report.floor_dq = report.floor_dq.max(fdq);
+            report.floor_dtau = report.floor_dtau.max(fdtau);
+            report.compared_until = t;
+        };
+        let mut stop_a: Option<StopReason> = None;
+        let mut stop_b: Option<f64> = None;
+        let mut steps_after_stop = 0;
         loop {
             let (sa, sb, sp) = (a.sample(), b.sample(), p.sample());
-            for i in 0..DOF {
-                let dq = (sa.q[i] - sb.q[i]).abs();
-                if dq > report.max_dq || dq.is_nan() {
-                    report.max_dq = dq;
-                    report.max_dq_at = sa.t;
+            if stop_a.is_none() && stop_b.is_none() {
+                let mut d = (sa.t, 0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+                for i in 0..DOF {
+                    let dq = (sa.q[i] - sb.q[i]).abs();
+                    d.1 = if dq.is_nan() { dq } else { d.1.max(dq) };
+                    d.2 = d.2.max((sa.tau[i] - sb.tau[i]).abs());
+                    d.3 = d.3.max((sb.q[i] - sp.q[i]).abs());
+                    d.4 = d.4.max((sb.tau[i] - sp.tau[i]).abs());
                 }
-                report.max_dtau = report.max_dtau.max((sa.tau[i] - sb.tau[i]).abs());
-                report.floor_dq = report.floor_dq.max((sa.q[i] - sp.q[i]).abs());
-                report.floor_dtau = report.floor_dtau.max((sa.tau[i] - sp.tau[i]).abs());
+                pending.push_back(d);
+                if pending.len() > guard
+                    && let Some(old) = pending.pop_front()
+                {
+                    fold(&mut report, old);
+                }
             }
-            report.compared_until = sa.t;
-            if a.is_last() {
+            if a.is_last() || steps_after_stop > 4 * guard {
                 break;
             }
-            let stops = [a.advance(&sa.tau), b.advance(&sb.tau), p.advance(&sp.tau)];
-            if let Some(reason) = stops.into_iter().flatten().next() {
-                report.stopped = Some(reason.to_string());
-                break;
+            // After the first stop, the other run goes on (up to 4 guard windows) to see whether
+            // it stops at the same time: then the stop is not an integration artefact.
+            if stop_a.is_none() {
+                stop_a = a.advance(&sa.tau);
+            }
+            if stop_b.is_none() {
+                stop_b = b.advance(&sb.tau).map(|r| r.time());
+            }
+            let _ = p.advance(&sp.tau);
+            if stop_a.is_some() || stop_b.is_some() {
+                steps_after_stop += 1;
+                if stop_a.is_some() && stop_b.is_some() {
+                    break;
+                }
             }
             if self.interrupted() {
                 report.stopped = Some(StopReason::Interrupted { t: sa.t }.to_string());
                 break;
             }
         }
-        report.converged = report.stopped.is_none()
+        let same_stop = match (&stop_a, stop_b) {
+            (None, None) => {
+                while let Some(d) = pending.pop_front() {
+                    fold(&mut report, d);
+                }
+                true
+            }
+            (Some(ra), Some(tb)) => {
+                report.stopped = Some(format!(
+                    "{ra} (at half the step: t = {tb:.4} s)"
+                ));
+                (ra.time() - tb).abs() <= 2.0 * self.scenario.timing.period()
+            }
+            (Some(ra), None) => {
+                report.stopped = Some(format!("{ra}; at half the step the run does not stop"));
+                false
+            }
+            (None, Some(tb)) => {
+                report.stopped = Some(format!(
+                    "at half the step the run stops at t = {tb:.4} s; at the full step it does not"
+                ));
+                false
+            }
+        };
+        report.h_rho = match self.scenario.timing.mode {
+            Mode::Digital => Some(self.stiffness.h_rho(self.scenario.timing.period(), base.substeps)),
+            Mode::Continuous => None,
+        };
+        let stable = report.h_rho.is_none_or(|x| x <= RK4_STABLE_H_RHO);
+        report.within_tolerance = same_stop
+            && stable
             && report.max_dq.is_finite()
             && report.max_dq <= tolerance.max(FLOOR_FACTOR * report.floor_dq);
+        report.converged = report.stopped.is_none() && report.within_tolerance;
         Ok(report)
     }
 }
@@ -609,8 +677,10 @@ impl Simulation {
 pub const CONVERGENCE_PROBE: f64 = 1e-12;
 /// A step-halving difference up to this multiple of the rounding floor counts as converged.
 pub const FLOOR_FACTOR: f64 = 10.0;
-/// Default tolerance of the convergence check on max |Δq| (rad).
-pub const DEFAULT_CONVERGENCE_TOLERANCE: f64 = 1e-9;
+/// Default tolerance of the convergence check on max |Δq| (rad). Smooth laws on a non-stiff
+/// plant agree to ~1e-12 rad; with stiff friction resolved at `h·ρ ≈ 2` the heavily damped fast
+/// transient costs a few 1e-9 rad.
+pub const DEFAULT_CONVERGENCE_TOLERANCE: f64 = 1e-8;
 
 /// What `--check-convergence` reports for one controller.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -629,8 +699,9 @@ pub struct ConvergenceReport {
     pub max_dq_at: f64,
     /// max |τ_h − τ_{h/2}| (N·m).
     pub max_dtau: f64,
-    /// max |q_h − q_h(q(0) + 1e-12 rad)| (rad): how much the closed loop amplifies a rounding-
-    /// sized perturbation; step-halving differences below `FLOOR_FACTOR ×` this are rounding.
+    /// max |q_{h/2} − q_{h/2}(q(0) + 1e-12 rad)| (rad): how much the closed loop amplifies a
+    /// rounding-sized perturbation; step-halving differences below `FLOOR_FACTOR ×` this are
+    /// rounding.
     pub floor_dq: f64,
     /// The same for τ (N·m).
     pub floor_dtau: f64,
@@ -640,7 +711,15 @@ pub struct ConvergenceReport {
     pub compared_until: f64,
     /// Why the comparison stopped early, if it did.
     pub stopped: Option<String>,
-    /// `max_dq ≤ max(tolerance, FLOOR_FACTOR · floor_dq)` over the whole run.
+    /// `h·ρ` of the base step against the plant's stiffness (digital mode); above
+    /// `RK4_STABLE_H_RHO` the run is never reported converged (an unstable integration also
+    /// amplifies the floor probe).
+    pub h_rho: Option<f64>,
+    /// `max_dq ≤ max(tolerance, FLOOR_FACTOR · floor_dq)` over the samples compared, and, if
+    /// the run stops, the half-step run stops within two samples of it (up to 10 ms before the
+    /// stop are compared).
+    pub within_tolerance: bool,
+    /// `within_tolerance` over the whole run (it did not stop early).
     pub converged: bool,
 }
 
@@ -663,8 +742,19 @@ impl std::fmt::Display for ConvergenceReport {
                     self.floor_dq
                 )
             }
+        } else if let Some(x) = self.h_rho.filter(|x| *x > RK4_STABLE_H_RHO) {
+            format!(
+                "NOT CONVERGED: h·ρ = {x:.3} is outside RK4's stability region (≤ {RK4_STABLE_H_RHO})"
+            )
         } else if let Some(s) = &self.stopped {
-            format!("not checked to the end: {s}")
+            format!(
+                "{} up to the stop; not checked to the end: {s}",
+                if self.within_tolerance {
+                    "within tolerance"
+                } else {
+                    "NOT CONVERGED"
+                }
+            )
         } else {
             "NOT CONVERGED".to_string()
         };
