@@ -649,6 +649,67 @@ fn controller_from_table(
     Ok(cfg)
 }
 
+/// Adds the line number to an error inside a `[controller]` or `[[compare.run]]` table: those
+/// tables are validated by the controllers crate after parsing, which sees no positions, so the
+/// offending key is looked up in the text of its section.
+fn locate_controller_error(e: SimError, text: &str) -> SimError {
+    let SimError::Controller { file, key, source } = e else {
+        return e;
+    };
+    let message = source.to_string();
+    let field = message
+        .split("unknown field `")
+        .nth(1)
+        .or_else(|| message.split("missing field `").nth(1))
+        .or_else(|| message.split('`').nth(1).map(|_| ""))
+        .and_then(|rest| rest.split('`').next())
+        .filter(|f| !f.is_empty());
+    // The section: `[controller]`, or the n-th `[[compare.run]]`.
+    let (header, nth) = if key == "controller" {
+        ("[controller]", 1)
+    } else if let Some(n) = key
+        .strip_prefix("compare.run[")
+        .and_then(|r| r.strip_suffix(']'))
+        .and_then(|n| n.parse::<usize>().ok())
+    {
+        ("[[compare.run]]", n)
+    } else {
+        return SimError::Controller { file, key, source };
+    };
+    let mut seen = 0;
+    let mut in_section = false;
+    let mut section_line = None;
+    let mut hit = None;
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            in_section = t.starts_with(header) && {
+                seen += 1;
+                seen == nth
+            };
+            if in_section {
+                section_line = Some((i + 1, t.to_string()));
+            }
+            continue;
+        }
+        if in_section
+            && let Some(f) = field
+            && let Some(rest) = t.strip_prefix(f)
+            && rest.trim_start().starts_with('=')
+        {
+            hit = Some((i + 1, t.to_string()));
+            break;
+        }
+    }
+    match hit.or(section_line) {
+        Some((line, src)) => SimError::Parse {
+            file,
+            message: format!("line {line} (`{src}`): in `{key}`: {message}"),
+        },
+        None => SimError::Controller { file, key, source },
+    }
+}
+
 /// One-line parser message: `line L, column C (`source line`): what`.
 fn parse_message(text: &str, e: &toml::de::Error) -> String {
     let what = e.message().trim_end();
@@ -752,7 +813,7 @@ impl Scenario {
         if robot.is_some() {
             raw.robot = robot;
         }
-        Scenario::validate(raw, origin, default_name, base)
+        Scenario::validate(raw, origin, default_name, base).map_err(|e| locate_controller_error(e, text))
     }
 
     fn validate(
