@@ -11,8 +11,8 @@ use std::path::Path;
 use crate::SimError;
 use crate::config::{ControllerRun, Scenario};
 use crate::output::{
-    CsvWriter, Figure, PlotSeries, RunSummary, Trace, draw_figures, metrics_table, write_json,
-    write_report,
+    CsvWriter, Figure, FigureContext, PlotSeries, RunSummary, Trace, draw_figures, metrics_table,
+    write_json, write_report,
 };
 use crate::simulate::{RunResult, Simulation};
 
@@ -94,8 +94,10 @@ pub fn run_scenario(
             dir,
             &[PlotSeries {
                 label: &run.label,
+                law: run.config.law(),
                 trace: &trace,
             }],
+            &FigureContext::from_scenario(scenario, sim.plant().effort_limit),
         )?;
     }
     Ok(result)
@@ -132,15 +134,18 @@ pub fn compare(
     )?;
     write_text(&dir.join("metrics.md"), &metrics_table(&results))?;
     let figures: Vec<Figure> = if opts.plots {
-        let series: Vec<PlotSeries> = results
+        let series: Vec<PlotSeries> = scenario
+            .compare
             .iter()
             .zip(&traces)
-            .map(|(r, t)| PlotSeries {
-                label: &r.label,
+            .map(|(run, t)| PlotSeries {
+                label: &run.label,
+                law: run.config.law(),
                 trace: t,
             })
             .collect();
-        draw_figures(dir, &series)?
+        let ctx = FigureContext::from_scenario(scenario, sim.plant().effort_limit);
+        draw_figures(dir, &series, &ctx)?
     } else {
         Vec::new()
     };

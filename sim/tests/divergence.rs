@@ -77,7 +77,7 @@ fn diverging_run_stops_with_reason_and_keeps_its_samples() {
         (t_last + 1e-3 - t).abs() < 1e-9,
         "last row at {t_last}, stop at {t}"
     );
-    assert!(trace.points.last().unwrap().t <= t_last);
+    assert!(trace.buckets().last().unwrap().last.t <= t_last);
 
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();

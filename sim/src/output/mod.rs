@@ -9,8 +9,8 @@ mod table;
 mod trace;
 
 pub use csv::{CsvWriter, csv_header};
-pub use plots::{FIGURES, Figure, PlotSeries, draw_figures};
+pub use plots::{AXIS_LIMIT, FIGURES, Figure, FigureContext, LOG_FLOOR, PlotSeries, draw_figures};
 pub use report::write_report;
 pub use summary::{RunSummary, write_json};
 pub use table::{fmt_num, metrics_table};
-pub use trace::{Trace, TracePoint};
+pub use trace::{Bucket, MAX_ZOOM_SAMPLES, Trace, TracePoint, ZoomPoint};
