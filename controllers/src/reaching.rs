@@ -27,35 +27,38 @@ pub fn reaching_band(
     d_bar: &[f64; DOF],
     sample_period: f64,
 ) -> [Result<f64, NoBand>; DOF] {
-    let (k1, k2, switching, phi, floor): ([f64; DOF], [f64; DOF], Switching, [f64; DOF], [f64; DOF]) =
-        match config {
-            ControllerConfig::ComputedTorque(_) => {
-                return [Err(NoBand::NoSlidingVariable); DOF];
-            }
-            ControllerConfig::Smc(g) => (
-                g.k1,
-                g.k2,
-                g.switching,
-                g.phi,
-                g.k1.map(|k| k * sample_period),
-            ),
-            ControllerConfig::Ntsm(g) => (
-                g.k1,
-                g.k2,
-                g.switching,
-                g.phi,
-                std::array::from_fn(|i| g.beta[i] * (g.k1[i] * sample_period).powf(g.gamma[i])),
-            ),
-            ControllerConfig::Fgstsm(g) => (
-                g.k1_min,
-                g.k2,
-                g.switching,
-                g.phi,
-                std::array::from_fn(|i| {
-                    g.beta[i] * (g.k1_min[i] * sample_period).powf(g.gamma[i])
-                }),
-            ),
-        };
+    let (k1, k2, switching, phi, floor): (
+        [f64; DOF],
+        [f64; DOF],
+        Switching,
+        [f64; DOF],
+        [f64; DOF],
+    ) = match config {
+        ControllerConfig::ComputedTorque(_) => {
+            return [Err(NoBand::NoSlidingVariable); DOF];
+        }
+        ControllerConfig::Smc(g) => (
+            g.k1,
+            g.k2,
+            g.switching,
+            g.phi,
+            g.k1.map(|k| k * sample_period),
+        ),
+        ControllerConfig::Ntsm(g) => (
+            g.k1,
+            g.k2,
+            g.switching,
+            g.phi,
+            std::array::from_fn(|i| g.beta[i] * (g.k1[i] * sample_period).powf(g.gamma[i])),
+        ),
+        ControllerConfig::Fgstsm(g) => (
+            g.k1_min,
+            g.k2,
+            g.switching,
+            g.phi,
+            std::array::from_fn(|i| g.beta[i] * (g.k1_min[i] * sample_period).powf(g.gamma[i])),
+        ),
+    };
     std::array::from_fn(|i| {
         solve_band(k1[i], k2[i], switching, phi[i], d_bar[i]).map(|b| b.max(floor[i]))
     })
@@ -63,7 +66,11 @@ pub fn reaching_band(
 
 /// Solves `k1·sw(Δ; φ) + k2·Δ = d̄` for Δ ≥ 0 by bisection (the left side is nondecreasing).
 fn solve_band(k1: f64, k2: f64, switching: Switching, phi: f64, d_bar: f64) -> Result<f64, NoBand> {
-    let inv_phi = if switching.uses_width() { 1.0 / phi } else { 0.0 };
+    let inv_phi = if switching.uses_width() {
+        1.0 / phi
+    } else {
+        0.0
+    };
     let reach = |delta: f64| k1 * switching.eval(delta, inv_phi) + k2 * delta;
     if d_bar <= 0.0 {
         return Ok(0.0);

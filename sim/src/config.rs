@@ -813,7 +813,8 @@ impl Scenario {
         if robot.is_some() {
             raw.robot = robot;
         }
-        Scenario::validate(raw, origin, default_name, base).map_err(|e| locate_controller_error(e, text))
+        Scenario::validate(raw, origin, default_name, base)
+            .map_err(|e| locate_controller_error(e, text))
     }
 
     fn validate(
@@ -909,7 +910,8 @@ impl Scenario {
             t.insert("preset".into(), "paper".into());
             t
         });
-        let controller_cfg = controller_from_table(origin, "controller", ctrl_table, rate, base, &tuned_k1)?;
+        let controller_cfg =
+            controller_from_table(origin, "controller", ctrl_table, rate, base, &tuned_k1)?;
         let controller = ControllerRun {
             label: controller_cfg.law().name().to_string(),
             config: controller_cfg,

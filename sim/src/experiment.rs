@@ -18,8 +18,8 @@ use std::path::{Path, PathBuf};
 use crate::SimError;
 use crate::config::{ControllerRun, Scenario};
 use crate::output::{
-    CsvWriter, FIGURES, Figure, PlotSeries, RunSummary, Trace, draw_figures, metrics_markdown,
-    write_json, write_report,
+    CsvWriter, FIGURES, Figure, FigureContext, PlotSeries, RunSummary, Trace, draw_figures,
+    metrics_markdown, write_json, write_report,
 };
 use crate::simulate::{RunResult, Simulation};
 
@@ -45,7 +45,12 @@ impl OutputKind {
 }
 
 /// Files a run or comparison writes at the top of its folder (besides figures).
-const RUN_FILES: &[&str] = &["timeseries.csv", "summary.json", "metrics.md", "report.html"];
+const RUN_FILES: &[&str] = &[
+    "timeseries.csv",
+    "summary.json",
+    "metrics.md",
+    "report.html",
+];
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
     move |source| SimError::Write {
@@ -101,7 +106,11 @@ pub fn prepare_output_dir(
             .as_ref()
             .and_then(|v| v.get("runs"))
             .and_then(|r| r.as_array())
-            .map(|a| a.iter().filter_map(|x| x.as_str().map(String::from)).collect())
+            .map(|a| {
+                a.iter()
+                    .filter_map(|x| x.as_str().map(String::from))
+                    .collect()
+            })
             .unwrap_or_default();
         old_runs.extend(labels.iter().map(|l| l.to_string()));
         for f in RUN_FILES {
@@ -242,8 +251,10 @@ pub fn run_scenario(
             dir,
             &[PlotSeries {
                 label: &run.label,
+                law: run.config.law(),
                 trace: &trace,
             }],
+            &FigureContext::from_scenario(scenario, sim.plant().effort_limit),
         )?;
     }
     Ok(result)
@@ -269,7 +280,10 @@ pub fn compare(
         let (r, t) = run_into(&sim, run, &dir.join(&run.label), opts, &mut |t| {
             progress(&run.label, t)
         })?;
-        let interrupted = matches!(r.stop, Some(crate::simulate::StopReason::Interrupted { .. }));
+        let interrupted = matches!(
+            r.stop,
+            Some(crate::simulate::StopReason::Interrupted { .. })
+        );
         results.push(r);
         traces.push(t);
         if interrupted {
@@ -290,15 +304,18 @@ pub fn compare(
     )?;
     write_text(&dir.join("metrics.md"), &metrics_markdown(&results))?;
     let figures: Vec<Figure> = if opts.plots {
-        let series: Vec<PlotSeries> = results
+        let series: Vec<PlotSeries> = scenario
+            .compare
             .iter()
             .zip(&traces)
-            .map(|(r, t)| PlotSeries {
-                label: &r.label,
+            .map(|(run, t)| PlotSeries {
+                label: &run.label,
+                law: run.config.law(),
                 trace: t,
             })
             .collect();
-        draw_figures(dir, &series)?
+        let ctx = FigureContext::from_scenario(scenario, sim.plant().effort_limit);
+        draw_figures(dir, &series, &ctx)?
     } else {
         Vec::new()
     };

@@ -334,11 +334,12 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             print_header(&sc, &result);
             print!("{}", metrics_table(std::slice::from_ref(&result)));
             println!("outputs: {}", dir.display());
-            let checked = if common.check_convergence && !was_interrupted(std::slice::from_ref(&result)) {
-                check_convergence(&sc, std::slice::from_ref(&sc.controller), &common)
-            } else {
-                Ok(())
-            };
+            let checked =
+                if common.check_convergence && !was_interrupted(std::slice::from_ref(&result)) {
+                    check_convergence(&sc, std::slice::from_ref(&sc.controller), &common)
+                } else {
+                    Ok(())
+                };
             report_stops(std::slice::from_ref(&result))?;
             checked
         }

@@ -394,7 +394,10 @@ impl MetricsAccumulator {
         } else if self.n_hold == 0 {
             miss(
                 "rms_error_hold",
-                format!("no sample in the hold window [{}, {window_end}] s", c.hold_start),
+                format!(
+                    "no sample in the hold window [{}, {window_end}] s",
+                    c.hold_start
+                ),
             );
             None
         } else {
@@ -402,7 +405,13 @@ impl MetricsAccumulator {
         };
         let torque_ok = ok && self.n_applied > 0;
         if ok && self.n_applied == 0 {
-            for k in ["effort", "feedback_effort", "torque_tv", "peak_torque", "peak_torque_step"] {
+            for k in [
+                "effort",
+                "feedback_effort",
+                "torque_tv",
+                "peak_torque",
+                "peak_torque_step",
+            ] {
                 miss(k, "no applied torque in the metric window".into());
             }
         }
@@ -470,7 +479,8 @@ impl MetricsAccumulator {
                 }),
             })
             .collect();
-        let reaching_band: [Option<f64>; DOF] = std::array::from_fn(|i| c.reaching_band[i].clone().ok());
+        let reaching_band: [Option<f64>; DOF] =
+            std::array::from_fn(|i| c.reaching_band[i].clone().ok());
         let reaching_time: [Option<f64>; DOF] = std::array::from_fn(|i| {
             if complete && c.reaching_band[i].is_ok() {
                 self.reach[i].since
@@ -484,7 +494,10 @@ impl MetricsAccumulator {
                 Err(why) => miss(&key, why.clone()),
                 Ok(band) if complete && reaching_time[i].is_none() => miss(
                     &key,
-                    format!("|s_{}| still above its band {band:e} at the end of the run", i + 1),
+                    format!(
+                        "|s_{}| still above its band {band:e} at the end of the run",
+                        i + 1
+                    ),
                 ),
                 Ok(_) if !complete => miss(&key, window_reason.clone().unwrap_or_default()),
                 Ok(_) => {}
@@ -496,7 +509,12 @@ impl MetricsAccumulator {
         } else if torque_ok {
             Some(self.sum_k1.map(|v| v / self.n_applied as f64))
         } else {
-            miss("mean_k1", window_reason.clone().unwrap_or_else(|| "no applied sample".into()));
+            miss(
+                "mean_k1",
+                window_reason
+                    .clone()
+                    .unwrap_or_else(|| "no applied sample".into()),
+            );
             None
         };
         let effort = torque_ok.then_some(self.effort);
@@ -673,7 +691,11 @@ mod tests {
         }
         let r = m.finish(Some(0.004));
         assert!(r.rms_error.is_none() && r.torque_tv.is_none() && r.rms_error_hold.is_none());
-        assert!(r.settle_times.iter().all(|s| s.time.iter().all(Option::is_none)));
+        assert!(
+            r.settle_times
+                .iter()
+                .all(|s| s.time.iter().all(Option::is_none))
+        );
         assert!(r.missing["rms_error"].contains("stopped at t = 0.004"));
         assert!(!r.complete);
     }

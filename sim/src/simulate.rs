@@ -643,9 +643,7 @@ impl Simulation {
                 true
             }
             (Some(ra), Some(tb)) => {
-                report.stopped = Some(format!(
-                    "{ra} (at half the step: t = {tb:.4} s)"
-                ));
+                report.stopped = Some(format!("{ra} (at half the step: t = {tb:.4} s)"));
                 (ra.time() - tb).abs() <= 2.0 * self.scenario.timing.period()
             }
             (Some(ra), None) => {
@@ -660,7 +658,10 @@ impl Simulation {
             }
         };
         report.h_rho = match self.scenario.timing.mode {
-            Mode::Digital => Some(self.stiffness.h_rho(self.scenario.timing.period(), base.substeps)),
+            Mode::Digital => Some(
+                self.stiffness
+                    .h_rho(self.scenario.timing.period(), base.substeps),
+            ),
             Mode::Continuous => None,
         };
         let stable = report.h_rho.is_none_or(|x| x <= RK4_STABLE_H_RHO);
@@ -726,10 +727,7 @@ pub struct ConvergenceReport {
 impl std::fmt::Display for ConvergenceReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let how = match self.mode {
-            Mode::Digital => format!(
-                "RK4 {} vs {} substeps",
-                self.substeps[0], self.substeps[1]
-            ),
+            Mode::Digital => format!("RK4 {} vs {} substeps", self.substeps[0], self.substeps[1]),
             Mode::Continuous => format!("rtol {:.1e} vs {:.1e}", self.rtol[0], self.rtol[1]),
         };
         let verdict = if self.converged {
@@ -1070,7 +1068,9 @@ impl<'a> ClosedLoop<'a> {
             Mode::Continuous => {
                 let rhs = ClosedLoopRhs::new(&sim.plant, &sim.trajectory, &*self.controller);
                 let mut f = |tt: f64, yy: &[f64; AUGMENTED]| rhs.eval(tt, yy).0;
-                let res = self.dopri.integrate(&mut f, t, t + self.period, &mut self.y);
+                let res = self
+                    .dopri
+                    .integrate(&mut f, t, t + self.period, &mut self.y);
                 if let Err(e) = res {
                     return Some(StopReason::IntegratorFailed {
                         t,

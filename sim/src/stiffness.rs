@@ -41,18 +41,25 @@ pub struct StiffnessEstimate {
 impl StiffnessEstimate {
     /// The joint with the largest friction rate, if friction is what dominates ρ (≥ half of it).
     pub fn dominant_friction_joint(&self) -> Option<usize> {
-        let (j, r) = self
-            .friction_rate
-            .iter()
-            .enumerate()
-            .fold((0, 0.0_f64), |(bj, br), (j, &r)| if r > br { (j, r) } else { (bj, br) });
+        let (j, r) =
+            self.friction_rate
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, 0.0_f64),
+                    |(bj, br), (j, &r)| if r > br { (j, r) } else { (bj, br) },
+                );
         (r >= 0.5 * self.spectral_radius && r > 0.0).then_some(j + 1)
     }
 
     /// Smallest RK4 substep count per period `T` (s) with `h·ρ ≤ RK4_STABLE_H_RHO`.
     pub fn required_substeps(&self, period: f64) -> u64 {
         let n = (self.spectral_radius * period / RK4_STABLE_H_RHO).ceil();
-        if n.is_finite() { (n as u64).max(1) } else { u64::MAX }
+        if n.is_finite() {
+            (n as u64).max(1)
+        } else {
+            u64::MAX
+        }
     }
 
     /// `h·ρ` for `substeps` steps per period `T`.
@@ -117,11 +124,20 @@ pub fn estimate_stiffness(
 }
 
 /// Central-difference Jacobian ∂f/∂x of the plant at `(t, x)` with the torque held.
-fn jacobian(plant: &Plant, t: f64, x: &[f64; STATE], tau: &[f64; DOF]) -> SMatrix<f64, STATE, STATE> {
+fn jacobian(
+    plant: &Plant,
+    t: f64,
+    x: &[f64; STATE],
+    tau: &[f64; DOF],
+) -> SMatrix<f64, STATE, STATE> {
     let mut j = SMatrix::<f64, STATE, STATE>::zeros();
     for c in 0..STATE {
         // Velocities: a step well inside the Coulomb smoothing band, so its slope is resolved.
-        let h = if c < DOF { 1e-7 * x[c].abs().max(1.0) } else { 1e-7 };
+        let h = if c < DOF {
+            1e-7 * x[c].abs().max(1.0)
+        } else {
+            1e-7
+        };
         let mut xp = *x;
         let mut xm = *x;
         xp[c] += h;
@@ -170,7 +186,10 @@ mod tests {
             for m in 1..=50 {
                 let rr = radius * m as f64 / 50.0;
                 let (a, b) = r(rr * th.cos(), rr * th.sin());
-                assert!(a * a + b * b <= 1.0 + 1e-12, "unstable at |z| = {rr}, arg = {th}");
+                assert!(
+                    a * a + b * b <= 1.0 + 1e-12,
+                    "unstable at |z| = {rr}, arg = {th}"
+                );
             }
         }
         // …and just past the real-axis boundary (−2.785) it is not.

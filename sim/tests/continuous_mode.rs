@@ -76,7 +76,10 @@ fn rejected_steps_leave_no_trace_in_the_fgstsm_filter() {
     // A first step of a whole sample period is rejected several times; a tiny one never is.
     let (a, stats_a) = run(1e-3);
     let (b, stats_b) = run(1e-7);
-    assert!(stats_a.rejected > stats_b.rejected, "{stats_a:?} vs {stats_b:?}");
+    assert!(
+        stats_a.rejected > stats_b.rejected,
+        "{stats_a:?} vs {stats_b:?}"
+    );
     let k1_range = controllers::TUNED_K1.map(|k| k * (1.0 - 1.0 / 3.0));
     let mut max_dq = 0.0_f64;
     let mut max_dk1 = 0.0_f64;
@@ -92,5 +95,8 @@ fn rejected_steps_leave_no_trace_in_the_fgstsm_filter() {
     // (rtol 1e-8), not the up-to-50 %-of-the-gain-range jumps of a filter advanced per call.
     assert!(max_dq < 1e-7, "max |Δq| = {max_dq:e}");
     assert!(max_dk1 < 1e-4, "max |Δk1|/range = {max_dk1:e}");
-    assert!(k1_moved > 0.05 * k1_range[0], "the scheduler did not move: {k1_moved}");
+    assert!(
+        k1_moved > 0.05 * k1_range[0],
+        "the scheduler did not move: {k1_moved}"
+    );
 }

@@ -66,10 +66,16 @@ fn auto_substeps_follow_the_friction_stiffness_of_the_light_wrist() {
     // The smoothed Coulomb slope of joint 6 over its link-only inertia: F_c/(v_s·M₆₆) ≈
     // 0.5/(0.01 · 1.3e-4) ≈ 3.8e5 1/s dominates, so RK4 needs h ≤ 2/ρ ≈ 5 µs.
     assert_eq!(st.dominant_friction_joint(), Some(6), "{st:?}");
-    assert!(st.spectral_radius > 3e5 && st.spectral_radius < 6e5, "{st:?}");
+    assert!(
+        st.spectral_radius > 3e5 && st.spectral_radius < 6e5,
+        "{st:?}"
+    );
     let n = sim.substeps();
     assert!(f64::from(n) * 2.0 >= st.spectral_radius * 1e-3, "{n}");
-    assert!(f64::from(n - 1) * 2.0 < st.spectral_radius * 1e-3, "{n} is not the smallest");
+    assert!(
+        f64::from(n - 1) * 2.0 < st.spectral_radius * 1e-3,
+        "{n} is not the smallest"
+    );
     // The nominal plant without friction is not stiff at 1 kHz.
     let paper = Simulation::new(&Scenario::load("paper").unwrap()).unwrap();
     assert_eq!(paper.substeps(), 1);
@@ -108,7 +114,10 @@ fn the_check_detects_an_unconverged_integration() {
         .find(|(n, _)| *n == "friction")
         .unwrap()
         .1
-        .replace("[timing]\nsubsteps = \"auto\"", "[timing]\nsubsteps = 4\nallow-unstable = true");
+        .replace(
+            "[timing]\nsubsteps = \"auto\"",
+            "[timing]\nsubsteps = 4\nallow-unstable = true",
+        );
     let mut sc = Scenario::from_toml_str(&text, "f.toml", "f", None).unwrap();
     sc.duration = 1.0;
     let sim = Simulation::new(&sc).unwrap();

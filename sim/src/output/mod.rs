@@ -9,11 +9,11 @@ mod table;
 mod trace;
 
 pub use csv::{CsvWriter, csv_header};
-pub use plots::{FIGURES, Figure, PlotSeries, draw_figures};
+pub use plots::{AXIS_LIMIT, FIGURES, Figure, FigureContext, LOG_FLOOR, PlotSeries, draw_figures};
 pub use report::write_report;
 pub use summary::{RunSummary, write_json};
 pub use table::{
     JointTable, MISSING, fmt_num, joint_tables, metrics_markdown, metrics_table, missing_notes,
     status_cell, table_cells, worst_joint,
 };
-pub use trace::{Trace, TracePoint};
+pub use trace::{Bucket, MAX_ZOOM_SAMPLES, Trace, TracePoint, ZoomPoint};

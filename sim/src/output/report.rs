@@ -87,10 +87,10 @@ pub fn write_report(
                 || c.starts_with("interrupted")
                 || c == MISSING
             {
-                    " class=\"bad\""
-                } else {
-                    ""
-                };
+                " class=\"bad\""
+            } else {
+                ""
+            };
             let _ = write!(h, "<td{class}>{}</td>", esc(c));
         }
         h.push_str("</tr>\n");
@@ -106,7 +106,11 @@ pub fn write_report(
     }
     h.push_str("<h3>Per joint</h3>\n");
     for t in joint_tables(results) {
-        let _ = write!(h, "<table><caption>{}</caption><tr><th>controller</th>", esc(&t.title));
+        let _ = write!(
+            h,
+            "<table><caption>{}</caption><tr><th>controller</th>",
+            esc(&t.title)
+        );
         for j in 1..=6 {
             let _ = write!(h, "<th>joint {j}</th>");
         }

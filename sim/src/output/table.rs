@@ -116,12 +116,9 @@ pub fn table_cells(results: &[RunResult]) -> (Vec<String>, Vec<Vec<String>>) {
                         .map_or_else(|| MISSING.into(), |(t, j)| format!("{} (j{j})", fmt_num(t))),
                 );
             }
-            let ratio: Option<Vec<f64>> = m.peak_torque.map(|p| {
-                p.iter()
-                    .zip(&m.effort_limit)
-                    .map(|(p, l)| p / l)
-                    .collect()
-            });
+            let ratio: Option<Vec<f64>> = m
+                .peak_torque
+                .map(|p| p.iter().zip(&m.effort_limit).map(|(p, l)| p / l).collect());
             row.extend([
                 fmt_opt(m.effort_total),
                 fmt_opt(m.feedback_effort_total),
@@ -193,14 +190,17 @@ pub fn joint_tables(results: &[RunResult]) -> Vec<JointTable> {
     };
     simple("RMS error e (rad)", &|m| m.rms_error);
     simple("max |e| (rad)", &|m| m.max_error);
-    simple("RMS error over the hold window (rad)", &|m| m.rms_error_hold);
+    simple("RMS error over the hold window (rad)", &|m| {
+        m.rms_error_hold
+    });
     simple("torque total variation TV (N·m/s)", &|m| m.torque_tv);
     simple("high-frequency torque RMS HF (N·m)", &|m| m.torque_hf_rms);
     simple("peak |τ| (N·m)", &|m| m.peak_torque);
     simple("effort ∫τ² dt (N²·m²·s)", &|m| m.effort);
-    simple("feedback effort ∫(τ − τ_ff)² dt (N²·m²·s)", &|m| {
-        m.feedback_effort
-    });
+    simple(
+        "feedback effort ∫(τ − τ_ff)² dt (N²·m²·s)",
+        &|m| m.feedback_effort,
+    );
     simple("mean switching gain k1 (rad/s²)", &|m| m.mean_k1);
     let bands: Vec<f64> = results
         .first()
@@ -212,11 +212,7 @@ pub fn joint_tables(results: &[RunResult]) -> Vec<JointTable> {
             rows: results
                 .iter()
                 .map(|r| {
-                    let t = r
-                        .metrics
-                        .settle_times
-                        .get(b)
-                        .map_or([None; 6], |s| s.time);
+                    let t = r.metrics.settle_times.get(b).map_or([None; 6], |s| s.time);
                     joint_row_opt(&r.label, &t)
                 })
                 .collect(),
