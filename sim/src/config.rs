@@ -66,6 +66,7 @@ pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
     ("all", include_str!("../scenarios/all.toml")),
     ("arc", include_str!("../scenarios/arc.toml")),
     ("continuous", include_str!("../scenarios/continuous.toml")),
+    ("gain-range", include_str!("../scenarios/gain-range.toml")),
 ];
 
 /// Which generated robot model is the plant and the controllers' nominal model.

@@ -56,6 +56,7 @@ converges! {
     all_converges => "all",
     arc_converges => "arc",
     continuous_converges => "continuous",
+    gain_range_converges => "gain-range",
 }
 
 #[test]
