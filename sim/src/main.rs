@@ -165,6 +165,40 @@ enum Command {
     List,
 }
 
+/// Writes to standard output. A closed pipe (`sim list | head -1`) ends the program quietly with
+/// exit code 0; any other failure (a full device) is exit code 1 naming standard output.
+fn write_stdout(args: std::fmt::Arguments<'_>) -> Result<(), Failure> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_fmt(args).and_then(|()| out.flush()).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            Failure {
+                code: 0,
+                error: anyhow::anyhow!("standard output closed"),
+            }
+        } else {
+            Failure {
+                code: 1,
+                error: anyhow::anyhow!("cannot write to standard output: {e}"),
+            }
+        }
+    })
+}
+
+/// `println!` to standard output through [`write_stdout`], returning its error.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` to standard output through [`write_stdout`].
+macro_rules! out {
+    ($($arg:tt)*) => {
+        write_stdout(format_args!($($arg)*))
+    };
+}
+
 /// An error with the exit code it maps to.
 struct Failure {
     code: u8,
@@ -270,18 +304,18 @@ fn report_stops(results: &[RunResult]) -> Result<(), Failure> {
 fn execute(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::List => {
-            println!("robots:");
+            outln!("robots:")?;
             for r in RobotName::ALL {
-                println!("  {:<16} {}", r.name(), r.display_name());
+                outln!("  {:<16} {}", r.name(), r.display_name())?;
             }
-            println!("controllers (law × preset: paper, tuned):");
+            outln!("controllers (law × preset: paper, tuned):")?;
             for l in Law::ALL {
-                println!("  {}", l.name());
+                outln!("  {}", l.name())?;
             }
-            println!("scenarios:");
+            outln!("scenarios:")?;
             for (name, _) in BUILTIN_SCENARIOS {
                 let sc = Scenario::load(name)?;
-                println!("  {:<16} {}", name, sc.description);
+                outln!("  {:<16} {}", name, sc.description)?;
             }
             Ok(())
         }
@@ -331,9 +365,9 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                 pb.finish_and_clear();
             }
             let result = result?;
-            print_header(&sc, &result);
-            print!("{}", metrics_table(std::slice::from_ref(&result)));
-            println!("outputs: {}", dir.display());
+            print_header(&sc, &result)?;
+            out!("{}", metrics_table(std::slice::from_ref(&result)))?;
+            outln!("outputs: {}", dir.display())?;
             let checked =
                 if common.check_convergence && !was_interrupted(std::slice::from_ref(&result)) {
                     check_convergence(&sc, std::slice::from_ref(&sc.controller), &common)
@@ -369,10 +403,10 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             }
             let results = results?;
             if let Some(first) = results.first() {
-                print_header(&sc, first);
+                print_header(&sc, first)?;
             }
-            print!("{}", metrics_table(&results));
-            println!("outputs: {} (report.html)", dir.display());
+            out!("{}", metrics_table(&results))?;
+            outln!("outputs: {} (report.html)", dir.display())?;
             let checked = if common.check_convergence && !was_interrupted(&results) {
                 check_convergence(&sc, &sc.compare, &common)
             } else {
@@ -384,11 +418,9 @@ fn execute(cli: Cli) -> Result<(), Failure> {
     }
 }
 
-fn print_header(sc: &Scenario, r: &RunResult) {
-    if let Ok(sim) = sim::simulate::Simulation::new(sc) {
-        for w in sim.warnings() {
-            eprintln!("warning: {w}");
-        }
+fn print_header(sc: &Scenario, r: &RunResult) -> Result<(), Failure> {
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
     }
     let f = |v: &[f64; 6]| {
         v.iter()
@@ -396,14 +428,14 @@ fn print_header(sc: &Scenario, r: &RunResult) {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    println!("scenario {}: {}", sc.name, sc.description);
-    println!(
+    outln!("scenario {}: {}", sc.name, sc.description)?;
+    outln!(
         "d̄ = ({}) rad/s² for τ̄ = ({}) N·m",
         f(&r.d_bar),
         f(&sc.design_disturbance_bound)
-    );
+    )?;
     match r.facts.substeps {
-        Some(n) => println!(
+        Some(n) => outln!(
             "plant: RK4, {n} substep(s) per {} s control period{}",
             sim::output::fmt_num(sc.timing.period()),
             if sc.timing.substeps.is_none() {
@@ -412,7 +444,7 @@ fn print_header(sc: &Scenario, r: &RunResult) {
                 ""
             }
         ),
-        None => println!("plant: adaptive Dormand–Prince 5(4), controller in the right-hand side"),
+        None => outln!("plant: adaptive Dormand–Prince 5(4), controller in the right-hand side"),
     }
 }
 
@@ -420,6 +452,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match execute(cli).map_err(|f| (f.code, f.error)) {
         Ok(()) => ExitCode::SUCCESS,
+        // Standard output was closed by the reader (`| head`): a quiet, successful end.
+        Err((0, _)) => ExitCode::SUCCESS,
         Err((code, e)) => {
             // One paragraph, no backtrace. Library errors already include their causes.
             eprintln!("error: {}", e.to_string().replace('\n', " "));
@@ -453,10 +487,10 @@ fn check_convergence(
 ) -> Result<(), Failure> {
     let sim = sim::simulate::Simulation::new(sc)?;
     let mut failed = Vec::new();
-    println!("convergence check (step halved; rounding floor from q(0) + 1e-12 rad):");
+    outln!("convergence check (step halved; rounding floor from q(0) + 1e-12 rad):")?;
     for run in runs {
         let report = sim.check_convergence(run, common.convergence_tolerance)?;
-        println!("  {report}");
+        outln!("  {report}")?;
         if !report.converged {
             failed.push(run.label.clone());
         }

@@ -222,6 +222,8 @@ pub struct RunResult {
     /// Per joint, whether that floor exceeds d̄ (the reaching condition, docs/controllers.md
     /// §1–§3).
     pub reaching_condition_holds: Option<[bool; DOF]>,
+    /// Set-up warnings (an unstable substep count allowed with `--allow-unstable`).
+    pub warnings: Vec<String>,
 }
 
 /// The smallest switching gain a law applies: K1 (SMC, NTSM) or k1_min (FGSTSM) (rad/s²).
@@ -522,6 +524,7 @@ impl Simulation {
             d_bar: self.d_bar,
             switching_gain_floor: floor,
             reaching_condition_holds: floor.map(|k| std::array::from_fn(|i| k[i] > self.d_bar[i])),
+            warnings: self.warnings.clone(),
         })
     }
 

@@ -33,7 +33,14 @@ fn sim_list_names_every_builtin_scenario_robot_and_law() {
     for (name, _) in BUILTIN_SCENARIOS {
         assert!(text.contains(name), "{name} missing");
     }
-    for word in ["ur5-paper", "ur5-geared", "computed-torque", "smc", "ntsm", "fgstsm"] {
+    for word in [
+        "ur5-paper",
+        "ur5-geared",
+        "computed-torque",
+        "smc",
+        "ntsm",
+        "fgstsm",
+    ] {
         assert!(text.contains(word), "{word} missing");
     }
 }
@@ -44,7 +51,11 @@ fn tuned_presets_are_designed_from_each_robots_own_bound() {
     // ur5: the derived basis is the documented TUNED_K1 (rounded there to 2–3 digits).
     let k = RobotName::Ur5.tuned_k1();
     for (a, b) in k.iter().zip(&controllers::TUNED_K1) {
-        assert!((a - b).abs() <= 0.02 * b, "{k:?} vs {:?}", controllers::TUNED_K1);
+        assert!(
+            (a - b).abs() <= 0.02 * b,
+            "{k:?} vs {:?}",
+            controllers::TUNED_K1
+        );
     }
     // ur5-geared: the rotor inertia makes the wrist bound (and so its tuned gain) about three
     // orders of magnitude smaller than on the link-only model.
@@ -64,7 +75,9 @@ fn tuned_presets_are_designed_from_each_robots_own_bound() {
 #[test]
 fn the_geared_robot_carries_its_friction_into_the_plant() {
     use sim::config::RobotName;
-    let f = RobotName::Ur5Geared.file_friction().expect("ur5-geared has friction");
+    let f = RobotName::Ur5Geared
+        .file_friction()
+        .expect("ur5-geared has friction");
     assert_eq!(f.viscous[0], 10.378);
     assert_eq!(f.coulomb[5], 2.329);
     assert!(RobotName::Ur5.file_friction().is_none());
@@ -73,6 +86,10 @@ fn the_geared_robot_carries_its_friction_into_the_plant() {
     assert_eq!(sim.plant().friction, Some(f));
     // The armature makes the geared wrist far less stiff than the link-only one under the same
     // friction (F_c/(v_s·M_jj)): ≈ 2.3/(0.01·0.12) ≈ 1.9e3 1/s, so 1 kHz RK4 needs 1–2 substeps.
-    assert!(sim.stiffness().spectral_radius < 1e4, "{:?}", sim.stiffness());
+    assert!(
+        sim.stiffness().spectral_radius < 1e4,
+        "{:?}",
+        sim.stiffness()
+    );
     assert!(sim.substeps() <= 5);
 }
