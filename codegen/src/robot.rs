@@ -261,7 +261,7 @@ impl Robot {
 
     /// Returns a copy with link i's mass × `mass_scale[i]` and its inertia about the centre of
     /// mass × `inertia_scale[i]` (centres of mass unchanged): the non-uniform model mismatch of
-    /// the design note §5 (U1).
+    /// docs/controllers.md §5 (U1).
     pub fn with_link_scaling(
         &self,
         mass_scale: &[f64; DOF],

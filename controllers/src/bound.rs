@@ -1,4 +1,4 @@
-//! The design bound d̄ on the lumped uncertainty along a reference (note §0).
+//! The design bound d̄ on the lumped uncertainty along a reference (docs/controllers.md §0).
 //!
 //! A torque disturbance with `|τ_d,j| ≤ τ̄_j` reaches the sliding dynamics as the acceleration
 //! `δ = M⁻¹τ_d`, so `|δ_i| ≤ Σ_j |(M̂⁻¹)_ij| τ̄_j`. The switching gains must exceed

@@ -5,8 +5,8 @@
 //! ```
 //!
 //! With the exact model the closed loop is `ë + Kd ⊙ ė + Kp ⊙ e = −δ` per joint (δ the lumped
-//! uncertainty as an acceleration, `design/controllers.md` (U)), so a constant δ leaves
-//! `e = −δ/Kp`. SMC with `K1 = 0` is this law with `Kp = K2Λ`, `Kd = K2 + Λ` (note §1).
+//! uncertainty as an acceleration, `docs/controllers.md` (U)), so a constant δ leaves
+//! `e = −δ/Kp`. SMC with `K1 = 0` is this law with `Kp = K2Λ`, `Kd = K2 + Λ` (docs/controllers.md §1).
 
 use serde::{Deserialize, Serialize};
 
@@ -26,7 +26,7 @@ pub struct ComputedTorqueGains {
 
 impl ComputedTorqueGains {
     /// The PD the paper's SMC reduces to with K1 = 0: `Kp = K2Λ`, `Kd = K2 + Λ` with Λ = 3 s⁻¹
-    /// and K2 = (7, 6, 8, 5, 3.5, 5) s⁻¹ (note §1, "baseline for free"; §4 gain readings).
+    /// and K2 = (7, 6, 8, 5, 3.5, 5) s⁻¹ (docs/controllers.md §1, "baseline for free"; §4 gain readings).
     pub fn paper() -> Self {
         let k2 = [7.0, 6.0, 8.0, 5.0, 3.5, 5.0];
         let lambda = 3.0;

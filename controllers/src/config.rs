@@ -100,9 +100,9 @@ impl FromStr for Law {
 /// Named gain sets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Preset {
-    /// The study's gains as read in the design note (reproduction).
+    /// The study's gains as read in docs/controllers.md §4 (reproduction).
     Paper,
-    /// Gains chosen from the note's d̄ bound and the sampling limits (see each `tuned()`).
+    /// Gains chosen from docs/controllers.md's d̄ bound and the sampling limits (see each `tuned()`).
     Tuned,
 }
 

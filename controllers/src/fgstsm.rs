@@ -1,4 +1,4 @@
-//! Fuzzy gain-scheduled terminal sliding-mode control (FGSTSM): NTSM whose K1 is scheduled per joint (note §3).
+//! Fuzzy gain-scheduled terminal sliding-mode control (FGSTSM): NTSM whose K1 is scheduled per joint (docs/controllers.md §3).
 //!
 //! ```text
 //! s   = e + B ⊙ sig(ė, Γ)                                  (rad)
@@ -29,7 +29,7 @@ use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference,
 /// Default time constant τ_f of the ṡ filter (s).
 pub const DEFAULT_S_DOT_TIME_CONSTANT: f64 = 5e-3;
 
-/// Filtered backward difference of the sliding variable, per joint (note §3 "Source of ṡ").
+/// Filtered backward difference of the sliding variable, per joint (docs/controllers.md §3 "Source of ṡ").
 ///
 /// `ṡ_f[k] = a·ṡ_f[k−1] + (1−a)·(s[k] − s[k−1])/T` with `a = exp(−T/τ_f)`; the first sample
 /// gives `ṡ_f[0] = 0` (`s[−1] = s[0]`). This is controller state: [`Self::reset`] it per run.
@@ -101,7 +101,7 @@ fn default_singletons() -> [f64; TERMS] {
 /// Gains of the FGSTSM law. TOML keys (kebab-case): `beta`, `gamma`, `k2`, `switching`, `phi`,
 /// `regularization` (default `"off"`), `sample-period` (default 0.001 s), `k1-min`, `k1-max`,
 /// `s-universe` (default 0.05 rad), `s-dot-universe` (default 0.5 rad/s),
-/// `s-dot-time-constant` (default 0.005 s), `rules` (default: the note's table), `singletons`
+/// `s-dot-time-constant` (default 0.005 s), `rules` (default: docs/controllers.md's table), `singletons`
 /// (default `[0, 0.25, 0.5, 0.75, 1]`) and `fis-file` (optional; replaces `rules`/`singletons`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
@@ -149,11 +149,11 @@ pub struct FgstsmGains {
 }
 
 impl FgstsmGains {
-    /// The paper's FGSTSM (reproduction): β, γ, K2 of note §4, `tanh(S)` (φ = 1 rad), no
+    /// The paper's FGSTSM (reproduction): β, γ, K2 of docs/controllers.md §4, `tanh(S)` (φ = 1 rad), no
     /// regularisation; paper-like gain range `k1_min = 0.25·k1_ref`, `k1_max = k1_ref` with
     /// k1_ref = (19, 16, 18, 18, 18, 18) rad/s², so the scheduler never has more authority than
-    /// the SMC. Guaranteed tolerance only `d̄ < k1_min ≈ 4–4.75 rad/s²` (note §3).
-    /// Scheduler defaults: S = 0.05 rad, D = 0.5 rad/s, τ_f = 5 ms, the note's table.
+    /// the SMC. Guaranteed tolerance only `d̄ < k1_min ≈ 4–4.75 rad/s²` (docs/controllers.md §3).
+    /// Scheduler defaults: S = 0.05 rad, D = 0.5 rad/s, τ_f = 5 ms, docs/controllers.md's table.
     pub fn paper() -> Self {
         Self {
             beta: PAPER_BETA,
@@ -178,13 +178,13 @@ impl FgstsmGains {
     ///
     /// * Surface, φ, ε and K2 as `NtsmGains::tuned` (φ = 0.01 rad on joints 1–3, ε auto).
     /// * `k1_max = 1.25·d̄` for τ̄ = (2.5, 2.5, 2.5, 0.25, 0.25, 0.25) N·m ([`crate::TUNED_K1`]):
-    ///   the note's robust range `k1_max = 3·k1_min` (§3) with `k1_min = 1.25·d̄(τ̄/3)`. Scaling
+    ///   docs/controllers.md's robust range `k1_max = 3·k1_min` (§3) with `k1_min = 1.25·d̄(τ̄/3)`. Scaling
     ///   k1_min up to 1.25·d̄(τ̄) instead would triple the peak switching torque past the UR5
     ///   limits on the N1 start. Every NTSM guarantee thus holds at all times for τ̄/3 and, while
     ///   the scheduler is at k1_max, for τ̄.
-    /// * Universes scaled to the layer as in the note: `S_i = 5φ_i`, `D_i = S_i/0.1 s`.
+    /// * Universes scaled to the layer as in docs/controllers.md §3: `S_i = 5φ_i`, `D_i = S_i/0.1 s`.
     ///
-    /// Fair comparison (note §5): fixed-gain `NtsmGains::tuned` is FGSTSM at k1 = k1_max.
+    /// Fair comparison (docs/controllers.md §5): fixed-gain `NtsmGains::tuned` is FGSTSM at k1 = k1_max.
     pub fn tuned() -> Self {
         Self::tuned_for(&TUNED_K1)
     }
@@ -206,7 +206,7 @@ impl FgstsmGains {
     }
 
     /// Robust range from a disturbance bound: `k1_min = margin·d̄`, `k1_max = ratio·k1_min`
-    /// (note §3: margin 1.25, ratio 3). `d_bar` in rad/s², e.g. from
+    /// (docs/controllers.md §3: margin 1.25, ratio 3). `d_bar` in rad/s², e.g. from
     /// [`crate::acceleration_bound`].
     pub fn with_robust_range(mut self, d_bar: &[f64; DOF], margin: f64, ratio: f64) -> Self {
         self.k1_min = d_bar.map(|d| margin * d);

@@ -1,5 +1,5 @@
 //! Tracking controllers for a 6-DoF arm: computed torque, SMC, nonsingular terminal SMC and
-//! fuzzy gain-scheduled terminal SMC (FGSTSM), with the signs of `design/controllers.md`.
+//! fuzzy gain-scheduled terminal SMC (FGSTSM), with the signs of `docs/controllers.md`.
 //!
 //! Conventions (every law): joint errors are `e = q_d − q` and `ė = q̇_d − q̇` (rad, rad/s);
 //! every gain is diagonal and applied elementwise; the torque has the common structure
@@ -14,7 +14,7 @@
 //! | FGSTSM | [`Fgstsm`] | [`FgstsmGains`] | `paper()`, `tuned()` |
 //!
 //! [`ControllerConfig`] builds any of them by name, preset or TOML; [`acceleration_bound`]
-//! computes the note's d̄. [`Dynamics`] is implemented for `ur5_dyn_generated::Ur5`,
+//! computes docs/controllers.md's d̄. [`Dynamics`] is implemented for `ur5_dyn_generated::Ur5`,
 //! `ur5_dyn_generated::Ur5Paper`, `codegen::NumericModel` and [`PerturbedModel`]. The fuzzy scheduler is the reusable [`fuzzy`] module.
 
 mod bound;

@@ -63,7 +63,7 @@ impl PerturbedModel {
     }
 
     /// UR5 with link i's mass × `mass_scale[i]` and inertia about its COM × `inertia_scale[i]`
-    /// (COM unchanged), e.g. the note's U1 mismatch (1.2, 0.8, 1.2, 0.8, 1.2, 0.8).
+    /// (COM unchanged), e.g. docs/controllers.md's U1 mismatch (1.2, 0.8, 1.2, 0.8, 1.2, 0.8).
     pub fn ur5_scaled(
         mass_scale: &[f64; DOF],
         inertia_scale: &[f64; DOF],

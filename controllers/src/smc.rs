@@ -1,4 +1,4 @@
-//! Conventional sliding-mode control on the linear surface `s = ė + Λe` (\[SL\] ch. 7, note §1).
+//! Conventional sliding-mode control on the linear surface `s = ė + Λe` (\[SL\] ch. 7, docs/controllers.md §1).
 //!
 //! ```text
 //! s = ė + Λ ⊙ e                                   (rad/s)
@@ -37,7 +37,7 @@ pub struct SmcGains {
 }
 
 impl SmcGains {
-    /// The paper's SMC as read in note §4: Λ = 3 s⁻¹, K1 = (19, 16, 18, 18, 18, 18) rad/s²,
+    /// The paper's SMC as read in docs/controllers.md §4: Λ = 3 s⁻¹, K1 = (19, 16, 18, 18, 18, 18) rad/s²,
     /// K2 = (7, 6, 8, 5, 3.5, 5) s⁻¹, the discontinuous `Sgn` of the study's chattering figure
     /// (φ = 0.05 rad/s is stored for switching to `Sat` but unused by `Sgn`).
     pub fn paper() -> Self {
@@ -53,14 +53,14 @@ impl SmcGains {
     /// Boundary-layer SMC designed from the d̄ bound, the torque limits and the 1 kHz sampling limit.
     ///
     /// * `K1 = 1.25·d̄` ([`TUNED_K1`]) for the design torque bound τ̄ = (2.5, 2.5, 2.5, 0.25,
-    ///   0.25, 0.25) N·m, half the note's D1 amplitude. On the generated UR5 model along the
+    ///   0.25, 0.25) N·m, half docs/controllers.md's D1 amplitude. On the generated UR5 model along the
     ///   study's trajectory, [`crate::acceleration_bound`] gives d̄ ≈ (34.0, 18.7, 37.0, 55.7, 123,
-    ///   1953) rad/s² for it. (The wrist entries are far above the note's prototype values because
+    ///   1953) rad/s² for it. (The wrist entries are far above the prototype figures of docs/controllers.md values because
     ///   `robots/ur5.toml` has no motor-side inertia: M₆₆ ≈ 1.3·10⁻⁴ kg·m².) Half of D1 is the
     ///   largest design fraction tried (0.1, 0.2, 0.3, 0.5, 1) whose K1 keeps the N1 peak torque
     ///   inside the UR5 limits; the full amplitude would need ≈ 224 N·m on joint 1.
     /// * `φ_i = k1_i/400 s⁻¹`, so the layer's linear gain `k1/φ + k2 = 405 s⁻¹` gives
-    ///   `(k1/φ + k2)·T = 0.405 < 0.5` at T = 1 ms (discrete stability, note §1 "Sampling").
+    ///   `(k1/φ + k2)·T = 0.405 < 0.5` at T = 1 ms (discrete stability, docs/controllers.md §1 "Sampling").
     /// * Λ = 5 s⁻¹ (ln 10/λ = 0.46 s per decade instead of 0.77 s), K2 = 5 s⁻¹.
     ///
     /// Predicted steady band under the design disturbance: `|s_i| ≤ d̄_i/405`, `|e_i| ≤ d̄_i/2025`.

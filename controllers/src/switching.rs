@@ -1,6 +1,6 @@
 //! Elementwise helpers of the sliding-mode laws: `sgn`, `sig`, `sat` and the switching function `sw(s; φ)`.
 //!
-//! All of them follow `design/controllers.md` §0: `sgn(±0) = 0` (unlike [`f64::signum`]), and
+//! All of them follow `docs/controllers.md` §0: `sgn(±0) = 0` (unlike [`f64::signum`]), and
 //! `sig(x, a) = |x|^a·sgn(x)` never raises a negative base to a fractional power, so it is
 //! NaN-free for every finite `x` and `a > 0`.
 
@@ -35,7 +35,7 @@ pub fn sig(x: f64, a: f64) -> f64 {
 
 /// The two signed powers of the NTSM law, `(sig(x, γ), sig(x, 2−γ))`, from one `ln` and one `exp`.
 ///
-/// `b = |x|^{2−γ} = exp((2−γ)·ln|x|)` and then `|x|^γ = (|x|/b)·|x|`. This is safe where the note's
+/// `b = |x|^{2−γ} = exp((2−γ)·ln|x|)` and then `|x|^γ = (|x|/b)·|x|`. This is safe where docs/controllers.md's
 /// numerics rule forbids `ė/|ė|^{γ−1}`: the divisor is the *positive*-power term, and for
 /// 1 < γ < 2 and x ≠ 0 it is `b ≥ |x|` (|x| ≤ 1) or `b > 1` (|x| > 1), so it never underflows
 /// to 0 (even `(5e-324)^{2−γ} > 0`); the quotient `|x|/b = |x|^{γ−1}` is bounded (≤ 1 for
@@ -80,7 +80,7 @@ pub fn sat(x: f64) -> f64 {
     }
 }
 
-/// The switching function `sw(s; φ)` of a sliding-mode law (`design/controllers.md` §0).
+/// The switching function `sw(s; φ)` of a sliding-mode law (`docs/controllers.md` §0).
 ///
 /// TOML: `switching = "sgn"`, `"sat"`, `"tanh"` or `{ pow = 0.5 }` (the exponent ρ). The width
 /// φ is a separate per-joint parameter (`phi`) in the units of `s` (rad/s for SMC, rad for
@@ -116,7 +116,7 @@ impl Switching {
     }
 }
 
-/// Regularised signed power used by the NTSM equivalent term (`design/controllers.md` §2,
+/// Regularised signed power used by the NTSM equivalent term (`docs/controllers.md` §2,
 /// numerics item 4): `ė·ε^{1−γ}` for `|ė| < ε`, `sig(ė, 2−γ)` otherwise.
 ///
 /// `slope = ε^{1−γ}` is precomputed (0 when ε = 0, so the linear branch is never taken and no

@@ -3,7 +3,7 @@
 //!
 //! A scenario fixes everything that is the same for every controller it is run with: robot,
 //! reference, initial state, timing, plant variations, sensor noise, seed and metric settings
-//! (controllers.md §5 "fairness rules"). The `[controller]` table selects the controller of
+//! (docs/scenarios.md, "Fairness rules"). The `[controller]` table selects the controller of
 //! `sim run`; `[[compare.run]]` entries (default: the four laws at `compare.preset`) the set of
 //! `sim compare`. Controller tables are handed to [`controllers::ControllerConfig`], which
 //! validates the gains.
@@ -35,13 +35,13 @@ use serde::{Deserialize, Serialize};
 use crate::SimError;
 use crate::integrate::Dopri5Options;
 
-/// The study's start configuration q_i = (π/6, −π/6, 0, π/4, π/8, 0) rad (controllers.md §4).
+/// The study's start configuration q_i = (π/6, −π/6, 0, π/4, π/8, 0) rad (docs/controllers.md §4).
 pub const PAPER_START: [f64; DOF] = [PI / 6.0, -PI / 6.0, 0.0, PI / 4.0, PI / 8.0, 0.0];
 /// The study's goal configuration q_f = (π, −π/2, −π/4, 0, π/4, 0) rad.
 pub const PAPER_GOAL: [f64; DOF] = [PI, -PI / 2.0, -PI / 4.0, 0.0, PI / 4.0, 0.0];
 /// Largest RK4 substep count per control period (explicit or automatic).
 pub const MAX_SUBSTEPS: u32 = 10_000;
-/// Default design disturbance bound τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m for d̄ (controllers.md §0).
+/// Default design disturbance bound τ̄ = (5, 5, 5, 0.5, 0.5, 0.5) N·m for d̄ (docs/controllers.md §0).
 pub const DEFAULT_TAU_BAR: [f64; DOF] = [5.0, 5.0, 5.0, 0.5, 0.5, 0.5];
 
 /// The built-in scenarios: `(name, TOML text)`, listed by `sim list`.

@@ -1,5 +1,5 @@
 //! Closed-loop tracking simulation of the UR5: the study's comparison (SMC versus FGSTSM) and
-//! the robustness scenarios it claimed but never showed (issue 4, controllers.md §5).
+//! the robustness scenarios it claimed but never showed (issue 4, docs/controllers.md §5).
 //!
 //! Data flow: a scenario file ([`config`]) is validated into a [`config::Scenario`]; a
 //! [`simulate::Simulation`] builds the plant ([`plant`], [`model`]), the reference

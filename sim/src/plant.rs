@@ -1,7 +1,7 @@
 //! The truth model of the closed loop: rigid-body dynamics (possibly varied), joint friction,
 //! an external disturbance torque, torque saturation, and the sensors.
 //!
-//! Plant (controllers.md §0): `M(q)q̈ + C(q,q̇)q̇ + g(q) + τ_f(q̇) = τ + τ_d(t)`, state
+//! Plant (docs/controllers.md §0): `M(q)q̈ + C(q,q̇)q̇ + g(q) + τ_f(q̇) = τ + τ_d(t)`, state
 //! `x = (q, q̇)` ∈ ℝ¹², so `ẋ = (q̇, FD(q, q̇, τ + τ_d(t) − τ_f(q̇)))`.
 
 use std::f64::consts::TAU;

@@ -306,7 +306,7 @@ fn paper_model_reproduces_the_study_gravity_torque() {
 
 #[test]
 fn ur5_gravity_at_zero_matches_the_design_note_sanity_value() {
-    // Design note §7: g(0) ≈ (0, −53.8, −15.6, 0, 0, 0) N·m with UR's DH and masses, z up.
+    // docs/controllers.md §7: g(0) ≈ (0, −53.8, −15.6, 0, 0, 0) N·m with UR's DH and masses, z up.
     let g = ur5_dyn_generated::ur5::gravity(&[0.0f64; 6]);
     assert!(g[0].abs() < 1e-12 && g[3].abs() < 1e-12 && g[4].abs() < 1e-12 && g[5].abs() < 1e-12);
     assert!((g[1] + 53.80).abs() < 0.01, "g2(0) = {}", g[1]);

@@ -94,7 +94,7 @@ pub const TERMS: usize = 5;
 /// Names of the five input terms, in order of their centres −1, −½, 0, ½, 1.
 pub const TERM_NAMES: [&str; TERMS] = ["NB", "N", "ZO", "P", "PB"];
 
-/// Five uniform triangles on the normalised universe [−1, 1] (note §3, step 2).
+/// Five uniform triangles on the normalised universe [−1, 1] (docs/controllers.md §3, step 2).
 ///
 /// Centres `c_k = −1 + k/2`, half-width ½: `μ_k(x) = max(0, 1 − |x − c_k|/0.5)`. The input is
 /// clamped to [−1, 1] first, so NB and PB act as shoulders, and `Σ_k μ_k(x) = 1` for every x.

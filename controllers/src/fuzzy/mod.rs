@@ -1,6 +1,6 @@
 //! Zero-order Takagi–Sugeno fuzzy systems: membership functions, the K1 rule table, inference and `.fis` I/O.
 //!
-//! The built-in scheduler ([`TableScheduler`]) is note §3: five uniform triangles per
+//! The built-in scheduler ([`TableScheduler`]) is docs/controllers.md §3: five uniform triangles per
 //! normalised input, a 5×5 rule table, product t-norm, weighted average. [`SugenoSystem`] is a
 //! general zero-order Sugeno system read from (and written to) MATLAB's `.fis` text format, so
 //! a scheduler tuned in MATLAB can replace the table. [`FuzzyGainScheduler`] adds the per-joint

@@ -1,4 +1,4 @@
-//! The 5×5 rule table of the K1 scheduler and its output labels (note §3).
+//! The 5×5 rule table of the K1 scheduler and its output labels (docs/controllers.md §3).
 
 use serde::{Deserialize, Serialize};
 
@@ -53,7 +53,7 @@ impl OutputLabel {
 pub struct RuleTable(pub [[OutputLabel; TERMS]; TERMS]);
 
 impl Default for RuleTable {
-    /// The note's table: small gain while approaching the surface (s·ṡ < 0), large while moving
+    /// The table of docs/controllers.md §3: small gain while approaching the surface (s·ṡ < 0), large while moving
     /// away (s·ṡ > 0), VS on the surface.
     fn default() -> Self {
         use OutputLabel::{Large as L, Medium as ME, Small as S, VeryLarge as VL, VerySmall as VS};

@@ -10,7 +10,7 @@ use crate::gains::{self, GainError};
 pub const DEFAULT_SINGLETONS: [f64; TERMS] = [0.0, 0.25, 0.5, 0.75, 1.0];
 
 /// The built-in scheduler surface: five uniform triangles per normalised input, a 5×5 rule
-/// table, product t-norm and weighted-average defuzzification (note §3).
+/// table, product t-norm and weighted-average defuzzification (docs/controllers.md §3).
 ///
 /// ```text
 /// w_ab = μ_a(x)·μ_b(y),   u(x, y) = Σ w_ab z[R[a][b]] / Σ w_ab ∈ [0, 1]

@@ -1,5 +1,5 @@
 //! The study's joint-space move: a minimum-jerk quintic from `q_i` to `q_f` over `T_move`,
-//! then a hold at `q_f` (controllers.md §4).
+//! then a hold at `q_f` (docs/controllers.md §4).
 
 use super::Trajectory;
 use controllers::{DOF, Reference};
