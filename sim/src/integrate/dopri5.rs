@@ -3,9 +3,12 @@
 //!
 //! The error of a step is measured in Hairer's scaled RMS norm
 //! `err = sqrt( 1/N Σᵢ (δᵢ / (atol + rtol·max(|xᵢ|, |x⁺ᵢ|)))² )`, a step is accepted when
-//! `err ≤ 1`, and the next step is `h·min(5, max(0.2, 0.9·err^(−1/5)))`. The solver keeps the
-//! step size (and the FSAL derivative) between calls, so a run integrated sample by sample
-//! behaves like one long integration that stops at every sample time.
+//! `err ≤ 1`, and the next step is `h·min(facmax, max(0.2, 0.9·err^(−1/5)))` with facmax = 5,
+//! or 1 for the accepted step right after a rejection (Hairer's rule: the step that just failed
+//! was too long, so do not grow again at once); a rejected step retries with
+//! `h·min(1, max(0.1, 0.9·err^(−1/5)))`. The solver keeps the step size (and the FSAL
+//! derivative, see [`Dopri5`] for when it is reused) between calls, so a run integrated sample
+//! by sample behaves like one long integration that stops at every sample time.
 
 /// Tolerances and limits of the adaptive integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -124,14 +127,56 @@ const E5: f64 = -17253.0 / 339200.0;
 const E6: f64 = 22.0 / 525.0;
 const E7: f64 = -1.0 / 40.0;
 
+/// Derivative at the end of the last accepted step of a successful call, with the time and
+/// the state the integrator left there (first same as last).
+#[derive(Clone, Copy, Debug)]
+struct Fsal<const N: usize> {
+    t: f64,
+    x: [f64; N],
+    k: [f64; N],
+}
+
+/// One attempted step, recorded by the unit tests' step trace.
+#[cfg(test)]
+#[derive(Clone, Copy, Debug)]
+struct TraceStep {
+    t: f64,
+    h: f64,
+    accepted: bool,
+}
+
 /// Adaptive Dormand–Prince 5(4) integrator state: options, the current step proposal, the
 /// first-same-as-last derivative and the statistics.
+///
+/// # Caller contract for the cached derivative (FSAL)
+///
+/// Each successful [`integrate`](Self::integrate) ends with `f(t1, x(t1))` already evaluated;
+/// the next call reuses it instead of evaluating `f(t0, x)` again, saving one right-hand-side
+/// evaluation per call. The reuse is tracked by step, not by comparing times for equality:
+/// the next call reuses the derivative exactly when
+///
+/// * the previous call succeeded (an error forgets it),
+/// * [`invalidate_derivative`](Self::invalidate_derivative) was not called since,
+/// * the state handed in is, bit for bit, the state that call left in `x` (any change to any
+///   component from outside, e.g. a controller writing its own part of an augmented state at
+///   a sample, makes the integrator evaluate `f(t0, x)` afresh), and
+/// * `t0` is that call's `t1` up to rounding (a caller computing sample times as `k·T` and
+///   `k·T + T` differs by an ulp or two; a real jump in time is not a continuation).
+///
+/// What the integrator cannot see is a change of `f` itself: if anything `f` reads besides
+/// `(t, x)` changes between two calls (a parameter, a held input, controller memory outside
+/// `x`), call [`invalidate_derivative`](Self::invalidate_derivative) before the next call.
 #[derive(Clone, Debug)]
 pub struct Dopri5<const N: usize> {
     options: Dopri5Options,
     h: f64,
-    fsal: Option<(f64, [f64; N])>,
+    fsal: Option<Fsal<N>>,
+    /// The last attempted step was rejected: the next accepted step may not propose a larger
+    /// one (facmax = 1, Hairer II.4).
+    after_rejection: bool,
     stats: StepStats,
+    #[cfg(test)]
+    trace: Vec<TraceStep>,
 }
 
 impl<const N: usize> Dopri5<N> {
@@ -141,10 +186,13 @@ impl<const N: usize> Dopri5<N> {
             options,
             h: options.initial_step,
             fsal: None,
+            after_rejection: false,
             stats: StepStats {
                 smallest_step: f64::INFINITY,
                 ..StepStats::default()
             },
+            #[cfg(test)]
+            trace: Vec::new(),
         }
     }
 
@@ -153,7 +201,8 @@ impl<const N: usize> Dopri5<N> {
         self.stats
     }
 
-    /// Forgets the cached derivative, e.g. after the right-hand side changed discontinuously.
+    /// Forgets the cached derivative: call it when the right-hand side changed between two
+    /// calls in a way the state does not show (see the caller contract on [`Dopri5`]).
     pub fn invalidate_derivative(&mut self) {
         self.fsal = None;
     }
@@ -176,8 +225,10 @@ impl<const N: usize> Dopri5<N> {
     {
         let o = self.options;
         let mut t = t0;
-        let mut k1 = match self.fsal {
-            Some((tf, k)) if tf == t0 => k,
+        // Reuse only the derivative of the state this integrator left (see the type's docs);
+        // taking it also forgets it, so an error below leaves nothing stale behind.
+        let mut k1 = match self.fsal.take() {
+            Some(c) if continues(&c, t0, x) => c.k,
             _ => {
                 self.stats.rhs_evaluations += 1;
                 f(t, x)
@@ -232,7 +283,10 @@ impl<const N: usize> Dopri5<N> {
             }
             let err = (acc / N as f64).sqrt();
 
-            if err.is_finite() && err <= 1.0 {
+            let accepted = err.is_finite() && err <= 1.0;
+            #[cfg(test)]
+            self.trace.push(TraceStep { t, h, accepted });
+            if accepted {
                 t = if landing { t1 } else { t + h };
                 *x = y_new;
                 k1 = k7;
@@ -242,10 +296,13 @@ impl<const N: usize> Dopri5<N> {
                     smallest = smallest.min(h);
                 }
                 self.stats.largest_step = self.stats.largest_step.max(h);
+                // facmax = 5, or 1 right after a rejection (the rejected step was too long).
+                let fac_max = if self.after_rejection { 1.0 } else { 5.0 };
+                self.after_rejection = false;
                 let fac = if err == 0.0 {
-                    5.0
+                    fac_max
                 } else {
-                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                    (0.9 * err.powf(-0.2)).clamp(0.2, fac_max)
                 };
                 // A landing step may be artificially short; do not let it shrink the proposal.
                 self.h = if landing {
@@ -255,6 +312,7 @@ impl<const N: usize> Dopri5<N> {
                 };
             } else {
                 self.stats.rejected += 1;
+                self.after_rejection = true;
                 let fac = if err.is_finite() {
                     (0.9 * err.powf(-0.2)).clamp(0.1, 1.0)
                 } else {
@@ -270,14 +328,115 @@ impl<const N: usize> Dopri5<N> {
                 });
             }
         }
-        self.fsal = Some((t1, k1));
+        self.fsal = Some(Fsal {
+            t: t1,
+            x: *x,
+            k: k1,
+        });
         Ok(())
     }
+}
+
+/// Whether a call starting at `(t0, x)` continues where the call that cached `c` ended: the
+/// same state bit for bit and the same time up to the rounding of the caller's sample times.
+fn continues<const N: usize>(c: &Fsal<N>, t0: f64, x: &[f64; N]) -> bool {
+    let same_state = c.x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits());
+    same_state && (t0 - c.t).abs() <= 64.0 * f64::EPSILON * c.t.abs().max(t0.abs())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Options with `rtol = atol = tol` and no cap on the step, so the step size is set by the
+    /// error control alone.
+    fn tolerance(tol: f64) -> Dopri5Options {
+        Dopri5Options {
+            rtol: tol,
+            atol: tol,
+            max_step: 1e9,
+            ..Dopri5Options::default()
+        }
+    }
+
+    /// Accepted steps that directly follow a rejection, with the attempt after them.
+    fn steps_after_rejections<const N: usize>(solver: &Dopri5<N>) -> Vec<(TraceStep, TraceStep)> {
+        solver
+            .trace
+            .windows(3)
+            .filter(|w| !w[0].accepted && w[1].accepted)
+            .map(|w| (w[1], w[2]))
+            .collect()
+    }
+
+    /// Global error at `t_end` of y' = −y, y' = 2y and the harmonic oscillator (ω = 2π), each
+    /// integrated in one call from 0 with `options`, relative to the closed form's scale.
+    fn closed_form_errors(options: Dopri5Options) -> [f64; 3] {
+        let decay = {
+            let mut s = Dopri5::<1>::new(options);
+            let mut x = [1.0];
+            s.integrate(&mut |_t, x: &[f64; 1]| [-x[0]], 0.0, 5.0, &mut x)
+                .unwrap();
+            (x[0] - (-5.0f64).exp()).abs()
+        };
+        let growth = {
+            let mut s = Dopri5::<1>::new(options);
+            let mut x = [1.0];
+            s.integrate(&mut |_t, x: &[f64; 1]| [2.0 * x[0]], 0.0, 3.0, &mut x)
+                .unwrap();
+            (x[0] / 6.0f64.exp() - 1.0).abs()
+        };
+        let oscillator = {
+            let w = 2.0 * std::f64::consts::PI;
+            let mut s = Dopri5::<2>::new(options);
+            let mut x = [1.0, 0.0];
+            s.integrate(
+                &mut |_t, x: &[f64; 2]| [x[1], -w * w * x[0]],
+                0.0,
+                5.25,
+                &mut x,
+            )
+            .unwrap();
+            // x(t) = cos ωt, ẋ = −ω sin ωt; at 5.25 periods: (0, −ω).
+            (x[0] - 0.0).abs().max((x[1] / w + 1.0).abs())
+        };
+        [decay, growth, oscillator]
+    }
+
+    #[test]
+    fn global_error_scales_with_the_tolerance() {
+        let tols = [1e-4, 1e-7, 1e-10];
+        let errors = tols.map(|tol| closed_form_errors(tolerance(tol)));
+        for (p, name) in ["y' = -y", "y' = 2y", "oscillator"].iter().enumerate() {
+            for (k, tol) in tols.iter().enumerate() {
+                println!("{name}: tol {tol:.0e}: error {:.3e}", errors[k][p]);
+            }
+            for k in 0..tols.len() {
+                // The local error is kept below tol per step, so the global one is a modest
+                // multiple of tol on these well-conditioned problems (measured: error/tol =
+                // 0.10–0.20 for y' = −y, 0.7–1.4 for y' = 2y, 8.8–9.4 for 5.25 periods of the
+                // oscillator), and not far below it (no step much shorter than needed).
+                let ratio = errors[k][p] / tols[k];
+                assert!(
+                    (0.01..=20.0).contains(&ratio),
+                    "{name}: error {:.3e} at tol {:.0e}",
+                    errors[k][p],
+                    tols[k]
+                );
+            }
+            for k in 0..tols.len() - 1 {
+                // tol / 1000 must buy at least two orders of magnitude (≈ 1000^{5/5..5/4}).
+                assert!(
+                    errors[k + 1][p] <= 1e-2 * errors[k][p],
+                    "{name}: error {:.3e} at tol {:.0e} vs {:.3e} at {:.0e}",
+                    errors[k + 1][p],
+                    tols[k + 1],
+                    errors[k][p],
+                    tols[k]
+                );
+            }
+        }
+    }
 
     #[test]
     fn exponential_decay_meets_the_tolerance() {
@@ -296,6 +455,184 @@ mod tests {
         assert!((x[0] - (-2.0 * t).exp()).abs() < 1e-9);
         let s = solver.stats();
         assert!(s.accepted > 0 && s.smallest_step > 0.0);
+    }
+
+    #[test]
+    fn a_sudden_front_forces_rejections_and_still_meets_the_tolerance() {
+        // y' = sech²((t − 2)/w)/w, y = tanh((t − 2)/w) + c: flat, then a jump of 2 over ~w. The
+        // step grows to the cap on the flat part and must be rejected (shrunk) at the front;
+        // the cap (2.5·w) keeps a stage inside the front, so no step jumps over it unseen.
+        let w = 2e-2;
+        let mut f = |t: f64, _x: &[f64; 1]| {
+            let c = ((t - 2.0) / w).cosh();
+            [1.0 / (w * c * c)]
+        };
+        let tol = 1e-8;
+        let mut solver = Dopri5::<1>::new(Dopri5Options {
+            max_step: 2.5 * w,
+            ..tolerance(tol)
+        });
+        let mut x = [(-2.0 / w).tanh()];
+        solver.integrate(&mut f, 0.0, 4.0, &mut x).unwrap();
+        let s = solver.stats();
+        println!(
+            "front: {s:?}, error {:.3e}",
+            (x[0] - (2.0 / w).tanh()).abs()
+        );
+        assert!(s.rejected >= 2, "{s:?}");
+        assert_eq!(s.largest_step, 2.5 * w, "{s:?}");
+        // Every rejection is at the front (measured: 9, from t = 1.866 s to 2.036 s), and the steps through it are much shorter than w.
+        let front = |t: f64| (t - 2.0).abs() < 10.0 * w;
+        assert!(solver.trace.iter().all(|st| st.accepted || front(st.t)));
+        let through = solver
+            .trace
+            .iter()
+            .filter(|st| st.accepted && (st.t - 2.0).abs() < w)
+            .map(|st| st.h)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            through < 0.2 * w,
+            "smallest step at the front {through:.3e} s"
+        );
+        assert!((x[0] - (2.0 / w).tanh()).abs() <= 10.0 * tol * 2.0, "{x:?}");
+        // facmax = 1: the step after an accepted step that followed a rejection is no longer.
+        let after = steps_after_rejections(&solver);
+        assert!(!after.is_empty());
+        for (acc, next) in after {
+            assert!(next.h <= acc.h, "grew from {:.3e} to {:.3e}", acc.h, next.h);
+        }
+    }
+
+    #[test]
+    fn a_too_large_initial_step_is_rejected_and_the_retry_does_not_grow() {
+        let tol = 1e-10;
+        let mut solver = Dopri5::<2>::new(Dopri5Options {
+            initial_step: 0.5,
+            ..tolerance(tol)
+        });
+        let w = 2.0 * std::f64::consts::PI;
+        let mut x = [1.0, 0.0];
+        solver
+            .integrate(
+                &mut |_t, x: &[f64; 2]| [x[1], -w * w * x[0]],
+                0.0,
+                2.0,
+                &mut x,
+            )
+            .unwrap();
+        assert!(!solver.trace[0].accepted, "h0 = 0.5 s at tol 1e-10 passed");
+        assert!(solver.stats().rejected >= 1);
+        assert!(
+            (x[0] - 1.0).abs() <= 10.0 * tol && (x[1] / w).abs() <= 10.0 * tol,
+            "{x:?}"
+        );
+        let after = steps_after_rejections(&solver);
+        assert!(!after.is_empty());
+        for (acc, next) in after {
+            assert!(next.h <= acc.h, "grew from {:.3e} to {:.3e}", acc.h, next.h);
+        }
+    }
+
+    /// The harmonic oscillator integrated sample by sample as the simulator does (`t = k·T`,
+    /// `[t, t + T]`, so `t + T` and the next `k·T` differ by rounding at many boundaries).
+    fn sampled_oscillator(solver: &mut Dopri5<2>, x: &mut [f64; 2], calls: usize, evals: &mut u64) {
+        let w = 3.0;
+        let period = 1e-3;
+        for k in 0..calls {
+            let t = k as f64 * period;
+            let mut f = |_t: f64, x: &[f64; 2]| {
+                *evals += 1;
+                [x[1], -w * w * x[0]]
+            };
+            solver.integrate(&mut f, t, t + period, x).unwrap();
+        }
+    }
+
+    #[test]
+    fn the_cached_derivative_is_reused_at_every_sample_boundary() {
+        let mut solver = Dopri5::<2>::new(Dopri5Options::default());
+        let mut x = [1.0, 0.0];
+        let mut evals = 0;
+        let calls = 2000;
+        sampled_oscillator(&mut solver, &mut x, calls, &mut evals);
+        let boundaries_with_rounding = (1..calls)
+            .filter(|&k| (k - 1) as f64 * 1e-3 + 1e-3 != k as f64 * 1e-3)
+            .count();
+        assert!(boundaries_with_rounding > 100, "{boundaries_with_rounding}");
+        let s = solver.stats();
+        // One evaluation at the very start, six per attempted step, none per boundary.
+        assert_eq!(
+            s.rhs_evaluations,
+            1 + 6 * (s.accepted + s.rejected),
+            "{s:?}"
+        );
+        assert_eq!(evals, s.rhs_evaluations);
+        let t = calls as f64 * 1e-3;
+        assert!((x[0] - (3.0 * t).cos()).abs() < 1e-8, "{x:?}");
+    }
+
+    #[test]
+    fn a_changed_state_or_time_or_an_invalidation_is_not_reused() {
+        let mut solver = Dopri5::<2>::new(Dopri5Options::default());
+        let mut x = [1.0, 0.0];
+        let mut evals = 0;
+        sampled_oscillator(&mut solver, &mut x, 10, &mut evals);
+        // The first point `f` is evaluated at in one call from t0 to t1.
+        let first_point = |solver: &mut Dopri5<2>, t0: f64, t1: f64, x: &mut [f64; 2]| {
+            let mut first = None;
+            let mut f = |tt: f64, x: &[f64; 2]| {
+                first.get_or_insert((tt, *x));
+                [x[1], -9.0 * x[0]]
+            };
+            solver.integrate(&mut f, t0, t1, x).unwrap();
+            first.unwrap()
+        };
+        // Unchanged: continues without a fresh evaluation at (t, x).
+        let t = 10.0 * 1e-3;
+        let (t_first, _) = first_point(&mut solver, t, t + 1e-3, &mut x);
+        assert!(t_first > t, "re-evaluated at the start: {t_first}");
+        // One component changed by one ulp: evaluated afresh at the new state.
+        let t = t + 1e-3;
+        x[1] = f64::from_bits(x[1].to_bits() + 1);
+        let x_changed = x;
+        assert_eq!(
+            first_point(&mut solver, t, t + 1e-3, &mut x),
+            (t, x_changed)
+        );
+        // Same state, a real jump in time: not a continuation.
+        let t = t + 1e-3;
+        let x_before = x;
+        assert_eq!(
+            first_point(&mut solver, t + 0.5, t + 0.501, &mut x),
+            (t + 0.5, x_before)
+        );
+        // Explicit invalidation (the right-hand side changed).
+        let t = t + 0.501;
+        solver.invalidate_derivative();
+        let x_before = x;
+        assert_eq!(first_point(&mut solver, t, t + 1e-3, &mut x), (t, x_before));
+        // An error forgets the derivative too: x holds the last accepted state, not the end.
+        let mut stiff = Dopri5::<1>::new(Dopri5Options {
+            max_steps_per_call: 3,
+            ..Dopri5Options::default()
+        });
+        let mut y = [1.0];
+        let mut evals = 0;
+        let mut g = |_t: f64, x: &[f64; 1]| {
+            evals += 1;
+            [-x[0]]
+        };
+        assert!(stiff.integrate(&mut g, 0.0, 1.0, &mut y).is_err());
+        let before = evals;
+        let y_left = y;
+        let mut seen = None;
+        let mut g = |tt: f64, x: &[f64; 1]| {
+            seen.get_or_insert((tt, *x));
+            [-x[0]]
+        };
+        stiff.integrate(&mut g, 0.5, 0.502, &mut y).unwrap();
+        assert_eq!(seen, Some((0.5, y_left)));
+        assert!(before > 0);
     }
 
     #[test]
