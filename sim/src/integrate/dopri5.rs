@@ -481,7 +481,8 @@ mod tests {
         );
         assert!(s.rejected >= 2, "{s:?}");
         assert_eq!(s.largest_step, 2.5 * w, "{s:?}");
-        // Every rejection is at the front (measured: 9, from t = 1.866 s to 2.036 s), and the steps through it are much shorter than w.
+        // Every rejection is at the front (measured: 9, from t = 1.866 s to 2.036 s), and the
+        // steps through it are much shorter than w.
         let front = |t: f64| (t - 2.0).abs() < 10.0 * w;
         assert!(solver.trace.iter().all(|st| st.accepted || front(st.t)));
         let through = solver
