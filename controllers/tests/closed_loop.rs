@@ -11,8 +11,9 @@
 mod common;
 
 use common::{
-    N1_OFFSET, Sample, T_END, T_MOVE, T_SAMPLE, max_error, peak_torque, reference_positions,
-    run_ur5, settling_time, undisturbed, zoh_disturbance_bound,
+    N1_OFFSET, Sample, T_END, T_MOVE, T_SAMPLE, hold_initial, max_error, peak_torque,
+    reference_positions, run_ur5, run_ur5_tracking, settling_time, undisturbed,
+    zoh_disturbance_bound,
 };
 use controllers::{
     ComputedTorque, ComputedTorqueGains, Controller, ControllerConfig, Fgstsm, FgstsmGains, Law,
@@ -128,12 +129,56 @@ fn terminal_time(beta: f64, gamma: f64, e0: f64) -> f64 {
     gamma / (gamma - 1.0) * beta.powf(1.0 / gamma) * e0.powf((gamma - 1.0) / gamma)
 }
 
+/// (t_{1e-2}, t_{1e-3}, t_{1e-4}, t_{1e-5}) of every joint, from the start of the run.
+fn four_decade_times(log: &[Sample]) -> [[f64; 4]; 6] {
+    std::array::from_fn(|i| {
+        [1e-2, 1e-3, 1e-4, 1e-5].map(|eps| {
+            settling_time(log, i, eps)
+                .unwrap_or_else(|| panic!("joint {} never within {eps}", i + 1))
+        })
+    })
+}
+
+/// The finite-time signature of decade times `t`: the time per decade shrinks (the last of the
+/// three decades takes at most half the first) or all four are within five samples (the error
+/// drops through them at once). An exponential law needs a constant ln 10/λ per decade: ratio
+/// ≈ 1 (a double pole approaches 1 from below). On the terminal surface, |e|^{(γ−1)/γ} falls
+/// linearly in time, so the ratio is 10^{−2(γ−1)/γ}: 0.12 (γ = 1.88) to 0.27 (γ = 1.4).
+fn has_finite_time_signature(t: &[f64; 4]) -> bool {
+    let first = t[1] - t[0];
+    let last = t[3] - t[2];
+    last <= 0.5 * first || t[3] - t[0] <= 5.0 * T_SAMPLE
+}
+
+/// The N1 offset regulated at q_i: with no moving reference there is no ZOH band, so the error
+/// decays through all four decades by the law's own dynamics (3 s covers four decades of the
+/// slowest law used here, the tuned SMC at 0.46 s per decade).
+fn n1_hold_decades(config: &ControllerConfig) -> [[f64; 4]; 6] {
+    let mut c = config.build(Ur5).unwrap();
+    four_decade_times(&run_ur5_tracking(
+        &mut *c,
+        &N1_OFFSET,
+        3.0,
+        hold_initial,
+        undisturbed,
+    ))
+}
+
 #[test]
 fn n1_tuned_terminal_laws_converge_in_finite_time() {
-    let smc = {
-        let mut c = Smc::new(Ur5, smc_sat_paper()).unwrap();
-        decade_times(&run_ur5(&mut c, &N1_OFFSET, T_END, undisturbed))
-    };
+    // The criterion discriminates: the exponential laws fail it on every joint. Measured:
+    // tuned computed torque 0.143, 0.133, 0.130 s per decade (ratio 0.91), tuned SMC 0.46 s
+    // per decade (ratio 1.00).
+    for law in [Law::ComputedTorque, Law::Smc] {
+        let t = n1_hold_decades(&ControllerConfig::preset(law, Preset::Tuned));
+        for (i, t) in t.iter().enumerate() {
+            assert!(
+                !has_finite_time_signature(t),
+                "{law} joint {}: exponential law passes the finite-time criterion: {t:?}",
+                i + 1
+            );
+        }
+    }
     for config in [
         ControllerConfig::preset(Law::Ntsm, Preset::Tuned),
         ControllerConfig::preset(Law::Fgstsm, Preset::Tuned),
@@ -143,6 +188,17 @@ fn n1_tuned_terminal_laws_converge_in_finite_time() {
             ControllerConfig::Fgstsm(g) => (g.beta, g.gamma),
             _ => unreachable!(),
         };
+        // Shrinking decades (measured ratios 0.13–0.27 for both laws, matching 10^{−2(γ−1)/γ}).
+        for (i, t) in n1_hold_decades(&config).iter().enumerate() {
+            assert!(
+                has_finite_time_signature(t),
+                "{} joint {}: decade times {t:?} (differences {:?})",
+                config.law(),
+                i + 1,
+                [t[1] - t[0], t[2] - t[1], t[3] - t[2]]
+            );
+        }
+        // Tracking the quintic, the finite time of note §2 step 3 still holds to 1e-4 rad.
         let mut c = config.build(Ur5).unwrap();
         let log = run_ur5(&mut *c, &N1_OFFSET, T_END, undisturbed);
         for (i, t) in decade_times(&log).iter().enumerate() {
@@ -156,14 +212,6 @@ fn n1_tuned_terminal_laws_converge_in_finite_time() {
                 i + 1,
                 t[2],
                 1.5 * t_s + 0.1
-            );
-            // Flattening t_ε: two decades cost far less than the SMC's two exponential decades.
-            assert!(
-                t[2] - t[0] < 0.5 * (smc[i][2] - smc[i][0]),
-                "{} joint {}: {t:?} vs SMC {:?}",
-                c.name(),
-                i + 1,
-                smc[i]
             );
         }
         assert!(

@@ -119,11 +119,32 @@ pub struct Sample {
 }
 
 /// Runs `controller` against the exact generated UR5 plant: ZOH at 1 kHz, one RK4 step of
-/// h = 1 ms per sample, `q(0) = q_i + offset`, q̇(0) = 0, plus a torque disturbance τ_d(t).
+/// h = 1 ms per sample, `q(0) = q_i + offset`, q̇(0) = 0, plus a torque disturbance τ_d(t),
+/// tracking the study's quintic (`quintic`).
 pub fn run_ur5(
     controller: &mut dyn controllers::Controller,
     offset: &[f64; DOF],
     t_end: f64,
+    disturbance: impl Fn(f64) -> [f64; DOF],
+) -> Vec<Sample> {
+    run_ur5_tracking(controller, offset, t_end, quintic, disturbance)
+}
+
+/// The reference that holds q_i for ever (no motion, so no ZOH lag of a moving feed-forward:
+/// the error can decay all the way to the numerical floor).
+pub fn hold_initial(_t: f64) -> controllers::Reference {
+    controllers::Reference {
+        q: Q_INITIAL,
+        ..controllers::Reference::default()
+    }
+}
+
+/// [`run_ur5`] with any reference `reference(t)` instead of the quintic; `q(0) = q_i + offset`.
+pub fn run_ur5_tracking(
+    controller: &mut dyn controllers::Controller,
+    offset: &[f64; DOF],
+    t_end: f64,
+    reference: impl Fn(f64) -> controllers::Reference,
     disturbance: impl Fn(f64) -> [f64; DOF],
 ) -> Vec<Sample> {
     use ur5_dyn_generated::ur5::forward_dynamics;
@@ -137,7 +158,7 @@ pub fn run_ur5(
     };
     for k in 0..=steps {
         let t = k as f64 * T_SAMPLE;
-        let r = quintic(t);
+        let r = reference(t);
         let state = controllers::JointState { q, qd };
         let tau = controller.torque(t, &state, &r);
         log.push(Sample {
