@@ -436,8 +436,13 @@ fn fgstsm_raises_k1_off_the_surface_and_lowers_it_on_the_surface() {
 
 #[test]
 fn every_preset_tracks_without_nan_or_divergence() {
-    // Smoke bound for all eight presets on N0 and N1: finite signals and |e| below the initial
-    // offset after the move (the paper-literal terminal laws crawl, so only "no divergence").
+    // All eight presets on N0 and N1: finite signals, and after the move (the hold, [5 s, 8 s])
+    // an error far below the 0.05 rad offset. Measured maxima over every joint: paper presets
+    // 3.5e-4 rad (SMC N0, joint 5), tuned presets 1.2e-6 rad (FGSTSM, joint 2); the bounds
+    // leave about 3× and 8×. The paper-literal terminal laws from N1 are the exception: they
+    // crawl (note §2, `n1_paper_ntsm_crawls_as_predicted`) and are still at up to 0.047 rad,
+    // so for them the hold error must be shrinking: the last second's maximum below the
+    // first's (measured ratios 0.58–0.98).
     for law in Law::ALL {
         for preset in Preset::ALL {
             for offset in [[0.0; 6], N1_OFFSET] {
@@ -449,10 +454,28 @@ fn every_preset_tracks_without_nan_or_divergence() {
                         .all(|s| s.tau.iter().chain(&s.signals.s).all(|v| v.is_finite()))
                 );
                 let err = max_error(&log, T_MOVE, T_END);
-                assert!(
-                    err.iter().all(|&e| e <= 0.05 + 1e-9),
-                    "{law}/{preset}: {err:?}"
-                );
+                let crawls = preset == Preset::Paper
+                    && matches!(law, Law::Ntsm | Law::Fgstsm)
+                    && offset != [0.0; 6];
+                if crawls {
+                    let early = max_error(&log, T_MOVE, T_MOVE + 1.0);
+                    let late = max_error(&log, T_END - 1.0, T_END);
+                    for i in 0..6 {
+                        assert!(
+                            late[i] < early[i] && early[i] < 0.05,
+                            "{law}/{preset} N1 joint {}: hold error {:.3e} → {:.3e}",
+                            i + 1,
+                            early[i],
+                            late[i]
+                        );
+                    }
+                } else {
+                    let bound = match preset {
+                        Preset::Paper => 1e-3,
+                        Preset::Tuned => 1e-5,
+                    };
+                    assert_below(&format!("{law}/{preset} after the move"), &err, &[bound; 6]);
+                }
             }
         }
     }
