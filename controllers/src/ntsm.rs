@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::gains::{self, GainError};
 use crate::linearizing::linearizing_torque;
 use crate::smc::TUNED_K1;
-use crate::switching::sig_pair;
+use crate::switching::{sig, sig_regularized};
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
 /// Default controller sample period T (s): 1 kHz.
@@ -229,11 +229,14 @@ impl TerminalSurface {
     /// acceleration `a = (βγ)⁻¹·sig_ε(ė, 2−γ)` (rad/s²). Finite for every finite input.
     #[inline]
     pub(crate) fn evaluate(&self, i: usize, e: f64, ed: f64) -> (f64, f64) {
-        let (sig_gamma, sig_bare) = sig_pair(ed, self.gamma[i]);
-        let sig_eq = if ed.abs() < self.eps[i] {
-            ed * self.slope[i]
+        let gamma = self.gamma[i];
+        let sig_eq = sig_regularized(ed, 2.0 - gamma, self.eps[i], self.slope[i]);
+        // Outside the band sig_eq is the bare |ė|^{2−γ}·sgn ė, so |ė|^γ = (|ė|/sig_eq)·|ė| with
+        // one power for both (the identity and the no-underflow argument of `sig_pair`).
+        let sig_gamma = if ed == 0.0 || ed.abs() < self.eps[i] {
+            sig(ed, gamma)
         } else {
-            sig_bare
+            ed.abs() / sig_eq * ed.abs()
         };
         (
             e + self.beta[i] * sig_gamma,
