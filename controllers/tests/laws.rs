@@ -281,21 +281,166 @@ fn terminal_laws_are_finite_at_zero_error_including_signed_zeros() {
     }
 }
 
+/// `sw(s; φ)` written out from the definitions (std `tanh`, `powf`), not through `Switching::eval`.
+fn switching_by_hand(sw: Switching, s: f64, phi: f64) -> f64 {
+    let sign = if s > 0.0 {
+        1.0
+    } else if s < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    match sw {
+        Switching::Sgn => sign,
+        Switching::Sat => (s / phi).clamp(-1.0, 1.0),
+        Switching::Tanh => (s / phi).tanh(),
+        Switching::Pow(rho) => (s / phi).abs().powf(rho) * sign,
+    }
+}
+
+/// The regularisation threshold ε_i of note §2 numerics 4, from its definition.
+fn epsilon_by_hand(reg: &Regularization, beta: f64, gamma: f64, t: f64, i: usize) -> f64 {
+    match reg {
+        Regularization::Off => 0.0,
+        Regularization::Auto => (2.0 * t / (beta * gamma)).powf(1.0 / (gamma - 1.0)),
+        Regularization::Epsilon(eps) => eps[i],
+    }
+}
+
+/// `(τ_eq, τ_sw)` of one step computed by hand from the laws' formulas with M̂ and ĥ of the
+/// numeric recursive model of the same robot file (an independent path from the generated
+/// code the controllers use): τ_eq = M̂ v_eq + ĥ, τ_sw = M̂ v_sw, with
+/// * CT: v_eq = q̈_d, v_sw = Kd ė + Kp e;
+/// * SMC: s = ė + Λe, v_eq = q̈_d + Λė, v_sw = K1 sw(s) + K2 s;
+/// * NTSM/FGSTSM: s = e + β|ė|^γ sgn ė, v_eq = q̈_d + (βγ)⁻¹ sig_ε(ė, 2−γ) (ė ε^{1−γ} inside
+///   |ė| < ε), v_sw = K1 sw(s) + K2 s, with FGSTSM's K1 the scheduled `k1` it reports.
+fn torque_by_hand(
+    config: &ControllerConfig,
+    model: &codegen::NumericModel,
+    state: &JointState,
+    r: &Reference,
+    k1_scheduled: &[f64; 6],
+) -> ([f64; 6], [f64; 6]) {
+    let mut v_eq = [0.0; 6];
+    let mut v_sw = [0.0; 6];
+    let signed_power = |x: f64, a: f64| {
+        if x == 0.0 {
+            0.0
+        } else {
+            x.abs().powf(a) * x.signum()
+        }
+    };
+    for i in 0..6 {
+        let (e, ed) = (r.q[i] - state.q[i], r.qd[i] - state.qd[i]);
+        let terminal = |beta: &[f64; 6],
+                        gamma: &[f64; 6],
+                        reg: &Regularization,
+                        t: f64,
+                        k1: f64,
+                        k2: f64,
+                        sw: Switching,
+                        phi: f64| {
+            let (b, g) = (beta[i], gamma[i]);
+            let s = e + b * signed_power(ed, g);
+            let eps = epsilon_by_hand(reg, b, g, t, i);
+            let sig_eps = if ed.abs() < eps {
+                ed * eps.powf(1.0 - g)
+            } else {
+                signed_power(ed, 2.0 - g)
+            };
+            (
+                r.qdd[i] + sig_eps / (b * g),
+                k1 * switching_by_hand(sw, s, phi) + k2 * s,
+            )
+        };
+        (v_eq[i], v_sw[i]) = match config {
+            ControllerConfig::ComputedTorque(g) => (r.qdd[i], g.kd[i] * ed + g.kp[i] * e),
+            ControllerConfig::Smc(g) => {
+                let s = ed + g.lambda[i] * e;
+                (
+                    r.qdd[i] + g.lambda[i] * ed,
+                    g.k1[i] * switching_by_hand(g.switching, s, g.phi[i]) + g.k2[i] * s,
+                )
+            }
+            ControllerConfig::Ntsm(g) => terminal(
+                &g.beta,
+                &g.gamma,
+                &g.regularization,
+                g.sample_period,
+                g.k1[i],
+                g.k2[i],
+                g.switching,
+                g.phi[i],
+            ),
+            ControllerConfig::Fgstsm(g) => terminal(
+                &g.beta,
+                &g.gamma,
+                &g.regularization,
+                g.sample_period,
+                k1_scheduled[i],
+                g.k2[i],
+                g.switching,
+                g.phi[i],
+            ),
+        };
+    }
+    let (m, h) = model.mass_matrix_and_bias(&state.q, &state.qd);
+    let times = |v: &[f64; 6]| -> [f64; 6] {
+        std::array::from_fn(|i| (0..6).map(|j| m[i][j] * v[j]).sum())
+    };
+    let (mv_eq, mv_sw) = (times(&v_eq), times(&v_sw));
+    (std::array::from_fn(|i| mv_eq[i] + h[i]), mv_sw)
+}
+
+/// Like `random_case`, but |ė_i| log-uniform in [1e-7, 3e-3] rad/s: across the auto ε of the
+/// tuned presets (1.3e-6 to 2.6e-3 rad/s), so both branches of sig_ε are taken.
+fn small_velocity_error_case(rng: &mut Rng) -> (JointState, Reference) {
+    let (state, mut r) = random_case(rng);
+    for i in 0..6 {
+        let magnitude = 10f64.powf(rng.uniform(-7.0, (3e-3f64).log10()));
+        let sign = if rng.uniform(0.0, 1.0) < 0.5 {
+            -1.0
+        } else {
+            1.0
+        };
+        r.qd[i] = state.qd[i] + sign * magnitude;
+    }
+    (state, r)
+}
+
 #[test]
 fn signals_describe_the_step() {
+    let robot =
+        codegen::Robot::from_toml_str(ur5_dyn_generated::ur5::ROBOT_TOML, "ur5.toml").unwrap();
+    let numeric = codegen::NumericModel::new(&robot);
     let mut rng = Rng::new(5);
+    let mut inside_band = 0;
     for config in configs() {
         let mut c = config.build(Ur5).unwrap();
-        for k in 0..20 {
-            let (state, r) = random_case(&mut rng);
+        for k in 0..40 {
+            let (state, r) = if k % 2 == 0 {
+                random_case(&mut rng)
+            } else {
+                small_velocity_error_case(&mut rng)
+            };
             let tau = c.torque(k as f64 * 1e-3, &state, &r);
             let sig = *c.signals();
+            let (tau_eq, tau_sw) = torque_by_hand(&config, &numeric, &state, &r, &sig.k1);
             for i in 0..6 {
-                assert_eq!(
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
+                assert!(
+                    close(tau[i], tau_eq[i] + tau_sw[i])
+                        && close(sig.tau_equivalent[i], tau_eq[i])
+                        && close(sig.tau_switching[i], tau_sw[i]),
+                    "{} joint {}: τ = {} (eq {}, sw {}) vs by hand {} (eq {}, sw {})",
+                    c.name(),
+                    i + 1,
                     tau[i],
-                    sig.tau_equivalent[i] + sig.tau_switching[i],
-                    "{}",
-                    c.name()
+                    sig.tau_equivalent[i],
+                    sig.tau_switching[i],
+                    tau_eq[i] + tau_sw[i],
+                    tau_eq[i],
+                    tau_sw[i]
                 );
                 let (e, ed) = (r.q[i] - state.q[i], r.qd[i] - state.qd[i]);
                 match &config {
@@ -308,6 +453,9 @@ fn signals_describe_the_step() {
                         let s = e + g.beta[i] * controllers::sig(ed, g.gamma[i]);
                         assert!((sig.s[i] - s).abs() < 1e-12 * (1.0 + s.abs()));
                         assert_eq!(sig.k1[i], g.k1[i]);
+                        let eps =
+                            epsilon_by_hand(&g.regularization, g.beta[i], g.gamma[i], 1e-3, i);
+                        inside_band += usize::from(ed.abs() < eps);
                     }
                     ControllerConfig::Fgstsm(g) => {
                         let s = e + g.beta[i] * controllers::sig(ed, g.gamma[i]);
@@ -321,6 +469,8 @@ fn signals_describe_the_step() {
             }
         }
     }
+    // The regularised branch of the NTSM equivalent term was exercised.
+    assert!(inside_band > 20, "{inside_band}");
 }
 
 #[test]
