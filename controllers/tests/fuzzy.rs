@@ -1,5 +1,8 @@
 //! Properties of the K1 scheduler (note §3, §7 oracles) and the `.fis` reader/writer.
 
+mod common;
+
+use common::Rng;
 use controllers::DOF;
 use controllers::fuzzy::{
     FuzzyGainScheduler, GainSurface, OutputLabel, RuleTable, SugenoSystem, TERMS, TableScheduler,
@@ -61,39 +64,70 @@ fn sparse_inference_equals_dense_weighted_average() {
     }
 }
 
+/// The note's rule table as fractions of the gain range (rows: s in NB … PB, columns: ṡ),
+/// typed in from note §3: VS = 0, S = ¼, ME = ½, L = ¾, VL = 1.
+const TABLE: [[f64; TERMS]; TERMS] = [
+    [1.0, 1.0, 0.75, 0.5, 0.25],
+    [1.0, 0.75, 0.5, 0.25, 0.0],
+    [0.5, 0.25, 0.0, 0.25, 0.5],
+    [0.0, 0.25, 0.5, 0.75, 1.0],
+    [0.25, 0.5, 0.75, 1.0, 1.0],
+];
+
+/// k1 by hand: clamp the normalised inputs to [−1, 1], find the cell between rule centres
+/// (−1, −½, 0, ½, 1) and interpolate the four corner consequents bilinearly (what product
+/// t-norm + weighted average over triangles of a uniform partition reduces to).
+fn bilinear_k1(i: usize, s: f64, s_dot: f64) -> f64 {
+    let cell = |v: f64| {
+        let v = v.clamp(-1.0, 1.0);
+        let k = (((v + 1.0) / 0.5).floor() as usize).min(TERMS - 2);
+        (k, (v - (-1.0 + 0.5 * k as f64)) / 0.5)
+    };
+    let ((a, u), (b, w)) = (cell(s / S[i]), cell(s_dot / D[i]));
+    let z = (1.0 - u) * (1.0 - w) * TABLE[a][b]
+        + u * (1.0 - w) * TABLE[a + 1][b]
+        + (1.0 - u) * w * TABLE[a][b + 1]
+        + u * w * TABLE[a + 1][b + 1];
+    K1_MIN[i] + (K1_MAX[i] - K1_MIN[i]) * z
+}
+
 #[test]
-fn output_stays_in_gain_range_for_any_input() {
+fn scheduled_gain_is_the_bilinear_interpolation_of_the_rule_table() {
+    // Not implied by the output clamp to [k1_min, k1_max]: the value itself, on a grid that
+    // crosses every cell and the clamp of the inputs, and at random points.
     let f = default_scheduler();
-    let extremes = [
-        -1e300,
-        -10.0,
-        -0.05,
-        -1e-9,
-        -0.0,
-        0.0,
-        1e-9,
-        0.03,
-        0.5,
-        7.0,
-        1e300,
-        f64::NAN,
-    ];
+    let mut rng = Rng::new(7);
     for i in 0..DOF {
-        for &s in &extremes {
-            for &sd in &extremes {
-                let k = f.k1(i, s, sd);
-                assert!(
-                    k >= K1_MIN[i] && k <= K1_MAX[i],
-                    "joint {}: k1({s}, {sd}) = {k}",
-                    i + 1
-                );
-            }
-        }
+        let tol = 1e-12 * (K1_MAX[i] - K1_MIN[i]);
+        let check = |s: f64, sd: f64| {
+            let (k, e) = (f.k1(i, s, sd), bilinear_k1(i, s, sd));
+            assert!(
+                (k - e).abs() <= tol,
+                "joint {}: k1({s}, {sd}) = {k}, bilinear {e}",
+                i + 1
+            );
+        };
         for x in grid() {
             for y in grid() {
-                let k = f.k1(i, x * S[i], y * D[i]);
-                assert!(k >= K1_MIN[i] && k <= K1_MAX[i]);
+                check(x * S[i], y * D[i]);
             }
+        }
+        for _ in 0..2000 {
+            check(rng.uniform(-1.5, 1.5) * S[i], rng.uniform(-1.5, 1.5) * D[i]);
+        }
+        // Far outside the universe the inputs saturate at its edge.
+        for &(s, sd) in &[
+            (1e300, -10.0),
+            (-7.0, 1e300),
+            (-1e300, -1e300),
+            (0.03, -0.0),
+        ] {
+            check(s, sd);
+        }
+        // NaN is a caller bug; the gain stays in range rather than propagating it.
+        for &(s, sd) in &[(f64::NAN, 0.0), (0.0, f64::NAN), (f64::NAN, f64::NAN)] {
+            let k = f.k1(i, s, sd);
+            assert!(k >= K1_MIN[i] && k <= K1_MAX[i], "k1({s}, {sd}) = {k}");
         }
     }
 }
