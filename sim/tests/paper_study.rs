@@ -47,23 +47,30 @@ fn fgstsm_chatters_less_than_smc_sgn_on_the_paper_scenario() {
         controllers::ControllerConfig::Smc(ref g) if g.switching == controllers::Switching::Sgn
     ));
     assert!(smc.stop.is_none() && fgstsm.stop.is_none());
+    // Measured: total variation 2.79e5 vs 1.32e4 N·m (ratio 21.1), high-frequency RMS 136 vs
+    // 6.5 N·m (ratio 21.0). Require an order of magnitude, so losing half the gap fails.
+    let tv_ratio = smc.metrics.chattering_index / fgstsm.metrics.chattering_index;
     assert!(
-        fgstsm.metrics.chattering_index < smc.metrics.chattering_index,
-        "TV: fgstsm {} vs smc {}",
-        fgstsm.metrics.chattering_index,
-        smc.metrics.chattering_index
+        tv_ratio >= 10.0,
+        "TV: smc {} / fgstsm {} = {tv_ratio:.1} < 10",
+        smc.metrics.chattering_index,
+        fgstsm.metrics.chattering_index
     );
+    let hf_ratio = smc.metrics.hf_total / fgstsm.metrics.hf_total;
     assert!(
-        fgstsm.metrics.hf_total < smc.metrics.hf_total,
-        "HF: fgstsm {} vs smc {}",
-        fgstsm.metrics.hf_total,
-        smc.metrics.hf_total
+        hf_ratio >= 10.0,
+        "HF: smc {} / fgstsm {} = {hf_ratio:.1} < 10",
+        smc.metrics.hf_total,
+        fgstsm.metrics.hf_total
     );
 }
 
-/// Every law at the paper gains ends at the hold position q_f: within 1 mrad per joint at
-/// t_end (≈ 0.4–0.9 mm at the flange for the UR5's 0.4 m links), at rest within 0.05 rad/s.
-/// N0 starts on the reference, so this checks tracking plus settling, not reaching.
+/// Every law at the paper gains ends at the hold position q_f: within 0.15 mrad per joint at
+/// t_end (≈ 0.06–0.14 mm at the flange for the UR5's 0.4–0.9 m reach), at rest within
+/// 0.03 rad/s. Measured: largest end error 4.6e-5 rad (FGSTSM joint 1; hold RMS errors are
+/// ≤ 9.6e-5 rad), largest end speed 9.6e-3 rad/s (SMC's sgn chattering); both bounds are
+/// about 3× that. N0 starts on the reference, so this checks tracking plus settling, not
+/// reaching.
 #[test]
 fn every_controller_converges_to_the_hold_position() {
     let scenario = Scenario::load("paper").unwrap();
@@ -73,12 +80,18 @@ fn every_controller_converges_to_the_hold_position() {
         assert!((last.t - scenario.duration).abs() < 1e-9);
         for i in 0..DOF {
             let e = (goal[i] - last.q[i]).abs();
-            assert!(e < 1e-3, "{}: joint {} is {e} rad from q_f", r.label, i + 1);
             assert!(
-                last.qd[i].abs() < 0.05,
-                "{}: joint {} still moving",
+                e < 1.5e-4,
+                "{}: joint {} is {e} rad from q_f",
                 r.label,
                 i + 1
+            );
+            assert!(
+                last.qd[i].abs() < 0.03,
+                "{}: joint {} still moving at {} rad/s",
+                r.label,
+                i + 1,
+                last.qd[i]
             );
         }
         // The reference really is the hold by then.
