@@ -1,4 +1,4 @@
-//! Nonsingular terminal sliding-mode control (\[FYM\] 2002 / \[YYSM\] 2005 continuous form, note §2).
+//! Nonsingular terminal sliding-mode control (\[FYM\] 2002 / \[YYSM\] 2005 continuous form, docs/controllers.md §2).
 //!
 //! ```text
 //! s = e + B ⊙ sig(ė, Γ)                                                (rad)
@@ -10,7 +10,7 @@
 //! computed only through `sig(ė, γ)` and `sig(ė, 2−γ)` (both 0 at ė = 0, never a division by
 //! `|ė|^{γ−1}`), so it is finite everywhere, including `e = ė = 0` exactly.
 //!
-//! Optional regularisation (note §2, numerics item 4): for `|ė_i| < ε_i` the term
+//! Optional regularisation (docs/controllers.md §2, numerics item 4): for `|ė_i| < ε_i` the term
 //! `sig(ė_i, 2−γ_i)` is replaced by `ė_i·ε_i^{1−γ_i}` (continuous at ε, Lipschitz at 0). With
 //! [`Regularization::Auto`], `ε_i = (2T/(β_iγ_i))^{1/(γ_i−1)}`, so the local damping gain times
 //! the sample period T is 0.5.
@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::gains::{self, GainError};
 use crate::linearizing::linearizing_torque;
 use crate::smc::TUNED_K1;
-use crate::switching::sig_pair;
+use crate::switching::{sig, sig_regularized};
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
 /// Default controller sample period T (s): 1 kHz.
@@ -82,9 +82,9 @@ pub struct NtsmGains {
     pub sample_period: f64,
 }
 
-/// The paper's surface β (note §4 reading: β₁, β₂ uncertain).
+/// The paper's surface β (docs/controllers.md §4 reading: β₁, β₂ uncertain).
 pub(crate) const PAPER_BETA: [f64; DOF] = [0.2, 0.21, 0.55, 0.62, 0.49, 0.32];
-/// The paper's surface γ (note §4 reading; γ₃ unreadable, 1.75 midway).
+/// The paper's surface γ (docs/controllers.md §4 reading; γ₃ unreadable, 1.75 midway).
 pub(crate) const PAPER_GAMMA: [f64; DOF] = [1.88, 1.88, 1.75, 1.65, 1.48, 1.40];
 /// The paper's K2 (1/s²), read with confidence.
 pub(crate) const PAPER_K2: [f64; DOF] = [10.0, 9.0, 13.0, 3.0, 32.0, 43.0];
@@ -92,10 +92,10 @@ pub(crate) const PAPER_K2: [f64; DOF] = [10.0, 9.0, 13.0, 3.0, 32.0, 43.0];
 pub(crate) const PAPER_K1_REF: [f64; DOF] = [19.0, 16.0, 18.0, 18.0, 18.0, 18.0];
 
 impl NtsmGains {
-    /// Paper-literal NTSM: β, γ, K2 of note §4, K1 = k1_ref = (19, 16, 18, 18, 18, 18) rad/s²,
+    /// Paper-literal NTSM: β, γ, K2 of docs/controllers.md §4, K1 = k1_ref = (19, 16, 18, 18, 18, 18) rad/s²,
     /// `tanh(S)` (φ = 1 rad), no regularisation, T = 1 ms.
     ///
-    /// Expect crawling from an initial offset (note §2: ≈ 6·10⁻³ rad/s at |s| = 0.05 rad) and
+    /// Expect crawling from an initial offset (docs/controllers.md §2: ≈ 6·10⁻³ rad/s at |s| = 0.05 rad) and
     /// limit-cycling of the equivalent term near ė = 0 (γ close to 2).
     pub fn paper() -> Self {
         Self {
@@ -110,13 +110,13 @@ impl NtsmGains {
         }
     }
 
-    /// Improved NTSM: the paper's surface (β, γ) and K2 with the note's corrections and K1 from
+    /// Improved NTSM: the paper's surface (β, γ) and K2 with docs/controllers.md's corrections and K1 from
     /// the d̄ bound.
     ///
     /// * `K1 = 1.25·d̄` = [`crate::TUNED_K1`] for τ̄ = (2.5, 2.5, 2.5, 0.25, 0.25, 0.25) N·m
     ///   (the reasoning is in `SmcGains::tuned`): the reaching condition `k1 > d̄` holds with
     ///   25 % margin for that disturbance.
-    /// * `tanh(s/φ)` with φ = 0.01 rad instead of 1 rad (removes the crawl, note §2 "Tuning"),
+    /// * `tanh(s/φ)` with φ = 0.01 rad instead of 1 rad (removes the crawl, docs/controllers.md §2 "Tuning"),
     ///   widened to `φ_i = k1_i/5000 s⁻²` where that is larger (joints 4–6), so the layer's
     ///   position gain `k1/φ` stays ≤ 5000 s⁻² (ω ≈ 71 rad/s, ω·T ≈ 0.07 at 1 kHz): with
     ///   φ = 0.01 rad the wrist's k1/φ = 2.4·10⁵ s⁻² limit-cycles at the sample rate.
@@ -235,11 +235,14 @@ impl TerminalSurface {
     /// acceleration `a = (βγ)⁻¹·sig_ε(ė, 2−γ)` (rad/s²). Finite for every finite input.
     #[inline]
     pub(crate) fn evaluate(&self, i: usize, e: f64, ed: f64) -> (f64, f64) {
-        let (sig_gamma, sig_bare) = sig_pair(ed, self.gamma[i]);
-        let sig_eq = if ed.abs() < self.eps[i] {
-            ed * self.slope[i]
+        let gamma = self.gamma[i];
+        let sig_eq = sig_regularized(ed, 2.0 - gamma, self.eps[i], self.slope[i]);
+        // Outside the band sig_eq is the bare |ė|^{2−γ}·sgn ė, so |ė|^γ = (|ė|/sig_eq)·|ė| with
+        // one power for both (the identity and the no-underflow argument of `sig_pair`).
+        let sig_gamma = if ed == 0.0 || ed.abs() < self.eps[i] {
+            sig(ed, gamma)
         } else {
-            sig_bare
+            ed.abs() / sig_eq * ed.abs()
         };
         (
             e + self.beta[i] * sig_gamma,
@@ -371,14 +374,14 @@ mod tests {
         // Note §2 numerics item 4: at 1 kHz with the paper's β/γ,
         // ε ≈ (2.6e-3, 2.5e-3, 2.7e-4, 6.8e-5, 4.7e-6, 1.3e-6) rad/s.
         let eps = Regularization::Auto.epsilon(&PAPER_BETA, &PAPER_GAMMA, 1e-3);
-        let note = [2.6e-3, 2.5e-3, 2.7e-4, 6.8e-5, 4.7e-6, 1.3e-6];
+        let documented = [2.6e-3, 2.5e-3, 2.7e-4, 6.8e-5, 4.7e-6, 1.3e-6];
         for i in 0..DOF {
             assert!(
-                (eps[i] / note[i] - 1.0).abs() < 0.05,
+                (eps[i] / documented[i] - 1.0).abs() < 0.05,
                 "joint {}: {} vs {}",
                 i + 1,
                 eps[i],
-                note[i]
+                documented[i]
             );
         }
     }

@@ -1,18 +1,19 @@
 //! Closed-loop tracking of the study's trajectory with the exact generated UR5 as plant
-//! (1 kHz ZOH, one RK4 step of 1 ms per sample), against the design note's predictions.
+//! (1 kHz ZOH, one RK4 step of 1 ms per sample), against docs/controllers.md's predictions.
 //!
-//! Every tolerance below is computed from a formula of the note, not from a recorded run:
+//! Every tolerance below is computed from a formula of docs/controllers.md, not from a recorded run:
 //! * N0 (no offset): the only uncertainty is the ZOH. The held torque lags the needed one by at
 //!   most T·|τ̇_ff|, an acceleration bound d̄_ZOH = T·max|M⁻¹τ̇_ff| (`zoh_disturbance_bound`),
-//!   and the note's steady-band formulas turn it into an error bound per law.
+//!   and docs/controllers.md's steady-band formulas turn it into an error bound per law.
 //! * N1 (0.05 rad offsets): SMC decays at ln 10/λ per decade; NTSM settles in the finite time
-//!   t_s of note §2 step 3; the paper-literal NTSM crawls as note §2 "Tuning facts" predicts.
+//!   t_s of docs/controllers.md §2 step 3; the paper-literal NTSM crawls as docs/controllers.md §2 "Tuning facts" predicts.
 
 mod common;
 
 use common::{
-    N1_OFFSET, Sample, T_END, T_MOVE, T_SAMPLE, max_error, peak_torque, reference_positions,
-    run_ur5, settling_time, undisturbed, zoh_disturbance_bound,
+    N1_OFFSET, Sample, T_END, T_MOVE, T_SAMPLE, hold_initial, max_error, peak_torque,
+    reference_positions, run_ur5, run_ur5_tracking, settling_time, undisturbed,
+    zoh_disturbance_bound,
 };
 use controllers::{
     ComputedTorque, ComputedTorqueGains, Controller, ControllerConfig, Fgstsm, FgstsmGains, Law,
@@ -21,7 +22,7 @@ use controllers::{
 use ur5_dyn_generated::Ur5;
 use ur5_dyn_generated::ur5::EFFORT_LIMIT;
 
-/// The paper's SMC gains with the boundary layer φ = 0.05 rad/s (note §1 default at 1 kHz).
+/// The paper's SMC gains with the boundary layer φ = 0.05 rad/s (docs/controllers.md §1 default at 1 kHz).
 fn smc_sat_paper() -> SmcGains {
     SmcGains {
         switching: Switching::Sat,
@@ -46,7 +47,7 @@ fn n0_errors_stay_within_the_zoh_bands() {
     let d = zoh_disturbance_bound();
     let zero = [0.0; 6];
 
-    // SMC-Sat: |s| ≤ d̄/(k1/φ + k2), |e| ≤ |s|/λ (note §1, boundary layer).
+    // SMC-Sat: |s| ≤ d̄/(k1/φ + k2), |e| ≤ |s|/λ (docs/controllers.md §1, boundary layer).
     let g = smc_sat_paper();
     let mut c = Smc::new(Ur5, g.clone()).unwrap();
     let log = run_ur5(&mut c, &zero, T_END, undisturbed);
@@ -54,10 +55,10 @@ fn n0_errors_stay_within_the_zoh_bands() {
         std::array::from_fn(|i| d[i] / (g.lambda[i] * (g.k1[i] / g.phi[i] + g.k2[i])));
     let err = max_error(&log, 0.0, T_END);
     assert_below("SMC-Sat N0", &err, &bound);
-    // The note's §7 oracle (|e| < 1e-5 rad) for the arm joints; the wrist of robots/ur5.toml is
-    // much lighter than the note's prototype, so its ZOH band (above) is wider there.
+    // The §7 oracle of docs/controllers.md (|e| < 1e-5 rad) for the arm joints; the wrist of robots/ur5.toml is
+    // much lighter than the prototype figures of docs/controllers.md, so its ZOH band (above) is wider there.
     assert_below(
-        "SMC-Sat N0 (note §7)",
+        "SMC-Sat N0 (docs/controllers.md §7)",
         &[err[0], err[1], err[2], 0.0, 0.0, 0.0],
         &[1e-5; 6],
     );
@@ -73,7 +74,7 @@ fn n0_errors_stay_within_the_zoh_bands() {
         );
     }
 
-    // Tuned NTSM/FGSTSM (tanh): |s| ≤ Δ = φ artanh(d̄/k1) and |e| ≤ 2Δ (note §2); FGSTSM at
+    // Tuned NTSM/FGSTSM (tanh): |s| ≤ Δ = φ artanh(d̄/k1) and |e| ≤ 2Δ (docs/controllers.md §2); FGSTSM at
     // worst has k1 = k1_min.
     let g = NtsmGains::tuned();
     let bound: [f64; 6] = std::array::from_fn(|i| 2.0 * g.phi[i] * (d[i] / g.k1[i]).atanh());
@@ -128,12 +129,56 @@ fn terminal_time(beta: f64, gamma: f64, e0: f64) -> f64 {
     gamma / (gamma - 1.0) * beta.powf(1.0 / gamma) * e0.powf((gamma - 1.0) / gamma)
 }
 
+/// (t_{1e-2}, t_{1e-3}, t_{1e-4}, t_{1e-5}) of every joint, from the start of the run.
+fn four_decade_times(log: &[Sample]) -> [[f64; 4]; 6] {
+    std::array::from_fn(|i| {
+        [1e-2, 1e-3, 1e-4, 1e-5].map(|eps| {
+            settling_time(log, i, eps)
+                .unwrap_or_else(|| panic!("joint {} never within {eps}", i + 1))
+        })
+    })
+}
+
+/// The finite-time signature of decade times `t`: the time per decade shrinks (the last of the
+/// three decades takes at most half the first) or all four are within five samples (the error
+/// drops through them at once). An exponential law needs a constant ln 10/λ per decade: ratio
+/// ≈ 1 (a double pole approaches 1 from below). On the terminal surface, |e|^{(γ−1)/γ} falls
+/// linearly in time, so the ratio is 10^{−2(γ−1)/γ}: 0.12 (γ = 1.88) to 0.27 (γ = 1.4).
+fn has_finite_time_signature(t: &[f64; 4]) -> bool {
+    let first = t[1] - t[0];
+    let last = t[3] - t[2];
+    last <= 0.5 * first || t[3] - t[0] <= 5.0 * T_SAMPLE
+}
+
+/// The N1 offset regulated at q_i: with no moving reference there is no ZOH band, so the error
+/// decays through all four decades by the law's own dynamics (3 s covers four decades of the
+/// slowest law used here, the tuned SMC at 0.46 s per decade).
+fn n1_hold_decades(config: &ControllerConfig) -> [[f64; 4]; 6] {
+    let mut c = config.build(Ur5).unwrap();
+    four_decade_times(&run_ur5_tracking(
+        &mut *c,
+        &N1_OFFSET,
+        3.0,
+        hold_initial,
+        undisturbed,
+    ))
+}
+
 #[test]
 fn n1_tuned_terminal_laws_converge_in_finite_time() {
-    let smc = {
-        let mut c = Smc::new(Ur5, smc_sat_paper()).unwrap();
-        decade_times(&run_ur5(&mut c, &N1_OFFSET, T_END, undisturbed))
-    };
+    // The criterion discriminates: the exponential laws fail it on every joint. Measured:
+    // tuned computed torque 0.143, 0.133, 0.130 s per decade (ratio 0.91), tuned SMC 0.46 s
+    // per decade (ratio 1.00).
+    for law in [Law::ComputedTorque, Law::Smc] {
+        let t = n1_hold_decades(&ControllerConfig::preset(law, Preset::Tuned));
+        for (i, t) in t.iter().enumerate() {
+            assert!(
+                !has_finite_time_signature(t),
+                "{law} joint {}: exponential law passes the finite-time criterion: {t:?}",
+                i + 1
+            );
+        }
+    }
     for config in [
         ControllerConfig::preset(Law::Ntsm, Preset::Tuned),
         ControllerConfig::preset(Law::Fgstsm, Preset::Tuned),
@@ -143,6 +188,17 @@ fn n1_tuned_terminal_laws_converge_in_finite_time() {
             ControllerConfig::Fgstsm(g) => (g.beta, g.gamma),
             _ => unreachable!(),
         };
+        // Shrinking decades (measured ratios 0.13–0.27 for both laws, matching 10^{−2(γ−1)/γ}).
+        for (i, t) in n1_hold_decades(&config).iter().enumerate() {
+            assert!(
+                has_finite_time_signature(t),
+                "{} joint {}: decade times {t:?} (differences {:?})",
+                config.law(),
+                i + 1,
+                [t[1] - t[0], t[2] - t[1], t[3] - t[2]]
+            );
+        }
+        // Tracking the quintic, the finite time of docs/controllers.md §2 step 3 still holds to 1e-4 rad.
         let mut c = config.build(Ur5).unwrap();
         let log = run_ur5(&mut *c, &N1_OFFSET, T_END, undisturbed);
         for (i, t) in decade_times(&log).iter().enumerate() {
@@ -156,14 +212,6 @@ fn n1_tuned_terminal_laws_converge_in_finite_time() {
                 i + 1,
                 t[2],
                 1.5 * t_s + 0.1
-            );
-            // Flattening t_ε: two decades cost far less than the SMC's two exponential decades.
-            assert!(
-                t[2] - t[0] < 0.5 * (smc[i][2] - smc[i][0]),
-                "{} joint {}: {t:?} vs SMC {:?}",
-                c.name(),
-                i + 1,
-                smc[i]
             );
         }
         assert!(
@@ -179,7 +227,7 @@ fn n1_paper_ntsm_crawls_as_predicted() {
     // Note §2: with tanh(S) (φ = 1) the reaching term cannot beat the damper (βγ)⁻¹sig(ė, 2−γ):
     // ė ≈ −(βγ(k1·tanh(s) + k2·s))^{1/(2−γ)} ≈ −(a·s)^p, a = βγ(k1 + k2), p = 1/(2−γ). Integrated,
     // s(t)^{1−p} = s(0)^{1−p} + (p−1)a^p·t, and e ≈ s because ė is tiny. Joints 1–2 stay
-    // above 1e-2 rad for the whole run (the note's "1e-2 not reached within 8 s").
+    // above 1e-2 rad for the whole run (docs/controllers.md's "1e-2 not reached within 8 s").
     let g = NtsmGains::paper();
     let mut c = Ntsm::new(Ur5, g.clone()).unwrap();
     let log = run_ur5(&mut c, &N1_OFFSET, T_END, undisturbed);
@@ -238,7 +286,7 @@ fn tuned_laws_keep_the_predicted_band_under_their_design_disturbance() {
     let d_bar = acceleration_bound(&Ur5, reference_positions(), &tau_bar).unwrap();
     let step = |t: f64| if t >= 2.0 { tau_bar } else { [0.0; 6] };
 
-    // SMC: |e| ≤ d̄/((k1/φ + k2)·λ) (note §1).
+    // SMC: |e| ≤ d̄/((k1/φ + k2)·λ) (docs/controllers.md §1).
     let g = SmcGains::tuned();
     let bound: [f64; 6] =
         std::array::from_fn(|i| d_bar[i] / ((g.k1[i] / g.phi[i] + g.k2[i]) * g.lambda[i]));
@@ -249,7 +297,7 @@ fn tuned_laws_keep_the_predicted_band_under_their_design_disturbance() {
         &bound,
     );
 
-    // NTSM (tanh): |e| ≤ 2Δ, Δ = φ·artanh(d̄/k1) (note §2), d̄/k1 = 0.8 by design.
+    // NTSM (tanh): |e| ≤ 2Δ, Δ = φ·artanh(d̄/k1) (docs/controllers.md §2), d̄/k1 = 0.8 by design.
     let g = NtsmGains::tuned();
     let bound: [f64; 6] = std::array::from_fn(|i| 2.0 * g.phi[i] * (d_bar[i] / g.k1[i]).atanh());
     assert!(
@@ -298,7 +346,7 @@ fn sgn_smc_chatters_at_the_sample_rate_and_sat_does_not() {
 #[test]
 fn fgstsm_raises_k1_off_the_surface_and_lowers_it_on_the_surface() {
     // Tuned FGSTSM; a step τ_d = τ̄_design/3 at t = 2 s. By construction k1_min = 1.25·d̄(τ̄/3),
-    // so δ < k1_min and the state must return to the surface (note §3: every NTSM conclusion
+    // so δ < k1_min and the state must return to the surface (docs/controllers.md §3: every NTSM conclusion
     // holds while k1_min > d̄). The measured ṡ has s·ṡ > 0 right after the step, which the rule
     // table answers with a larger gain; back on the surface (s, ṡ in the ZO core) it is ≈ VS.
     let g = FgstsmGains::tuned();
@@ -388,8 +436,13 @@ fn fgstsm_raises_k1_off_the_surface_and_lowers_it_on_the_surface() {
 
 #[test]
 fn every_preset_tracks_without_nan_or_divergence() {
-    // Smoke bound for all eight presets on N0 and N1: finite signals and |e| below the initial
-    // offset after the move (the paper-literal terminal laws crawl, so only "no divergence").
+    // All eight presets on N0 and N1: finite signals, and after the move (the hold, [5 s, 8 s])
+    // an error far below the 0.05 rad offset. Measured maxima over every joint: paper presets
+    // 3.5e-4 rad (SMC N0, joint 5), tuned presets 1.2e-6 rad (FGSTSM, joint 2); the bounds
+    // leave about 3× and 8×. The paper-literal terminal laws from N1 are the exception: they
+    // crawl (docs/controllers.md §2, `n1_paper_ntsm_crawls_as_predicted`) and are still at up to 0.047 rad,
+    // so for them the hold error must be shrinking: the last second's maximum below the
+    // first's (measured ratios 0.58–0.98).
     for law in Law::ALL {
         for preset in Preset::ALL {
             for offset in [[0.0; 6], N1_OFFSET] {
@@ -401,10 +454,28 @@ fn every_preset_tracks_without_nan_or_divergence() {
                         .all(|s| s.tau.iter().chain(&s.signals.s).all(|v| v.is_finite()))
                 );
                 let err = max_error(&log, T_MOVE, T_END);
-                assert!(
-                    err.iter().all(|&e| e <= 0.05 + 1e-9),
-                    "{law}/{preset}: {err:?}"
-                );
+                let crawls = preset == Preset::Paper
+                    && matches!(law, Law::Ntsm | Law::Fgstsm)
+                    && offset != [0.0; 6];
+                if crawls {
+                    let early = max_error(&log, T_MOVE, T_MOVE + 1.0);
+                    let late = max_error(&log, T_END - 1.0, T_END);
+                    for i in 0..6 {
+                        assert!(
+                            late[i] < early[i] && early[i] < 0.05,
+                            "{law}/{preset} N1 joint {}: hold error {:.3e} → {:.3e}",
+                            i + 1,
+                            early[i],
+                            late[i]
+                        );
+                    }
+                } else {
+                    let bound = match preset {
+                        Preset::Paper => 1e-3,
+                        Preset::Tuned => 1e-5,
+                    };
+                    assert_below(&format!("{law}/{preset} after the move"), &err, &[bound; 6]);
+                }
             }
         }
     }
