@@ -92,17 +92,27 @@ impl RobotName {
         })
     }
 
-    /// The switching-gain basis of this robot's `tuned` presets (rad/s²): `1.25·d̄` for the
-    /// design bound τ̄/2 = (2.5, 2.5, 2.5, 0.25, 0.25, 0.25) N·m along the study's reference
-    /// (the `paper` quintic, 5 s), rounded to 3 significant digits (docs/controllers.md §4,
-    /// "Presets"). A property of the robot, never of the scenario being scored.
+    /// The switching-gain basis of this robot's `tuned` presets (rad/s²): `1.25·d̄` along the
+    /// study's reference (the `paper` quintic, 5 s) for the design bound τ̄/2 = (2.5, 2.5, 2.5,
+    /// 0.25, 0.25, 0.25) N·m plus, per joint, the bound of the robot file's own friction along
+    /// that reference, `F_c + F_v·max|q̇_d|` (the controllers' model has no friction, so on a
+    /// geared arm it is part of the lumped uncertainty); rounded to 3 significant digits
+    /// (docs/controllers.md §4, "Presets"). A property of the robot, never of the scenario.
     pub fn tuned_k1(self) -> [f64; DOF] {
         use crate::trajectory::{Quintic, Trajectory};
         let reference = Quintic::new(crate::config::PAPER_START, crate::config::PAPER_GOAL, 5.0);
-        let tau_bar = crate::config::DEFAULT_TAU_BAR.map(|t| 0.5 * t);
-        let qs = (0..=500).map(|k| reference.sample(k as f64 * 0.01).q);
+        let samples: Vec<_> = (0..=500)
+            .map(|k| reference.sample(k as f64 * 0.01))
+            .collect();
+        let mut tau_bar = crate::config::DEFAULT_TAU_BAR.map(|t| 0.5 * t);
+        if let Some(f) = self.file_friction() {
+            for j in 0..DOF {
+                let peak = samples.iter().map(|r| r.qd[j].abs()).fold(0.0, f64::max);
+                tau_bar[j] += f.coulomb[j] + f.viscous[j] * peak;
+            }
+        }
         let model = self.generated();
-        match controllers::acceleration_bound(&model, qs, &tau_bar) {
+        match controllers::acceleration_bound(&model, samples.iter().map(|r| r.q), &tau_bar) {
             Ok(d_bar) => d_bar.map(|d| round_significant(1.25 * d, 3)),
             // The compiled-in models are positive definite along the reference (tested).
             Err(_) => controllers::TUNED_K1,

@@ -57,10 +57,14 @@ fn tuned_presets_are_designed_from_each_robots_own_bound() {
             controllers::TUNED_K1
         );
     }
-    // ur5-geared: the rotor inertia makes the wrist bound (and so its tuned gain) about three
-    // orders of magnitude smaller than on the link-only model.
+    // ur5-geared: the rotor inertia makes the wrist's inertia-normalised bound about three
+    // orders of magnitude smaller, even with the file's own friction added to τ̄ (the
+    // controllers' model has none): measured (30.4, 14.5, 21.6, 35.2, 32.2, 26.4) rad/s².
     let g = RobotName::Ur5Geared.tuned_k1();
-    assert!(g[5] < 1e-2 * k[5], "{g:?}");
+    assert!(g[5] < 0.02 * k[5], "{g:?}");
+    // The friction part dominates the geared arm's τ̄: without it the basis would be below
+    // 1.25·d̄(τ̄/2) ≈ 1.25·(7.2, 4.6, 8.0, 4.7, 4.4, 4.1)/2 ≈ (4.5, 2.9, 5.0, 2.9, 2.8, 2.6).
+    assert!(g.iter().all(|&x| x > 10.0), "{g:?}");
     assert!(g.iter().zip(&k).all(|(g, k)| g < k), "{g:?} vs {k:?}");
     // The scenario's robot decides the tuned gains, also when `--robot` replaces it.
     let sc = Scenario::load_for("paper", Some(RobotName::Ur5Geared)).unwrap();

@@ -19,7 +19,7 @@ pub struct RunSummary<'a> {
     pub scenario: BTreeMap<&'static str, serde_json::Value>,
     /// Controller label.
     pub label: &'a str,
-    /// Controller configuration (every key explicit, `law` first).
+    /// Controller configuration as JSON (every key explicit, including `law`).
     pub controller_config: serde_json::Value,
     /// RK4 substeps per control period in use (digital mode).
     pub substeps: Option<u32>,
