@@ -1121,6 +1121,20 @@ impl Scenario {
                 "expected a window start before the end of the run (`duration`)",
             ));
         }
+        // Samples are taken at k/rate for k = 0…round(duration·rate): at least one must fall in
+        // the window, or every window metric would be empty.
+        let last_sample = (duration * rate).round();
+        if (window_start * rate - 1e-9).ceil() > last_sample {
+            return Err(c.err(
+                "metrics.window-start",
+                window_start,
+                &format!(
+                    "the metric window [{window_start}, {duration}] s holds no controller sample \
+                     at {rate} Hz (the last one is at {} s)",
+                    last_sample / rate
+                ),
+            ));
+        }
         let bands = m.bands.unwrap_or_else(|| vec![1e-2, 1e-3, 1e-4, 1e-5]);
         if bands.is_empty()
             || bands.len() > 16
@@ -1277,6 +1291,52 @@ mod tests {
         let e = Scenario::from_toml_str("[timing]\nrat = 5\n", "x.toml", "x", None).unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("x.toml") && msg.contains("rat"), "{msg}");
+    }
+
+    #[test]
+    fn an_empty_metric_window_is_rejected_naming_the_key() {
+        let e = Scenario::from_toml_str(
+            "duration = 0.0004\n[metrics]\nwindow-start = 0.0003\n",
+            "w.toml",
+            "w",
+            None,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("w.toml") && e.contains("metrics.window-start"),
+            "{e}"
+        );
+        // One sample in the window is enough.
+        assert!(
+            Scenario::from_toml_str(
+                "duration = 0.002\n[metrics]\nwindow-start = 0.0015\n",
+                "w.toml",
+                "w",
+                None
+            )
+            .is_ok()
+        );
+    }
+
+    #[test]
+    fn an_unknown_controller_key_is_reported_with_its_line() {
+        let text = "name = \"x\"\n[controller]\nlaw = \"smc\"\npreset = \"paper\"\nlamda = 3.0\n";
+        let e = Scenario::from_toml_str(text, "c.toml", "c", None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("c.toml") && e.contains("line 5") && e.contains("lamda"),
+            "{e}"
+        );
+        let text = "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\n\n[[compare.run]]\nlaw = \"ntsm\"\npreset = \"paper\"\nk9 = 1\n";
+        let e = Scenario::from_toml_str(text, "c.toml", "c", None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 8") && e.contains("compare.run[2]") && e.contains("k9"),
+            "{e}"
+        );
     }
 
     #[test]
