@@ -185,6 +185,38 @@ impl Checker<'_> {
         }
     }
 
+    /// A free-text field (`name`, `source`) that reaches generated code and terminals: at most
+    /// `max_chars` characters, no control characters (newline, NUL, …) and no invisible
+    /// formatting or bidirectional-override characters; see [`is_unsafe_text_char`].
+    fn text(&self, field: &str, value: &str, max_chars: usize) -> Result<(), RobotError> {
+        let shown = || format!("{:?}", truncate_chars(value, 80));
+        if value.trim().is_empty() {
+            return Err(self.invalid("robot", field, shown(), "must not be empty"));
+        }
+        let n = value.chars().count();
+        if n > max_chars {
+            return Err(self.invalid(
+                "robot",
+                field,
+                shown(),
+                &format!("is {n} characters long; at most {max_chars} are allowed"),
+            ));
+        }
+        if let Some(c) = value.chars().find(|&c| is_unsafe_text_char(c)) {
+            return Err(self.invalid(
+                "robot",
+                field,
+                shown(),
+                &format!(
+                    "contains the character {:?} (U+{:04X}); control, invisible formatting and \
+                     bidirectional-override characters are not allowed",
+                    c, c as u32
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn positive(&self, location: &str, field: &str, v: f64) -> Result<(), RobotError> {
         self.finite(location, field, &[v])?;
         if v > 0.0 {
@@ -201,6 +233,36 @@ impl Checker<'_> {
         } else {
             Err(self.invalid(location, field, format!("{v}"), "must be ≥ 0"))
         }
+    }
+}
+
+/// Longest accepted `name` (characters).
+pub const MAX_NAME_CHARS: usize = 200;
+/// Longest accepted `source` citation (characters).
+pub const MAX_SOURCE_CHARS: usize = 16_384;
+
+/// True for characters a robot file's `name` or `source` may not contain: control characters
+/// (C0, DEL, C1: newline, carriage return, tab, NUL, escape, …), the line and paragraph
+/// separators U+2028/U+2029, zero-width and joiner characters U+200B–U+200F, the bidirectional
+/// embedding/override/isolate controls U+202A–U+202E and U+2066–U+2069, the Arabic letter mark
+/// U+061C, the word joiner and invisible operators U+2060–U+2064, and the byte-order mark U+FEFF.
+pub fn is_unsafe_text_char(c: char) -> bool {
+    c.is_control()
+        || matches!(
+            c,
+            '\u{061C}'
+                | '\u{200B}'..='\u{200F}'
+                | '\u{2028}'..='\u{202E}'
+                | '\u{2060}'..='\u{2064}'
+                | '\u{2066}'..='\u{2069}'
+                | '\u{FEFF}'
+        )
+}
+
+fn truncate_chars(s: &str, n: usize) -> String {
+    match s.char_indices().nth(n) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
     }
 }
 
@@ -335,6 +397,10 @@ impl Robot {
 
 fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
     let check = Checker { origin };
+    check.text("name", &raw.name, MAX_NAME_CHARS)?;
+    if !raw.source.is_empty() {
+        check.text("source", &raw.source, MAX_SOURCE_CHARS)?;
+    }
     let convention = match raw.convention.as_str() {
         "standard" => DhConvention::Standard,
         "modified" => DhConvention::Modified,
