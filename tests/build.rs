@@ -32,7 +32,7 @@ fn main() {
         let robot = codegen::Robot::from_toml_str(&text, &label).unwrap_or_else(|e| panic!("{e}"));
         let generated =
             codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Parent)
-                .unwrap_or_else(|e| panic!("{label}: generated code does not parse: {e}"));
+                .unwrap_or_else(|e| panic!("{e}"));
         std::fs::write(out_dir.join(format!("{module}.rs")), generated.source)
             .expect("write module");
         writeln!(

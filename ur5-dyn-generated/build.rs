@@ -11,7 +11,7 @@ fn generate(workspace: &Path, out_dir: &Path, robot_file: &str, out_name: &str) 
     let robot = codegen::Robot::from_toml_str(&text, robot_file).unwrap_or_else(|e| panic!("{e}"));
     let module =
         codegen::generate_module(&robot, robot_file, &text, codegen::RuntimeLocation::Parent)
-            .unwrap_or_else(|e| panic!("generated code for {robot_file} does not parse: {e}"));
+            .unwrap_or_else(|e| panic!("{e}"));
     std::fs::write(out_dir.join(out_name), module.source)
         .unwrap_or_else(|e| panic!("cannot write {out_name}: {e}"));
 }

@@ -558,6 +558,35 @@ pub fn comment_text(text: &str) -> String {
     out
 }
 
+/// Why a module could not be generated.
+#[derive(Debug, thiserror::Error)]
+pub enum GenerateError {
+    /// Constant folding produced ±inf or NaN, or a generated function evaluates to ±inf or NaN
+    /// at a generic state: the robot's numbers are valid one by one but their products or
+    /// quotients leave the range of `f64` (a [`Robot`] built by hand, or one at the edge of the
+    /// bounds [`Robot::from_toml_str`] enforces).
+    #[error(
+        "{origin}: arithmetic overflow in the generated function `{function}` (a value of \
+         {value}): the robot's numbers are too large or too small for f64"
+    )]
+    Overflow {
+        /// Where the robot was read from.
+        origin: String,
+        /// The generated function (or constant) whose expression overflowed.
+        function: String,
+        /// The non-finite value (inf, -inf or NaN).
+        value: f64,
+    },
+    /// The emitted tokens do not parse as Rust: a bug in the emitter.
+    #[error("{origin}: internal error: the generated tokens do not parse as Rust: {source}")]
+    Syntax {
+        /// Where the robot was read from.
+        origin: String,
+        /// The parser's error.
+        source: syn::Error,
+    },
+}
+
 /// Formats tokens as a Rust file with prettyplease.
 pub fn format_tokens(tokens: TokenStream) -> Result<String, syn::Error> {
     let file: syn::File = syn::parse2(tokens)?;
@@ -571,7 +600,12 @@ pub fn generate_module(
     robot_file: &str,
     robot_toml: &str,
     runtime: RuntimeLocation,
-) -> Result<GeneratedModule, syn::Error> {
+) -> Result<GeneratedModule, GenerateError> {
+    let overflow = |function: &str, value: f64| GenerateError::Overflow {
+        origin: robot.origin.clone(),
+        function: function.to_string(),
+        value,
+    };
     let model = Model::new(robot);
     // Trace with both M(q) expansions and keep, per function that contains M, the one with fewer
     // operations (the fused functions can share more with the column form than M alone does).
@@ -591,6 +625,40 @@ pub fn generate_module(
             methods[k] = MassMatrixMethod::Columns;
         }
     }
+    for f in &functions {
+        if let Some(value) = f.graph.overflow() {
+            return Err(overflow(f.name, value));
+        }
+        // Products of non-constant terms are not folded, so also evaluate each function once at
+        // a generic state: a robot whose numbers overflow there is not representable in f64.
+        let values = f.graph.evaluate(|input| match input {
+            Input::Sin(_) => 0.6,
+            Input::Cos(_) => 0.8,
+            Input::Qd(_) | Input::Qdd(_) | Input::Tau(_) => 1.0,
+        });
+        if let Some(value) = f
+            .outputs
+            .iter()
+            .map(|o| values[o.0 as usize])
+            .find(|v| !v.is_finite())
+        {
+            return Err(overflow(f.name, value));
+        }
+    }
+    let limits = robot.joints.iter().flat_map(|j| {
+        let p = j.position_limit.unwrap_or([0.0; 2]);
+        [j.effort_limit, j.velocity_limit, p[0], p[1]]
+    });
+    if let Some(value) = limits.chain(robot.gravity).find(|v| !v.is_finite()) {
+        return Err(overflow("constants", value));
+    }
+    let friction = [1.0 / model.coulomb_velocity_scale]
+        .into_iter()
+        .chain(model.viscous_friction)
+        .chain(model.coulomb_friction);
+    if let Some(value) = friction.into_iter().find(|v| !v.is_finite()) {
+        return Err(overflow("friction", value));
+    }
     let method = methods[0];
     let mut tokens = match runtime {
         RuntimeLocation::Inline => emit_runtime(),
@@ -606,7 +674,10 @@ pub fn generate_module(
         stats.push((f.name, operation_counts(&f.graph, &f.outputs), *m));
     }
     tokens.extend(emit_friction(&model));
-    let body = format_tokens(tokens)?;
+    let body = format_tokens(tokens).map_err(|source| GenerateError::Syntax {
+        origin: robot.origin.clone(),
+        source,
+    })?;
     // The header is a comment, so nothing in it may end the comment line: the robot file label
     // and the robot name go through `comment_text`, which escapes everything but printable
     // characters (newlines, NUL, bidirectional controls, backslashes). The exact strings are

@@ -63,6 +63,8 @@ struct GraphInner {
     polys: Vec<Option<std::rc::Rc<Poly>>>,
     /// Nodes by the key of their expansion: equal values built along different paths.
     poly_memo: HashMap<PolyKey, ExprId>,
+    /// The first non-finite value constant folding produced, if any (see [`Graph::overflow`]).
+    overflow: Option<f64>,
 }
 
 impl Graph {
@@ -146,6 +148,11 @@ impl Graph {
             Node::Add(a, b) => self.poly_of(a).add(&self.poly_of(b), &f),
             Node::Mul(a, b) => self.poly_of(a).mul(&self.poly_of(b), &f),
         };
+        if let Some(&(_, c)) = p.terms.iter().find(|(_, c)| !c.is_finite()) {
+            // the expanded value overflows although no single constant did: same error
+            self.inner.borrow_mut().overflow.get_or_insert(c);
+            return None;
+        }
         (p.terms.len() <= TERM_LIMIT).then_some(p)
     }
 
@@ -169,12 +176,23 @@ impl Graph {
         self.intern(node)
     }
 
-    /// The constant `value` (must be finite). −0.0 is stored as 0.0.
+    /// The first non-finite value (±inf or NaN) that a constant, constant folding or the
+    /// polynomial expansion of a node produced, `None` while every constant is finite. Such a value is recorded here and replaced by 0 in
+    /// the graph, so tracing never panics; a graph with an overflow must not be emitted.
+    pub fn overflow(&self) -> Option<f64> {
+        self.inner.borrow().overflow
+    }
+
+    /// The constant `value`. −0.0 is stored as 0.0. A non-finite value is recorded as the
+    /// graph's [`overflow`](Graph::overflow) and stored as 0.
     pub fn constant(&self, value: f64) -> ExprId {
-        assert!(
-            value.is_finite(),
-            "non-finite constant {value} in an expression"
-        );
+        let value = if value.is_finite() {
+            value
+        } else {
+            let mut inner = self.inner.borrow_mut();
+            inner.overflow.get_or_insert(value);
+            0.0
+        };
         let value = if value == 0.0 { 0.0 } else { value };
         self.intern(Node::Const(value.to_bits()))
     }
@@ -416,6 +434,21 @@ mod tests {
         let y = g.sym(g.var(Input::Qd(3)));
         assert_eq!(((-x) * y).id, (-(x * y)).id);
         assert_eq!((Sym::constant(&g, -2.0) * x).id, (-(two * x)).id);
+    }
+
+    #[test]
+    fn non_finite_constant_folding_is_recorded_not_a_panic() {
+        let g = Graph::new();
+        assert_eq!(g.overflow(), None);
+        let big = Sym::constant(&g, 1e200);
+        let _ = big * big;
+        assert_eq!(g.overflow(), Some(f64::INFINITY));
+        let _ = Sym::constant(&g, f64::NAN);
+        assert_eq!(
+            g.overflow(),
+            Some(f64::INFINITY),
+            "the first overflow is kept"
+        );
     }
 
     #[test]

@@ -21,7 +21,8 @@ pub mod solve;
 pub mod terms;
 
 pub use emit::{
-    GeneratedModule, OperationCounts, RuntimeLocation, generate_module, generate_runtime,
+    GenerateError, GeneratedModule, OperationCounts, RuntimeLocation, generate_module,
+    generate_runtime,
 };
 pub use model::Model;
 pub use numeric::NumericModel;

@@ -1,6 +1,11 @@
 //! `codegen ROBOT.toml -o FILE.rs [--stats]`: writes the generated dynamics module of any robot file.
+//!
+//! Exit codes: 0 success; 1 any error (unreadable or invalid robot file, generation failure,
+//! unwritable output), printed as one `error: …` line on standard error; 2 bad arguments.
 
+use std::io::Write as _;
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::Parser;
@@ -19,14 +24,25 @@ struct Args {
     stats: bool,
 }
 
-fn main() -> Result<()> {
+fn main() -> ExitCode {
     let args = Args::parse();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // `{:#}` prints the cause chain on one line; never a backtrace, never a panic if
+            // standard error itself is closed
+            let _ = writeln!(std::io::stderr().lock(), "error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<()> {
     let robot = codegen::Robot::from_file(&args.robot)?;
     let text = std::fs::read_to_string(&args.robot)
         .with_context(|| format!("cannot read {}", args.robot.display()))?;
     let label = args.robot.display().to_string();
-    let module = codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Inline)
-        .context("internal error: the generated tokens do not parse as Rust")?;
+    let module = codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Inline)?;
     if args.stats {
         println!(
             "{} ({}), M(q) by {:?}",

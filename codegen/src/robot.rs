@@ -4,6 +4,26 @@
 //! and per-link rigid-body inertia. Raw (as written) and validated types are different: only
 //! [`Robot::from_toml_str`] / [`Robot::from_file`] produce a `Robot`, and every error names the
 //! file, the joint or link index and the field.
+//!
+//! # Physical bounds
+//!
+//! Every number must be finite and lie within generous physical bounds, so that no product the
+//! generator folds (m·c·c, g·m·l, 1/v_s, …) can leave the range of `f64`:
+//!
+//! | quantity | bound |
+//! |---|---|
+//! | DH lengths `d`, `a`; each `com` coordinate | ≤ [`MAX_LENGTH`] = 100 m in magnitude |
+//! | angles `alpha`, `offset`, `position-limit` | ≤ [`MAX_ANGLE`] = 100 rad in magnitude |
+//! | link `mass` | > 0 and ≤ [`MAX_MASS`] = 10⁶ kg |
+//! | each `inertia` entry, `armature` | ≤ [`MAX_INERTIA`] = 10⁶ kg·m² in magnitude |
+//! | `gravity` (Euclidean norm) | ≤ [`MAX_GRAVITY`] = 10³ m/s² |
+//! | `velocity-limit` | > 0 and ≤ [`MAX_VELOCITY_LIMIT`] = 10⁴ rad/s |
+//! | `effort-limit`, `coulomb-friction` | ≤ [`MAX_EFFORT`] = 10⁷ N·m |
+//! | `viscous-friction` | ≤ [`MAX_VISCOUS_FRICTION`] = 10⁷ N·m·s/rad |
+//! | `coulomb-velocity-scale` | in [[`MIN_COULOMB_VELOCITY_SCALE`], [`MAX_COULOMB_VELOCITY_SCALE`]] = [10⁻⁶, 10³] rad/s |
+//!
+//! [`Robot::with_link_scaling`] and [`Robot::with_payload`] check their result against the
+//! same bounds.
 
 use std::path::Path;
 
@@ -217,6 +237,69 @@ impl Checker<'_> {
         Ok(())
     }
 
+    /// Finite and |v| ≤ `max` for every value; `unit` completes the message.
+    fn magnitude(
+        &self,
+        location: &str,
+        field: &str,
+        values: &[f64],
+        max: f64,
+        unit: &str,
+    ) -> Result<(), RobotError> {
+        self.finite(location, field, values)?;
+        match values.iter().find(|v| v.abs() > max) {
+            Some(v) => Err(self.invalid(
+                location,
+                field,
+                format!("{v:?}"),
+                &format!("magnitude exceeds the bound {max:e} {unit}"),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// Finite, > 0 (or ≥ 0 when `allow_zero`) and ≤ `max`.
+    fn bounded(
+        &self,
+        location: &str,
+        field: &str,
+        v: f64,
+        allow_zero: bool,
+        max: f64,
+        unit: &str,
+    ) -> Result<(), RobotError> {
+        if allow_zero {
+            self.non_negative(location, field, v)?;
+        } else {
+            self.positive(location, field, v)?;
+        }
+        if v > max {
+            return Err(self.invalid(
+                location,
+                field,
+                format!("{v:?}"),
+                &format!("exceeds the bound {max:e} {unit}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The physical bounds of a link (module docs, "Physical bounds").
+    fn link(&self, location: &str, link: &Link) -> Result<(), RobotError> {
+        self.bounded(location, "mass", link.mass, false, MAX_MASS, "kg")?;
+        self.magnitude(location, "com", &link.com, MAX_LENGTH, "m")?;
+        self.magnitude(
+            location,
+            "inertia",
+            link.inertia.as_flattened(),
+            MAX_INERTIA,
+            "kg·m²",
+        )?;
+        check_inertia(&link.inertia).map_err(|reason| {
+            self.invalid(location, "inertia", format!("{:?}", link.inertia), &reason)
+        })
+    }
+
     fn positive(&self, location: &str, field: &str, v: f64) -> Result<(), RobotError> {
         self.finite(location, field, &[v])?;
         if v > 0.0 {
@@ -235,6 +318,27 @@ impl Checker<'_> {
         }
     }
 }
+
+/// Largest |d|, |a| and |com coordinate| (m).
+pub const MAX_LENGTH: f64 = 100.0;
+/// Largest |alpha|, |offset| and |position limit| (rad).
+pub const MAX_ANGLE: f64 = 100.0;
+/// Largest link mass (kg).
+pub const MAX_MASS: f64 = 1e6;
+/// Largest |inertia entry| and armature (kg·m²).
+pub const MAX_INERTIA: f64 = 1e6;
+/// Largest |gravity| (m/s²).
+pub const MAX_GRAVITY: f64 = 1e3;
+/// Largest velocity limit (rad/s).
+pub const MAX_VELOCITY_LIMIT: f64 = 1e4;
+/// Largest effort limit and Coulomb friction level (N·m).
+pub const MAX_EFFORT: f64 = 1e7;
+/// Largest viscous friction coefficient (N·m·s/rad).
+pub const MAX_VISCOUS_FRICTION: f64 = 1e7;
+/// Smallest Coulomb smoothing velocity (rad/s).
+pub const MIN_COULOMB_VELOCITY_SCALE: f64 = 1e-6;
+/// Largest Coulomb smoothing velocity (rad/s).
+pub const MAX_COULOMB_VELOCITY_SCALE: f64 = 1e3;
 
 /// Longest accepted `name` (characters).
 pub const MAX_NAME_CHARS: usize = 200;
@@ -414,10 +518,34 @@ fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
         }
     };
     check.finite("robot", "gravity", &raw.gravity)?;
+    let g_norm = raw.gravity.iter().map(|g| g * g).sum::<f64>().sqrt();
+    if g_norm > MAX_GRAVITY {
+        return Err(check.invalid(
+            "robot",
+            "gravity",
+            format!("{:?}", raw.gravity),
+            &format!("|gravity| = {g_norm:e} m/s² exceeds the bound {MAX_GRAVITY:e} m/s²"),
+        ));
+    }
     let coulomb_velocity_scale = raw
         .coulomb_velocity_scale
         .unwrap_or(DEFAULT_COULOMB_VELOCITY_SCALE);
-    check.positive("robot", "coulomb-velocity-scale", coulomb_velocity_scale)?;
+    check.bounded(
+        "robot",
+        "coulomb-velocity-scale",
+        coulomb_velocity_scale,
+        false,
+        MAX_COULOMB_VELOCITY_SCALE,
+        "rad/s",
+    )?;
+    if coulomb_velocity_scale < MIN_COULOMB_VELOCITY_SCALE {
+        return Err(check.invalid(
+            "robot",
+            "coulomb-velocity-scale",
+            format!("{coulomb_velocity_scale:?}"),
+            &format!("is below the bound {MIN_COULOMB_VELOCITY_SCALE:e} rad/s"),
+        ));
+    }
     if raw.joint.len() != DOF {
         return Err(check.invalid(
             "robot",
@@ -437,12 +565,12 @@ fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
     let mut joints = Vec::with_capacity(DOF);
     for (i, j) in raw.joint.into_iter().enumerate() {
         let loc = format!("joint {}", i + 1);
-        check.finite(&loc, "d", &[j.d])?;
-        check.finite(&loc, "a", &[j.a])?;
-        check.finite(&loc, "alpha", &[j.alpha])?;
-        check.finite(&loc, "offset", &[j.offset])?;
+        check.magnitude(&loc, "d", &[j.d], MAX_LENGTH, "m")?;
+        check.magnitude(&loc, "a", &[j.a], MAX_LENGTH, "m")?;
+        check.magnitude(&loc, "alpha", &[j.alpha], MAX_ANGLE, "rad")?;
+        check.magnitude(&loc, "offset", &[j.offset], MAX_ANGLE, "rad")?;
         if let Some(p) = j.position_limit {
-            check.finite(&loc, "position-limit", &p)?;
+            check.magnitude(&loc, "position-limit", &p, MAX_ANGLE, "rad")?;
             if p[0] >= p[1] {
                 return Err(check.invalid(
                     &loc,
@@ -452,11 +580,41 @@ fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
                 ));
             }
         }
-        check.positive(&loc, "velocity-limit", j.velocity_limit)?;
-        check.positive(&loc, "effort-limit", j.effort_limit)?;
-        check.non_negative(&loc, "armature", j.armature)?;
-        check.non_negative(&loc, "viscous-friction", j.viscous_friction)?;
-        check.non_negative(&loc, "coulomb-friction", j.coulomb_friction)?;
+        let velocity = (j.velocity_limit, MAX_VELOCITY_LIMIT);
+        check.bounded(
+            &loc,
+            "velocity-limit",
+            velocity.0,
+            false,
+            velocity.1,
+            "rad/s",
+        )?;
+        check.bounded(
+            &loc,
+            "effort-limit",
+            j.effort_limit,
+            false,
+            MAX_EFFORT,
+            "N·m",
+        )?;
+        check.bounded(&loc, "armature", j.armature, true, MAX_INERTIA, "kg·m²")?;
+        let viscous = (j.viscous_friction, MAX_VISCOUS_FRICTION);
+        check.bounded(
+            &loc,
+            "viscous-friction",
+            viscous.0,
+            true,
+            viscous.1,
+            "N·m·s/rad",
+        )?;
+        check.bounded(
+            &loc,
+            "coulomb-friction",
+            j.coulomb_friction,
+            true,
+            MAX_EFFORT,
+            "N·m",
+        )?;
         joints.push(Joint {
             d: j.d,
             a: j.a,
@@ -473,17 +631,13 @@ fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
     let mut links = Vec::with_capacity(DOF);
     for (i, l) in raw.link.into_iter().enumerate() {
         let loc = format!("link {}", i + 1);
-        check.positive(&loc, "mass", l.mass)?;
-        check.finite(&loc, "com", &l.com)?;
-        check.finite(&loc, "inertia", l.inertia.as_flattened())?;
-        check_inertia(&l.inertia).map_err(|reason| {
-            check.invalid(&loc, "inertia", format!("{:?}", l.inertia), &reason)
-        })?;
-        links.push(Link {
+        let link = Link {
             mass: l.mass,
             com: l.com,
             inertia: l.inertia,
-        });
+        };
+        check.link(&loc, &link)?;
+        links.push(link);
     }
     Ok(Robot {
         name: raw.name,
