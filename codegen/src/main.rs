@@ -1,7 +1,10 @@
 //! `codegen ROBOT.toml -o FILE.rs [--stats]`: writes the generated dynamics module of any robot file.
 //!
-//! Exit codes: 0 success; 1 any error (unreadable or invalid robot file, generation failure,
-//! unwritable output), printed as one `error: …` line on standard error; 2 bad arguments.
+//! Exit codes: 0 success, also when standard output is closed early (a broken pipe, e.g.
+//! `codegen robots/ur5.toml --stats | head -0`: the rest of the output is dropped quietly);
+//! 1 any error (unreadable or invalid robot file, generation failure, unwritable output file, a
+//! full or failing standard output), printed as one `error: …` line on standard error;
+//! 2 bad arguments.
 
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -24,10 +27,30 @@ struct Args {
     stats: bool,
 }
 
+/// Standard output was closed by the reader (broken pipe): not an error, stop quietly.
+#[derive(Debug, thiserror::Error)]
+#[error("standard output was closed")]
+struct StdoutClosed;
+
+/// Writes `text` to standard output, mapping a broken pipe to [`StdoutClosed`] and any other
+/// failure (e.g. no space left on `/dev/full`) to an error naming standard output.
+fn write_stdout(out: &mut impl std::io::Write, text: &str) -> Result<()> {
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                anyhow::Error::new(StdoutClosed)
+            } else {
+                anyhow::Error::new(e).context("cannot write to standard output")
+            }
+        })
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<StdoutClosed>() => ExitCode::SUCCESS,
         Err(e) => {
             // `{:#}` prints the cause chain on one line; never a backtrace, never a panic if
             // standard error itself is closed
@@ -43,24 +66,26 @@ fn run(args: &Args) -> Result<()> {
         .with_context(|| format!("cannot read {}", args.robot.display()))?;
     let label = args.robot.display().to_string();
     let module = codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Inline)?;
+    let mut stdout = std::io::stdout().lock();
     if args.stats {
-        println!(
-            "{} ({}), M(q) by {:?}",
+        let mut text = format!(
+            "{} ({}), M(q) by {:?}\n",
             robot.name, label, module.stats.mass_matrix_method
         );
-        println!("{:<22} operation counts", "function");
+        text += &format!("{:<22} operation counts\n", "function");
         for (name, counts, method) in &module.stats.functions {
             let via = match method {
                 codegen::terms::MassMatrixMethod::CompositeRigidBody => "",
                 codegen::terms::MassMatrixMethod::Columns => "  (M by columns)",
             };
-            println!("{name:<22} {counts}   total {:>5}{via}", counts.total());
+            text += &format!("{name:<22} {counts}   total {:>5}{via}\n", counts.total());
         }
+        write_stdout(&mut stdout, &text)?;
     }
     match &args.output {
         Some(path) => std::fs::write(path, &module.source)
             .with_context(|| format!("cannot write {}", path.display()))?,
-        None if !args.stats => print!("{}", module.source),
+        None if !args.stats => write_stdout(&mut stdout, &module.source)?,
         None => {}
     }
     Ok(())

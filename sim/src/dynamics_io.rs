@@ -34,7 +34,8 @@ struct DynamicsLine {
 ///
 /// # Errors
 /// [`SimError::DynamicsInput`] naming the line for malformed or non-finite input;
-/// [`SimError::Read`] / [`SimError::Write`] for I/O.
+/// [`SimError::Read`] / [`SimError::Write`] for I/O, [`SimError::StdoutClosed`] when `output`
+/// reports a broken pipe.
 pub fn dynamics_json_lines(
     robot: RobotName,
     input: impl BufRead,
@@ -43,10 +44,8 @@ pub fn dynamics_json_lines(
 ) -> Result<usize, SimError> {
     let model = robot.generated();
     let mut n = 0;
-    let out_err = |source| SimError::Write {
-        path: "<stdout>".into(),
-        source,
-    };
+    // `output` is standard output in the CLI: a broken pipe is `SimError::StdoutClosed`
+    let out_err = crate::stdout::classify_stdout_error;
     for (i, line) in input.lines().enumerate() {
         let line = line.map_err(|source| SimError::Read {
             path: origin.into(),

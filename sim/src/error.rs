@@ -82,6 +82,11 @@ pub enum SimError {
         /// What the plotting backend said.
         message: String,
     },
+    /// Standard output was closed by its reader (a broken pipe, e.g. `sim list | head -1`).
+    /// Not a failure: the CLI should stop writing and exit quietly with code 0
+    /// ([`SimError::is_stdout_closed`]); see [`crate::stdout`].
+    #[error("standard output was closed (broken pipe)")]
+    StdoutClosed,
     /// A line of `sim dynamics` input is not a valid state.
     #[error("{origin}:{line}: {message}")]
     DynamicsInput {
@@ -98,6 +103,15 @@ impl SimError {
     /// True for errors caused by user input (bad file, key, value), as opposed to I/O failures
     /// while writing outputs. The CLI maps these to exit code 2.
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, SimError::Write { .. } | SimError::Plot { .. })
+        !matches!(
+            self,
+            SimError::Write { .. } | SimError::Plot { .. } | SimError::StdoutClosed
+        )
+    }
+
+    /// True when standard output was closed by its reader (broken pipe): the CLI should exit
+    /// quietly with code 0 instead of reporting an error.
+    pub fn is_stdout_closed(&self) -> bool {
+        matches!(self, SimError::StdoutClosed)
     }
 }

@@ -21,6 +21,7 @@ pub mod model;
 pub mod output;
 pub mod plant;
 pub mod simulate;
+pub mod stdout;
 pub mod trajectory;
 
 pub use error::SimError;
