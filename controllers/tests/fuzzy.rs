@@ -2,8 +2,8 @@
 
 use controllers::DOF;
 use controllers::fuzzy::{
-    FuzzyGainScheduler, GainSurface, OutputLabel, RuleTable, SugenoSystem, TERMS, TableScheduler,
-    UniformPartition,
+    FIS_MAX_INPUTS, FIS_MAX_MFS, FIS_MAX_PARAMS, FIS_MAX_RULES, FuzzyGainScheduler, GainSurface,
+    OutputLabel, RuleTable, SugenoSystem, TERMS, TableScheduler, UniformPartition,
 };
 
 const K1_MIN: [f64; DOF] = [4.75, 4.0, 4.5, 4.5, 4.5, 4.5];
@@ -432,6 +432,73 @@ fn unsupported_fis_features_name_the_line() {
     assert!(line.is_some() || message.contains("Input2"), "{message}");
     let (_, message) = fis_error(&replace("NumRules=25", "NumRules=24"));
     assert!(message.contains("NumRules=24"), "{message}");
+}
+
+#[test]
+fn fis_num_inputs_u64_max_or_1e12_is_an_error_not_a_capacity_overflow() {
+    let replace = |from: &str, to: &str| {
+        assert!(HAND_WRITTEN_FIS.contains(from));
+        HAND_WRITTEN_FIS.replacen(from, to, 1)
+    };
+    let many_rules = format!("{HAND_WRITTEN_FIS}{}", "1 1, 5 (1) : 1\n".repeat(70_000));
+    let cases = [
+        // usize::MAX: `Vec::with_capacity` panicked with "capacity overflow"
+        (
+            replace("NumInputs=2", "NumInputs=18446744073709551615"),
+            5,
+            "NumInputs=18446744073709551615 exceeds the limit 32",
+        ),
+        // 10¹²: tried to allocate 64 TB and aborted
+        (
+            replace("NumInputs=2", "NumInputs=1000000000000"),
+            5,
+            "NumInputs=1000000000000 exceeds the limit 32",
+        ),
+        // beyond u64
+        (
+            replace("NumInputs=2", "NumInputs=99999999999999999999999"),
+            5,
+            "exceeds the limit 32",
+        ),
+        (
+            replace("NumOutputs=1", "NumOutputs=18446744073709551615"),
+            6,
+            "exceeds the limit",
+        ),
+        (
+            replace("NumRules=25", "NumRules=18446744073709551615"),
+            7,
+            "NumRules=18446744073709551615 exceeds the limit 65536",
+        ),
+        (
+            replace("NumMFs=5", "NumMFs=1000000000000"),
+            17,
+            "NumMFs=1000000000000 exceeds the limit 256",
+        ),
+        (
+            replace(
+                "MF1='NB':'trimf',[-1.5 -1 -0.5]",
+                &format!("MF1='NB':'trimf',[{}]", "0 ".repeat(17)),
+            ),
+            18,
+            "more than 16 numbers",
+        ),
+        (
+            many_rules,
+            (HAND_WRITTEN_FIS.lines().count() + 1 + FIS_MAX_RULES - 25),
+            "more than 65536 rules",
+        ),
+    ];
+    for (text, line, needle) in cases {
+        let (got_line, message) = fis_error(&text);
+        assert!(message.contains(needle), "'{message}' lacks '{needle}'");
+        assert_eq!(got_line, Some(line), "{message}");
+        assert!(
+            message.starts_with(&format!("bad.fis:{line}: ")),
+            "{message}"
+        );
+    }
+    const { assert!(FIS_MAX_INPUTS >= 2 && FIS_MAX_MFS >= 5 && FIS_MAX_PARAMS >= 4) };
 }
 
 #[test]

@@ -17,6 +17,10 @@
 //! `w·T(μ…)` (T the AND or OR operator); the output is `Σ w z / Σ w` (`wtaver`, or the middle
 //! of the output range when no rule fires) or `Σ w z` (`wtsum`). Lines that are empty or start
 //! with `%` or `#` are ignored.
+//!
+//! Limits (checked before anything is allocated, each error naming the line): `NumInputs` ≤
+//! [`MAX_INPUTS`] (32), `NumMFs` ≤ [`MAX_MFS`] (256) per variable, `NumRules` and the rules
+//! listed ≤ [`MAX_RULES`] (65536), at most [`MAX_PARAMS`] (16) numbers in one `[…]` list.
 
 use std::fmt::{self, Write as _};
 
@@ -24,6 +28,15 @@ use super::membership::{
     MembershipFunction, TERM_NAMES, TERMS, Trapezoid, Triangle, UniformPartition,
 };
 use super::rules::{OutputLabel, RuleTable};
+
+/// Largest `NumInputs` accepted.
+pub const MAX_INPUTS: usize = 32;
+/// Largest `NumMFs` of one input or output.
+pub const MAX_MFS: usize = 256;
+/// Largest `NumRules`, and most rules a `[Rules]` section may list.
+pub const MAX_RULES: usize = 65_536;
+/// Most numbers in one bracketed list (`Range`, MF parameters).
+pub const MAX_PARAMS: usize = 16;
 
 /// A `.fis` text that cannot be read or uses an unsupported feature.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -453,9 +466,10 @@ impl Parser<'_> {
                     }
                 },
                 "Version" => {}
-                "NumInputs" => n_inputs = Some(self.count(e)?),
-                "NumOutputs" => n_outputs = Some(self.count(e)?),
-                "NumRules" => n_rules = Some(self.count(e)?),
+                "NumInputs" => n_inputs = Some(self.count(e, MAX_INPUTS)?),
+                // only 1 is supported; the bound just keeps the message short
+                "NumOutputs" => n_outputs = Some(self.count(e, MAX_INPUTS)?),
+                "NumRules" => n_rules = Some(self.count(e, MAX_RULES)?),
                 "AndMethod" => {
                     and_method = match self.quoted(e)? {
                         "prod" => AndMethod::Prod,
@@ -570,6 +584,12 @@ impl Parser<'_> {
         let Some(rules_sec) = find("Rules") else {
             return self.err(None, "missing [Rules] section");
         };
+        if let Some(&(line, _)) = rules_sec.raw.get(MAX_RULES) {
+            return self.err(
+                Some(line),
+                format!("[Rules] lists more than {MAX_RULES} rules (the limit)"),
+            );
+        }
         let mut rules = Vec::with_capacity(rules_sec.raw.len());
         for &(line, text) in &rules_sec.raw {
             rules.push(self.rule(line, text, &inputs, &output)?);
@@ -658,13 +678,25 @@ impl Parser<'_> {
         }
     }
 
-    fn count(&self, e: &Entry<'_>) -> Result<usize, FisError> {
-        e.value.parse().or_else(|_| {
+    /// A count `0…max`, checked before anything is sized by it.
+    fn count(&self, e: &Entry<'_>, max: usize) -> Result<usize, FisError> {
+        let too_large = || {
             self.err(
                 Some(e.line),
-                format!("{}: expected a count, found {}", e.key, e.value),
+                format!("{}={} exceeds the limit {max}", e.key, e.value),
             )
-        })
+        };
+        match e.value.parse::<usize>() {
+            Ok(n) if n <= max => Ok(n),
+            Ok(_) => too_large(),
+            Err(_) if !e.value.is_empty() && e.value.bytes().all(|b| b.is_ascii_digit()) => {
+                too_large()
+            }
+            Err(_) => self.err(
+                Some(e.line),
+                format!("{}: expected a count, found {}", e.key, e.value),
+            ),
+        }
     }
 
     fn numbers(&self, line: usize, text: &str) -> Result<Vec<f64>, FisError> {
@@ -683,6 +715,12 @@ impl Parser<'_> {
             .split(|c: char| c.is_whitespace() || c == ',')
             .filter(|t| !t.is_empty())
         {
+            if out.len() == MAX_PARAMS {
+                return self.err(
+                    Some(line),
+                    format!("more than {MAX_PARAMS} numbers in {text} (the limit)"),
+                );
+            }
             match tok.parse::<f64>() {
                 Ok(v) if v.is_finite() => out.push(v),
                 _ => return self.err(Some(line), format!("'{tok}' is not a finite number")),
@@ -732,7 +770,7 @@ impl Parser<'_> {
             match e.key {
                 "Name" => name = Some(self.quoted(e)?.to_string()),
                 "Range" => range = Some(self.range(e)?),
-                "NumMFs" => n_mfs = Some(self.count(e)?),
+                "NumMFs" => n_mfs = Some(self.count(e, MAX_MFS)?),
                 k => match k.strip_prefix("MF").and_then(|j| j.parse::<usize>().ok()) {
                     Some(j) if j >= 1 => mfs.push((j, e)),
                     _ => {

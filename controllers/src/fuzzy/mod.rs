@@ -13,7 +13,8 @@ mod scheduler;
 
 pub use fis::{
     AndMethod, Connective, Defuzzification, FisError, FisInput, FisOutput, FisRule,
-    InputMembership, OrMethod, SugenoSystem,
+    InputMembership, MAX_INPUTS as FIS_MAX_INPUTS, MAX_MFS as FIS_MAX_MFS,
+    MAX_PARAMS as FIS_MAX_PARAMS, MAX_RULES as FIS_MAX_RULES, OrMethod, SugenoSystem,
 };
 pub use membership::{
     MembershipFunction, TERM_NAMES, TERMS, Trapezoid, Triangle, UniformPartition,
