@@ -865,6 +865,22 @@ impl Scenario {
             if a.iter().map(|x| x * x).sum::<f64>() < 1e-24 {
                 return Err(c.err("trajectory.axis", a, "expected a non-zero vector"));
             }
+            // knots = move-time / knot-spacing, bounded before the arc allocates them
+            let knots = (trajectory.move_time / trajectory.knot_spacing).ceil();
+            if knots > crate::trajectory::MAX_ARC_KNOTS {
+                let (key, value) = match tr.knot_spacing {
+                    Some(v) => ("trajectory.knot-spacing", v),
+                    None => ("trajectory.move-time", trajectory.move_time),
+                };
+                return Err(c.err(
+                    key,
+                    value,
+                    &format!(
+                        "move-time / knot-spacing = {knots:e} arc knots would exceed the limit {:e}",
+                        crate::trajectory::MAX_ARC_KNOTS
+                    ),
+                ));
+            }
         }
 
         let ini = raw.initial.unwrap_or_default();

@@ -160,6 +160,33 @@ fn an_unreachable_arc_is_rejected_when_the_simulation_is_built() {
 }
 
 #[test]
+fn arc_knot_spacing_1e_9_or_1e_300_is_rejected_naming_the_key_not_an_abort() {
+    for spacing in ["1e-9", "1e-300", "5e-324"] {
+        let text = format!(
+            "[trajectory]\nkind = \"arc\"\ncenter-offset = [0.0, 0.0, -0.15]\nknot-spacing = {spacing}\n"
+        );
+        let started = std::time::Instant::now();
+        let err = load(&text).err().expect("too many knots").to_string();
+        assert!(
+            err.contains("bad.toml")
+                && err.contains("trajectory.knot-spacing")
+                && err.contains("1e6"),
+            "{spacing}: {err}"
+        );
+        assert!(started.elapsed().as_secs() < 2, "{spacing}: too slow");
+    }
+    // a huge move time with the default spacing names the key the user wrote
+    let err = load("[trajectory]\nkind = \"arc\"\nmove-time = 1e300\n")
+        .err()
+        .expect("too many knots")
+        .to_string();
+    assert!(err.contains("trajectory.move-time"), "{err}");
+    // the limit itself is fine
+    load("[trajectory]\nkind = \"arc\"\nmove-time = 5.0\nknot-spacing = 1e-5\n")
+        .expect("5·10⁵ knots are allowed");
+}
+
+#[test]
 fn an_unknown_scenario_name_lists_the_builtins() {
     let err = Scenario::load("no-such-scenario").unwrap_err().to_string();
     assert!(

@@ -13,6 +13,10 @@
 use super::{Trajectory, quintic_blend};
 use controllers::{DOF, Reference};
 
+/// Most knots an arc may have: `move_time / knot_spacing` ≤ 10⁶ (each knot costs three
+/// inverse-kinematics solves and 152 bytes, so the limit is about 150 MB and a few seconds).
+pub const MAX_KNOTS: f64 = 1e6;
+
 /// Flange pose from forward kinematics: rotation (base frame) and position (m).
 pub type Pose = ([[f64; 3]; 3], [f64; 3]);
 
@@ -47,6 +51,14 @@ pub enum ArcError {
     Singular {
         /// Arc angle (rad) where the Jacobian lost rank.
         theta: f64,
+    },
+    /// `move_time / knot_spacing` exceeds [`MAX_KNOTS`].
+    #[error(
+        "move time / knot spacing = {knots:e} knots exceeds the limit {MAX_KNOTS:e}; use a larger knot spacing"
+    )]
+    TooManyKnots {
+        /// The number of knots the spacing asks for.
+        knots: f64,
     },
     /// The axis is zero or the geometry is not finite.
     #[error("invalid arc geometry: {0}")]
@@ -202,6 +214,12 @@ impl CartesianArc {
                 "move time and knot spacing must be > 0 and the angle finite",
             ));
         }
+        let knots_wanted = (spec.move_time / spec.knot_spacing).ceil();
+        if knots_wanted.is_nan() || knots_wanted > MAX_KNOTS {
+            return Err(ArcError::TooManyKnots {
+                knots: knots_wanted,
+            });
+        }
         let axis = n.map(|v| v / norm);
         let (rot0, p0) = fk(&q_start);
         let c: [f64; 3] = std::array::from_fn(|i| p0[i] + spec.center_offset[i]);
@@ -212,7 +230,7 @@ impl CartesianArc {
             std::array::from_fn(|i| c[i] + r[i])
         };
 
-        let segments = (spec.move_time / spec.knot_spacing).ceil().max(1.0) as usize;
+        let segments = knots_wanted.max(1.0) as usize;
         let dt = spec.move_time / segments as f64;
         let h = 1e-3;
         let mut knots = Vec::with_capacity(segments + 1);
@@ -408,6 +426,24 @@ mod tests {
             for i in 0..3 {
                 assert!(((p.q[i] - m.q[i]) / (2.0 * h) - v[i]).abs() < 1e-6);
             }
+        }
+    }
+
+    #[test]
+    fn arc_knot_spacing_1e_9_or_1e_300_is_too_many_knots_not_an_abort() {
+        for knot_spacing in [1e-9, 1e-300, 5e-324] {
+            let spec = ArcSpec {
+                center_offset: [0.0, 0.0, -0.1],
+                axis: [1.0, 0.0, 0.0],
+                angle: 1.0,
+                move_time: 5.0,
+                knot_spacing,
+            };
+            let started = std::time::Instant::now();
+            let err = CartesianArc::new(&spec, [0.3; DOF], &toy_fk).unwrap_err();
+            assert!(matches!(err, ArcError::TooManyKnots { .. }), "{err}");
+            assert!(err.to_string().contains("1e6"), "{err}");
+            assert!(started.elapsed().as_secs() < 1);
         }
     }
 

@@ -8,7 +8,7 @@
 mod arc;
 mod quintic;
 
-pub use arc::{ArcError, ArcSpec, CartesianArc};
+pub use arc::{ArcError, ArcSpec, CartesianArc, MAX_KNOTS as MAX_ARC_KNOTS};
 pub use quintic::{Quintic, quintic_blend};
 
 use controllers::Reference;
