@@ -3,14 +3,26 @@
 //! Input, one object per line (blank lines skipped): `{"q":[6],"qd":[6],"qdd":[6]}` (rad,
 //! rad/s, rad/s²). Output, one line each: `{"M":[[6]x6],"coriolis":[6],"gravity":[6],"tau":[6]}`
 //! with M(q) (kg·m²), C(q,q̇)q̇, g(q) and τ = M q̈ + C q̇ + g (N·m), from the generated code.
+//!
+//! Input limits, each violation an error naming the line: a line holds at most
+//! [`MAX_LINE_BYTES`] (64 KiB) and is UTF-8; every number is finite; each position lies within
+//! its joint's position limits from the robot file, or within ±[`CONTINUOUS_JOINT_BOUND`]
+//! (100 rad) for a continuous joint. Every output number must be finite too (an input whose
+//! dynamics overflow is an error, never `null`).
 
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read as _, Write};
 
 use controllers::DOF;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::config::RobotName;
+
+/// Longest input line accepted (bytes, without the newline).
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+
+/// Largest |q| (rad) accepted for a joint without position limits.
+pub const CONTINUOUS_JOINT_BOUND: f64 = 100.0;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -33,12 +45,13 @@ struct DynamicsLine {
 /// dynamics per state to `output`. Returns the number of states.
 ///
 /// # Errors
-/// [`SimError::DynamicsInput`] naming the line for malformed or non-finite input;
+/// [`SimError::DynamicsInput`] naming the line for a line that is too long, not UTF-8,
+/// malformed, non-finite, has a position outside its joint's range, or non-finite dynamics;
 /// [`SimError::Read`] / [`SimError::Write`] for I/O, [`SimError::StdoutClosed`] when `output`
 /// reports a broken pipe.
 pub fn dynamics_json_lines(
     robot: RobotName,
-    input: impl BufRead,
+    mut input: impl BufRead,
     origin: &str,
     mut output: impl Write,
 ) -> Result<usize, SimError> {
@@ -46,20 +59,48 @@ pub fn dynamics_json_lines(
     let mut n = 0;
     // `output` is standard output in the CLI: a broken pipe is `SimError::StdoutClosed`
     let out_err = crate::stdout::classify_stdout_error;
-    for (i, line) in input.lines().enumerate() {
-        let line = line.map_err(|source| SimError::Read {
-            path: origin.into(),
-            source,
+    let limits = robot.position_limit();
+    let mut buf = Vec::new();
+    let mut line_no = 0;
+    loop {
+        buf.clear();
+        // at most one byte past the limit, so an endless line (`/dev/zero`) is never buffered
+        let read = (&mut input)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut buf)
+            .map_err(|source| SimError::Read {
+                path: origin.into(),
+                source,
+            })?;
+        if read == 0 {
+            break;
+        }
+        line_no += 1;
+        let bad = |message: String| SimError::DynamicsInput {
+            origin: origin.to_string(),
+            line: line_no,
+            message,
+        };
+        if buf.last() == Some(&b'\n') {
+            buf.pop();
+            if buf.last() == Some(&b'\r') {
+                buf.pop();
+            }
+        } else if buf.len() > MAX_LINE_BYTES {
+            return Err(bad(format!(
+                "line is longer than {MAX_LINE_BYTES} bytes (the limit)"
+            )));
+        }
+        let line = std::str::from_utf8(&buf).map_err(|e| {
+            bad(format!(
+                "line is not valid UTF-8 (invalid byte at offset {})",
+                e.valid_up_to()
+            ))
         })?;
         if line.trim().is_empty() {
             continue;
         }
-        let bad = |message: String| SimError::DynamicsInput {
-            origin: origin.to_string(),
-            line: i + 1,
-            message,
-        };
-        let s: StateLine = serde_json::from_str(&line).map_err(|e| {
+        let s: StateLine = serde_json::from_str(line).map_err(|e| {
             bad(format!(
                 "{e}; expected {{\"q\":[6 numbers],\"qd\":[6 numbers],\"qdd\":[6 numbers]}}"
             ))
@@ -69,12 +110,40 @@ pub fn dynamics_json_lines(
                 return Err(bad(format!("`{name}[{j}]` = {} is not finite", v[j])));
             }
         }
+        for (j, (&q, limit)) in s.q.iter().zip(&limits).enumerate() {
+            let [lo, hi] = limit.unwrap_or([-CONTINUOUS_JOINT_BOUND, CONTINUOUS_JOINT_BOUND]);
+            if !(lo..=hi).contains(&q) {
+                let what = if limit.is_some() {
+                    "the joint's position limits"
+                } else {
+                    "the bound for a continuous joint"
+                };
+                return Err(bad(format!(
+                    "`q[{j}]` = {q:e} rad (joint {}) is outside {what} [{lo}, {hi}] rad",
+                    j + 1
+                )));
+            }
+        }
         let out = DynamicsLine {
             m: model.mass_matrix(&s.q),
             coriolis: model.coriolis(&s.q, &s.qd),
             gravity: model.gravity(&s.q),
             tau: model.inverse_dynamics(&s.q, &s.qd, &s.qdd),
         };
+        let fields = [
+            ("M", out.m.as_flattened()),
+            ("coriolis", &out.coriolis[..]),
+            ("gravity", &out.gravity[..]),
+            ("tau", &out.tau[..]),
+        ];
+        for (name, values) in fields {
+            if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                return Err(bad(format!(
+                    "the dynamics at this state are not finite (`{name}` has {v}): \
+                     velocities or accelerations too large"
+                )));
+            }
+        }
         serde_json::to_writer(&mut output, &out).map_err(|e| out_err(std::io::Error::other(e)))?;
         output.write_all(b"\n").map_err(out_err)?;
         n += 1;

@@ -55,6 +55,13 @@ impl RobotName {
             RobotName::Ur5Paper => ur5_dyn_generated::paper::VELOCITY_LIMIT,
         }
     }
+    /// Joint position limits [lo, hi] (rad), `None` for a continuous joint.
+    pub fn position_limit(self) -> [Option<[f64; 2]>; DOF] {
+        match self {
+            RobotName::Ur5 => ur5_dyn_generated::ur5::POSITION_LIMIT,
+            RobotName::Ur5Paper => ur5_dyn_generated::paper::POSITION_LIMIT,
+        }
+    }
     /// The generated model of this robot.
     pub fn generated(self) -> RigidBodyModel {
         match self {

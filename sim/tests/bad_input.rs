@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use sim::SimError;
-use sim::config::Scenario;
+use sim::config::{RobotName, Scenario};
 use sim::simulate::Simulation;
 
 fn load(text: &str) -> Result<Scenario, SimError> {
@@ -300,4 +300,113 @@ fn dynamics_reads_json_lines_and_names_the_bad_line() {
         err.contains("<stdin>:2") && !err.contains("panicked"),
         "{err}"
     );
+}
+
+fn dynamics_lib(input: &[u8]) -> Result<String, String> {
+    let mut out = Vec::new();
+    sim::dynamics_io::dynamics_json_lines(RobotName::Ur5, input, "states.jsonl", &mut out)
+        .map(|_| String::from_utf8(out).expect("utf-8 output"))
+        .map_err(|e| e.to_string())
+}
+
+const GOOD: &str = r#"{"q":[0,0,0,0,0,0],"qd":[0,0,0,0,0,0],"qdd":[0,0,0,0,0,0]}"#;
+
+#[test]
+fn dynamics_dev_zero_is_a_line_too_long_error_not_an_abort() {
+    // an endless line without a newline: the reader stops after 64 KiB + 1 byte
+    let err = sim::dynamics_io::dynamics_json_lines(
+        RobotName::Ur5,
+        std::io::BufReader::new(std::io::repeat(0)),
+        "zeros",
+        std::io::sink(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.starts_with("zeros:1: ") && err.contains("65536 bytes"),
+        "{err}"
+    );
+    let long = format!("{GOOD}\n{}\n", " ".repeat(70_000));
+    let err = dynamics_lib(long.as_bytes()).unwrap_err();
+    assert!(err.starts_with("states.jsonl:2: "), "{err}");
+    // exactly at the limit is fine (a padded valid line)
+    let padded = format!(
+        "{GOOD}{}\n",
+        " ".repeat(sim::dynamics_io::MAX_LINE_BYTES - GOOD.len())
+    );
+    assert_eq!(
+        dynamics_lib(padded.as_bytes())
+            .expect("64 KiB line")
+            .lines()
+            .count(),
+        1
+    );
+    if std::path::Path::new("/dev/zero").exists() {
+        let (code, out, err) = sim_cli(&["dynamics", "/dev/zero"], None);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(out.is_empty());
+        assert!(
+            err.contains("/dev/zero:1") && err.contains("65536"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn dynamics_non_utf8_line_names_its_line_number() {
+    let mut input = format!("{GOOD}\n").into_bytes();
+    input.extend_from_slice(b"{\"q\":[0,0,0,0,0,\xff]}\n");
+    let err = dynamics_lib(&input).unwrap_err();
+    assert!(
+        err.starts_with("states.jsonl:2: ") && err.contains("UTF-8"),
+        "{err}"
+    );
+    let file = tmp("latin1.jsonl");
+    std::fs::write(&file, &input).unwrap();
+    let (code, _, err) = sim_cli(&["dynamics", &file.display().to_string()], None);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("latin1.jsonl:2") && err.contains("UTF-8"),
+        "{err}"
+    );
+}
+
+#[test]
+fn dynamics_q2_1e18_beyond_the_joint_limits_is_rejected_not_printed() {
+    for (q, joint) in [
+        ("[0,1e18,0,0,0,0]", "joint 2"),
+        ("[0,1e100,0,0,0,0]", "joint 2"),
+        ("[0,0,3.2,0,0,0]", "joint 3"), // the elbow is limited to ±π
+        ("[0,0,0,0,0,-7]", "joint 6"),
+    ] {
+        let line = format!("{GOOD}\n{{\"q\":{q},\"qd\":[0,0,0,0,0,0],\"qdd\":[0,0,0,0,0,0]}}\n");
+        let err = dynamics_lib(line.as_bytes()).unwrap_err();
+        assert!(
+            err.starts_with("states.jsonl:2: ") && err.contains(joint) && err.contains("limits"),
+            "{q}: {err}"
+        );
+        let (code, out, err) = sim_cli(&["dynamics"], Some(&line));
+        assert_eq!(code, Some(2), "{q}: {err}");
+        assert!(
+            err.contains("<stdin>:2") && err.contains(joint),
+            "{q}: {err}"
+        );
+        assert!(!out.contains("null"), "{out}");
+    }
+    // within the limits is fine
+    let ok = r#"{"q":[6.0,-6.0,3.1,0,0,0],"qd":[0,0,0,0,0,0],"qdd":[0,0,0,0,0,0]}"#;
+    dynamics_lib(ok.as_bytes()).expect("inside the limits");
+}
+
+#[test]
+fn dynamics_non_finite_output_is_an_error_never_null() {
+    let line = r#"{"q":[0,0.5,0,0,0,0],"qd":[1e200,1e200,1e200,0,0,0],"qdd":[0,0,0,0,0,0]}"#;
+    let err = dynamics_lib(line.as_bytes()).unwrap_err();
+    assert!(
+        err.starts_with("states.jsonl:1: ") && err.contains("not finite"),
+        "{err}"
+    );
+    let (code, out, err) = sim_cli(&["dynamics"], Some(line));
+    assert_eq!(code, Some(2), "{err}");
+    assert!(!out.contains("null"), "{out}");
 }
