@@ -246,7 +246,14 @@ impl Checker<'_> {
         max: f64,
         unit: &str,
     ) -> Result<(), RobotError> {
-        self.finite(location, field, values)?;
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(self.invalid(
+                location,
+                field,
+                format!("{v}"),
+                &format!("must be a finite number (bound: magnitude ≤ {max:e} {unit})"),
+            ));
+        }
         match values.iter().find(|v| v.abs() > max) {
             Some(v) => Err(self.invalid(
                 location,
@@ -268,6 +275,14 @@ impl Checker<'_> {
         max: f64,
         unit: &str,
     ) -> Result<(), RobotError> {
+        if !v.is_finite() {
+            return Err(self.invalid(
+                location,
+                field,
+                format!("{v}"),
+                &format!("must be a finite number (bound: ≤ {max:e} {unit})"),
+            ));
+        }
         if allow_zero {
             self.non_negative(location, field, v)?;
         } else {
@@ -370,6 +385,33 @@ fn truncate_chars(s: &str, n: usize) -> String {
     }
 }
 
+/// Rewrites an [`RobotError::Invalid`] as `f(location, field, value, reason)` returns it
+/// (used to blame the input of a derived robot, e.g. the scale that made a link too heavy).
+fn reattribute(
+    e: RobotError,
+    f: impl FnOnce(&str, &str, &str, &str) -> (String, String, String, String),
+) -> RobotError {
+    match e {
+        RobotError::Invalid {
+            origin,
+            location,
+            field,
+            value,
+            reason,
+        } => {
+            let (location, field, value, reason) = f(&location, &field, &value, &reason);
+            RobotError::Invalid {
+                origin,
+                location,
+                field,
+                value,
+                reason,
+            }
+        }
+        other => other,
+    }
+}
+
 /// Checks that `inertia` is a physically valid rotational inertia about a centre of mass:
 /// symmetric, positive definite, and its principal moments satisfy the triangle inequality
 /// `I_a + I_b ≥ I_c`. Returns a reason on failure.
@@ -447,19 +489,36 @@ impl Robot {
                     *v *= inertia_scale[i];
                 }
             }
+            // the scaled link must satisfy the file's bounds; blame the scale that broke it
+            check.link(&loc, link).map_err(|e| {
+                let scale = |field: &str| match field {
+                    "mass" => ("mass-scale", mass_scale[i]),
+                    _ => ("inertia-scale", inertia_scale[i]),
+                };
+                reattribute(e, |location, field, value, reason| {
+                    let (name, factor) = scale(field);
+                    (
+                        location.to_string(),
+                        name.to_string(),
+                        format!("{factor:?}"),
+                        format!("the scaled link {field} is {value}, which {reason}"),
+                    )
+                })
+            })?;
         }
         Ok(out)
     }
 
     /// Returns a copy with a point mass `mass` (kg) rigidly fixed to the flange (link 6) at
     /// `com_in_flange` (m, flange frame = DH frame 6). Link 6's mass, centre of mass and inertia
-    /// about the new centre of mass are combined by the parallel-axis theorem.
+    /// about the new centre of mass are combined by the parallel-axis theorem. The payload's
+    /// mass and position, and the combined link, must satisfy the file's bounds (module docs).
     pub fn with_payload(&self, mass: f64, com_in_flange: [f64; 3]) -> Result<Robot, RobotError> {
         let check = Checker {
             origin: &self.origin,
         };
-        check.non_negative("payload", "mass", mass)?;
-        check.finite("payload", "com", &com_in_flange)?;
+        check.bounded("payload", "mass", mass, true, MAX_MASS, "kg")?;
+        check.magnitude("payload", "com", &com_in_flange, MAX_LENGTH, "m")?;
         let mut out = self.clone();
         if mass == 0.0 {
             return Ok(out);
@@ -485,6 +544,21 @@ impl Robot {
         link.mass = total;
         link.com = c;
         link.inertia = inertia;
+        check.link(&format!("link {DOF}"), link).map_err(|e| {
+            reattribute(e, |location, field, value, reason| {
+                // the combined inertia grows with mass·distance²: blame the payload's mass
+                let (name, shown) = match field {
+                    "com" => ("com", format!("{com_in_flange:?}")),
+                    _ => ("mass", format!("{mass:?}")),
+                };
+                (
+                    "payload".to_string(),
+                    name.to_string(),
+                    shown,
+                    format!("{location} with this payload has {field} {value}: {reason}"),
+                )
+            })
+        })?;
         Ok(out)
     }
 

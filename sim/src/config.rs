@@ -921,6 +921,15 @@ impl Scenario {
                 })
             }
         };
+        // the varied robot must itself be valid (e.g. mass-scale 1e308 gives an infinite mass)
+        let robot = raw.robot.unwrap_or_default();
+        if let Err(e) = robot.varied_robot(mismatch.as_ref(), payload.as_ref()) {
+            return Err(SimError::Robot {
+                file: origin.to_string(),
+                key: e.key,
+                message: e.message,
+            });
+        }
         let disturbance = match p.disturbance {
             None => None,
             Some(DisturbanceFile::Step { torque, start_time }) => Some(DisturbanceSpec::Step {
@@ -1028,7 +1037,7 @@ impl Scenario {
             origin: origin.to_string(),
             description: raw.description.unwrap_or_default(),
             name,
-            robot: raw.robot.unwrap_or_default(),
+            robot,
             duration,
             seed: raw.seed.unwrap_or(0),
             controller,

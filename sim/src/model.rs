@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use codegen::{NumericModel, Robot};
+use codegen::{NumericModel, Robot, RobotError};
 use controllers::{DOF, Dynamics};
 
 use crate::config::{Mismatch, Payload, RobotName};
@@ -70,34 +70,73 @@ impl RobotName {
         }
     }
 
-    /// The plant model with the scenario's variations: the generated code if there are none,
-    /// else the numeric model of the robot with link `i` mass × `mass_scale[i]`, inertia ×
-    /// `inertia_scale[i]` (COM unchanged), then a point payload rigidly added to link 6.
+    /// The robot with the scenario's variations (link `i` mass × `mass_scale[i]`, inertia ×
+    /// `inertia_scale[i]`, COM unchanged, then a point payload rigidly added to link 6), or
+    /// `None` when there are none. The varied robot satisfies the robot file bounds of
+    /// [`codegen::robot`] (finite, mass ≤ 10⁶ kg, inertia entries ≤ 10⁶ kg·m², …).
     ///
     /// # Errors
-    /// The robot validator's message when the varied robot is not physical.
-    pub fn plant_model(
+    /// [`VariationError`] naming the scenario key whose value makes the robot invalid.
+    pub fn varied_robot(
         self,
         mismatch: Option<&Mismatch>,
         payload: Option<&Payload>,
-    ) -> Result<RigidBodyModel, String> {
+    ) -> Result<Option<Robot>, VariationError> {
         if mismatch.is_none() && payload.is_none() {
-            return Ok(self.generated());
+            return Ok(None);
         }
         let mut robot =
-            Robot::from_toml_str(self.robot_toml(), self.name()).map_err(|e| e.to_string())?;
+            Robot::from_toml_str(self.robot_toml(), self.name()).map_err(|e| VariationError {
+                key: "robot".into(),
+                message: e.to_string(),
+            })?;
+        let key_of = |prefix: &str, e: &RobotError| match e {
+            RobotError::Invalid { field, .. } => format!("{prefix}.{field}"),
+            _ => prefix.to_string(),
+        };
         if let Some(m) = mismatch {
             robot = robot
                 .with_link_scaling(&m.mass_scale, &m.inertia_scale)
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| VariationError {
+                    key: key_of("plant.mismatch", &e),
+                    message: e.to_string(),
+                })?;
         }
         if let Some(p) = payload {
             robot = robot
                 .with_payload(p.mass, p.com)
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| VariationError {
+                    key: key_of("plant.payload", &e),
+                    message: e.to_string(),
+                })?;
         }
-        Ok(RigidBodyModel::Numeric(Arc::new(NumericModel::new(&robot))))
+        Ok(Some(robot))
     }
+
+    /// The plant model with the scenario's variations: the generated code if there are none,
+    /// else the numeric model of [`RobotName::varied_robot`].
+    ///
+    /// # Errors
+    /// [`VariationError`] when the varied robot is not physical.
+    pub fn plant_model(
+        self,
+        mismatch: Option<&Mismatch>,
+        payload: Option<&Payload>,
+    ) -> Result<RigidBodyModel, VariationError> {
+        Ok(match self.varied_robot(mismatch, payload)? {
+            None => self.generated(),
+            Some(robot) => RigidBodyModel::Numeric(Arc::new(NumericModel::new(&robot))),
+        })
+    }
+}
+
+/// A plant variation (`plant.mismatch`, `plant.payload`) that gives an invalid robot.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct VariationError {
+    /// The scenario key to blame, e.g. `plant.mismatch.mass-scale` or `plant.payload.mass`.
+    pub key: String,
+    /// The robot validator's message (names the link, the value and the bound).
+    pub message: String,
 }
 
 macro_rules! dispatch {

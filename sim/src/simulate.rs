@@ -221,14 +221,10 @@ impl Simulation {
         let robot = scenario.robot;
         let plant_model = robot
             .plant_model(scenario.mismatch.as_ref(), scenario.payload.as_ref())
-            .map_err(|message| SimError::Robot {
+            .map_err(|e| SimError::Robot {
                 file: scenario.origin.clone(),
-                key: if scenario.payload.is_some() {
-                    "plant.payload".into()
-                } else {
-                    "plant.mismatch".into()
-                },
-                message,
+                key: e.key,
+                message: e.message,
             })?;
         let nominal = robot.generated();
         let spec = &scenario.trajectory;

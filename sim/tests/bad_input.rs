@@ -410,3 +410,69 @@ fn dynamics_non_finite_output_is_an_error_never_null() {
     assert_eq!(code, Some(2), "{err}");
     assert!(!out.contains("null"), "{out}");
 }
+
+#[test]
+fn mass_scale_1e308_or_payload_mass_1e308_is_rejected_naming_the_key() {
+    let cases = [
+        (
+            "[plant.mismatch]\nmass-scale = [1e308, 1.0, 1.0, 1.0, 1.0, 1.0]\ninertia-scale = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n",
+            "plant.mismatch.mass-scale",
+            "link 1",
+        ),
+        (
+            "[plant.mismatch]\nmass-scale = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\ninertia-scale = [1.0, 1.0, 1e308, 1.0, 1.0, 1.0]\n",
+            "plant.mismatch.inertia-scale",
+            "link 3",
+        ),
+        // inertia-scale defaults to mass-scale: the mass is blamed first
+        (
+            "[plant.mismatch]\nmass-scale = [1.0, 1e7, 1.0, 1.0, 1.0, 1.0]\n",
+            "plant.mismatch.mass-scale",
+            "link 2",
+        ),
+        (
+            "[plant.payload]\nmass = 1e308\ncom = [0.0, 0.0, 0.05]\n",
+            "plant.payload.mass",
+            "1e308",
+        ),
+        (
+            "[plant.payload]\nmass = 1.0\ncom = [0.0, 0.0, 1e200]\n",
+            "plant.payload.com",
+            "1e200",
+        ),
+        // the payload alone is at the bound, link 6 plus payload exceeds it
+        (
+            "[plant.payload]\nmass = 1e6\ncom = [0.0, 0.0, 0.05]\n",
+            "plant.payload.mass",
+            "link 6 with this payload",
+        ),
+    ];
+    for (text, key, needle) in cases {
+        let err = load(text)
+            .err()
+            .expect("varied robot must be rejected")
+            .to_string();
+        assert!(
+            err.starts_with("bad.toml: ") && err.contains(key) && err.contains(needle),
+            "{key}: {err}"
+        );
+        assert!(err.contains("bound"), "{key}: {err}");
+    }
+    // the CLI: exit 2 (bad input), not 3 (state not finite)
+    let file = tmp("heavy.toml");
+    std::fs::write(&file, cases[0].0).unwrap();
+    let out = tmp("heavy-out");
+    let (code, _, err) = sim_cli(
+        &[
+            "run",
+            &file.display().to_string(),
+            "-o",
+            &out.display().to_string(),
+            "--no-plots",
+            "-q",
+        ],
+        None,
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("plant.mismatch.mass-scale"), "{err}");
+}
