@@ -722,6 +722,14 @@ impl Scenario {
         }
         let mode = t.mode.unwrap_or_default();
         let period = 1.0 / rate;
+        // the period is the default of `timing.max-step`: blame the rate, the key the user wrote
+        if !period.is_finite() {
+            return Err(c.err(
+                "timing.rate",
+                rate,
+                &format!("the sample period 1/rate = {period} s is not finite"),
+            ));
+        }
         let rtol = c.positive("timing.rtol", t.rtol.unwrap_or(1e-8))?;
         let atol = c.positive("timing.atol", t.atol.unwrap_or(1e-10))?;
         let min_step = c.positive("timing.min-step", t.min_step.unwrap_or(1e-9))?;
@@ -731,7 +739,13 @@ impl Scenario {
             return Err(c.err("timing.max-steps-per-sample", 0, "expected an integer ≥ 1"));
         }
         if min_step >= max_step {
-            return Err(c.err("timing.min-step", min_step, "expected min-step < max-step"));
+            let reason = match t.max_step {
+                Some(_) => "expected min-step < max-step".to_string(),
+                None => format!(
+                    "expected min-step < max-step (default: the period 1/rate = {period} s)"
+                ),
+            };
+            return Err(c.err("timing.min-step", min_step, &reason));
         }
         if mode == Mode::Continuous && delay_samples > 0 {
             return Err(c.err(

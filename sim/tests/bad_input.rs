@@ -127,6 +127,16 @@ const CASES: &[(&str, &str, &[&str])] = &[
         &["compare.preset", "fast"],
     ),
     (
+        "rate 1e-310 blamed on the rate, not the unwritten max-step",
+        "[timing]\nrate = 1e-310\n",
+        &["bad.toml", "timing.rate", "1e-310", "period"],
+    ),
+    (
+        "min-step above the default max-step names the default",
+        "[timing]\nmin-step = 0.01\n",
+        &["timing.min-step", "0.01", "default: the period 1/rate"],
+    ),
+    (
         "arc keys on a quintic",
         "[trajectory]\nangle = 1.0\n",
         &["trajectory.kind", "arc"],
@@ -184,6 +194,25 @@ fn arc_knot_spacing_1e_9_or_1e_300_is_rejected_naming_the_key_not_an_abort() {
     // the limit itself is fine
     load("[trajectory]\nkind = \"arc\"\nmove-time = 5.0\nknot-spacing = 1e-5\n")
         .expect("5·10⁵ knots are allowed");
+}
+
+#[test]
+fn timing_rate_1e_310_is_blamed_on_the_rate_not_on_max_step() {
+    let err = load("[timing]\nrate = 1e-310\n")
+        .err()
+        .expect("rejected")
+        .to_string();
+    assert!(err.contains("`timing.rate` = 1e-310"), "{err}");
+    assert!(
+        !err.contains("max-step"),
+        "blames a key the file does not have: {err}"
+    );
+    // a written max-step is still checked under its own name
+    let err = load("[timing]\nmax-step = inf\n")
+        .err()
+        .expect("rejected")
+        .to_string();
+    assert!(err.contains("`timing.max-step` = inf"), "{err}");
 }
 
 #[test]
