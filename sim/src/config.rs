@@ -9,7 +9,7 @@
 //! validates the gains.
 //!
 //! ```toml
-//! name = "paper"
+//! name = "paper"                # results/<name>: letters, digits, - _ . (not . or ..), ≤ 100
 //! robot = "ur5"                 # ur5 | ur5-paper (plant and the controllers' nominal model)
 //! duration = 8.0                # t_end (s)
 //! seed = 0
@@ -539,6 +539,42 @@ pub struct Scenario {
     pub zoom_length: f64,
 }
 
+/// Longest scenario `name` or `[[compare.run]]` `label` (characters).
+pub const MAX_NAME_CHARS: usize = 100;
+
+/// Files a run or comparison writes at the top level of its folder (figures are `STEM.png` and
+/// `STEM.svg` for each of [`crate::output::FIGURES`]); no run label may equal one of them.
+pub const TOP_LEVEL_FILES: &[&str] = &[
+    "summary.json",
+    "metrics.md",
+    "report.html",
+    "timeseries.csv",
+];
+
+/// Why `value` is not a single safe path component, if it is not one: it must be 1 to
+/// [`MAX_NAME_CHARS`] ASCII letters, digits, `-`, `_` or `.`, and not `.` or `..` (so it can
+/// never name a parent, the folder itself, an absolute path or a nested path).
+pub fn path_component_problem(value: &str) -> Option<String> {
+    if value.is_empty() {
+        return Some("expected a non-empty name".into());
+    }
+    if value.chars().count() > MAX_NAME_CHARS {
+        return Some(format!("expected at most {MAX_NAME_CHARS} characters"));
+    }
+    if let Some(ch) = value
+        .chars()
+        .find(|ch| !(ch.is_ascii_alphanumeric() || matches!(ch, '-' | '_' | '.')))
+    {
+        return Some(format!(
+            "contains {ch:?}: expected only letters, digits, `-`, `_` or `.` (it names a directory)"
+        ));
+    }
+    if value == "." || value == ".." {
+        return Some("`.` and `..` are not directory names (it names a directory)".into());
+    }
+    None
+}
+
 struct Checker<'a> {
     file: &'a str,
 }
@@ -818,15 +854,17 @@ impl Scenario {
                     };
                     let config = controller_from_table(origin, &key, table, rate, base)?;
                     let label = label.unwrap_or_else(|| config.law().name().to_string());
-                    if label.is_empty()
-                        || !label.chars().all(|ch| {
-                            ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' || ch == '.'
-                        })
-                    {
+                    if let Some(reason) = path_component_problem(&label) {
+                        return Err(c.err(&format!("{key}.label"), &label, &reason));
+                    }
+                    let figure = crate::output::FIGURES.iter().any(|f| {
+                        label == format!("{}.png", f.stem) || label == format!("{}.svg", f.stem)
+                    });
+                    if figure || TOP_LEVEL_FILES.contains(&label.as_str()) {
                         return Err(c.err(
                             &format!("{key}.label"),
                             &label,
-                            "expected a non-empty name of letters, digits, `-`, `_` or `.` (it names a directory)",
+                            "is the name of a file the comparison writes next to the run folders",
                         ));
                     }
                     if out.iter().any(|r| r.label == label) {
@@ -1046,6 +1084,13 @@ impl Scenario {
         )?;
         let zoom_length = c.positive("output.zoom-length", o.zoom_length.unwrap_or(0.1))?;
 
+        // the name becomes the folder results/<name>: one safe path component (a default name
+        // is a file stem or a built-in name, already a single component)
+        if let Some(name) = &raw.name
+            && let Some(reason) = path_component_problem(name)
+        {
+            return Err(c.err("name", name, &reason));
+        }
         let name = raw.name.unwrap_or_else(|| default_name.to_string());
         Ok(Scenario {
             origin: origin.to_string(),

@@ -137,6 +137,64 @@ const CASES: &[(&str, &str, &[&str])] = &[
         &["timing.min-step", "0.01", "default: the period 1/rate"],
     ),
     (
+        "name escaping results/",
+        "name = \"../../x\"\n",
+        &["bad.toml", "`name`", "../../x", "/"],
+    ),
+    (
+        "absolute name",
+        "name = \"/tmp/x\"\n",
+        &["`name`", "/tmp/x"],
+    ),
+    ("name dot-dot", "name = \"..\"\n", &["`name`", "`..`"]),
+    ("name dot", "name = \".\"\n", &["`name`", "`.`"]),
+    ("empty name", "name = \"\"\n", &["`name`", "non-empty"]),
+    (
+        "name with a newline",
+        "name = \"a\\nb\"\n",
+        &["`name`", "\\n"],
+    ),
+    (
+        "name with a backslash",
+        "name = \"..\\\\x\"\n",
+        &["`name`", "\\\\"],
+    ),
+    (
+        "overlong name",
+        "name = \"aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa\"\n",
+        &["`name`", "100 characters"],
+    ),
+    (
+        "compare label dot-dot",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"..\"\n",
+        &["compare.run[1].label", "`..`"],
+    ),
+    (
+        "compare label dot",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \".\"\n",
+        &["compare.run[1].label", "`.`"],
+    ),
+    (
+        "compare label with a slash",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"../x\"\n",
+        &["compare.run[1].label", "'/'"],
+    ),
+    (
+        "compare label equal to a top-level file",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"summary.json\"\n",
+        &["compare.run[1].label", "summary.json", "file"],
+    ),
+    (
+        "compare label equal to the report",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"report.html\"\n",
+        &["compare.run[1].label", "report.html"],
+    ),
+    (
+        "compare label equal to a figure",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"torques.png\"\n",
+        &["compare.run[1].label", "torques.png"],
+    ),
+    (
         "arc keys on a quintic",
         "[trajectory]\nangle = 1.0\n",
         &["trajectory.kind", "arc"],
@@ -504,4 +562,71 @@ fn mass_scale_1e308_or_payload_mass_1e308_is_rejected_naming_the_key() {
     );
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("plant.mismatch.mass-scale"), "{err}");
+}
+
+/// Runs the CLI in `cwd` and returns (exit code, stderr).
+fn sim_cli_in(cwd: &std::path::Path, args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .current_dir(cwd)
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn scenario_name_dot_dot_cannot_write_outside_results() {
+    // every place a user string becomes a path: the scenario `name` (results/<name>) and each
+    // `[[compare.run]]` `label` (<output>/<label>)
+    let root = tmp("escape");
+    let cwd = root.join("a").join("b");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let abs = root.join("absolute-target");
+    let cases: Vec<(String, &str, &str)> = vec![
+        ("name = \"../../x\"\n".into(), "run", "`name`"),
+        (
+            format!("name = {:?}\n", abs.display().to_string()),
+            "run",
+            "`name`",
+        ),
+        ("name = \"..\"\n".into(), "compare", "`name`"),
+        (
+            "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"..\"\n".into(),
+            "compare",
+            "compare.run[1].label",
+        ),
+        (
+            "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \".\"\n".into(),
+            "compare",
+            "compare.run[1].label",
+        ),
+    ];
+    for (text, command, key) in cases {
+        let file = cwd.join("escape.toml");
+        std::fs::write(&file, format!("duration = 0.01\n{text}")).unwrap();
+        let (code, err) = sim_cli_in(&cwd, &[command, "escape.toml", "--no-plots", "-q"]);
+        assert_eq!(code, Some(2), "{text}: {err}");
+        assert!(
+            err.contains("escape.toml") && err.contains(key),
+            "{text}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(
+            !root.join("x").exists() && !abs.exists(),
+            "{text}: wrote outside results/"
+        );
+        assert!(
+            !cwd.join("results").exists(),
+            "{text}: created results/ for a bad file"
+        );
+    }
+    // a file stem is a safe default name: results/<stem>
+    std::fs::write(cwd.join("ok.toml"), "duration = 0.01\n").unwrap();
+    let (code, err) = sim_cli_in(&cwd, &["run", "ok.toml", "--no-plots", "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(cwd.join("results").join("ok").join("summary.json").exists());
 }
