@@ -234,7 +234,7 @@ fn arc_knot_spacing_1e_9_or_1e_300_is_rejected_naming_the_key_not_an_abort() {
             "[trajectory]\nkind = \"arc\"\ncenter-offset = [0.0, 0.0, -0.15]\nknot-spacing = {spacing}\n"
         );
         let started = std::time::Instant::now();
-        let err = load(&text).err().expect("too many knots").to_string();
+        let err = load(&text).expect_err("too many knots").to_string();
         assert!(
             err.contains("bad.toml")
                 && err.contains("trajectory.knot-spacing")
@@ -245,8 +245,7 @@ fn arc_knot_spacing_1e_9_or_1e_300_is_rejected_naming_the_key_not_an_abort() {
     }
     // a huge move time with the default spacing names the key the user wrote
     let err = load("[trajectory]\nkind = \"arc\"\nmove-time = 1e300\n")
-        .err()
-        .expect("too many knots")
+        .expect_err("too many knots")
         .to_string();
     assert!(err.contains("trajectory.move-time"), "{err}");
     // the limit itself is fine
@@ -257,8 +256,7 @@ fn arc_knot_spacing_1e_9_or_1e_300_is_rejected_naming_the_key_not_an_abort() {
 #[test]
 fn timing_rate_1e_310_is_blamed_on_the_rate_not_on_max_step() {
     let err = load("[timing]\nrate = 1e-310\n")
-        .err()
-        .expect("rejected")
+        .expect_err("rejected")
         .to_string();
     assert!(err.contains("`timing.rate` = 1e-310"), "{err}");
     assert!(
@@ -267,8 +265,7 @@ fn timing_rate_1e_310_is_blamed_on_the_rate_not_on_max_step() {
     );
     // a written max-step is still checked under its own name
     let err = load("[timing]\nmax-step = inf\n")
-        .err()
-        .expect("rejected")
+        .expect_err("rejected")
         .to_string();
     assert!(err.contains("`timing.max-step` = inf"), "{err}");
 }
@@ -536,8 +533,7 @@ fn mass_scale_1e308_or_payload_mass_1e308_is_rejected_naming_the_key() {
     ];
     for (text, key, needle) in cases {
         let err = load(text)
-            .err()
-            .expect("varied robot must be rejected")
+            .expect_err("varied robot must be rejected")
             .to_string();
         assert!(
             err.starts_with("bad.toml: ") && err.contains(key) && err.contains(needle),
