@@ -9,7 +9,7 @@
 //! validates the gains.
 //!
 //! ```toml
-//! name = "paper"
+//! name = "paper"                # results/<name>: letters, digits, - _ . (not . or ..), ≤ 100
 //! robot = "ur5"                 # ur5 | ur5-paper | ur5-geared (plant and nominal model)
 //! duration = 8.0                # t_end (s)
 //! seed = 0
@@ -572,6 +572,42 @@ pub struct Scenario {
     pub zoom_length: f64,
 }
 
+/// Longest scenario `name` or `[[compare.run]]` `label` (characters).
+pub const MAX_NAME_CHARS: usize = 100;
+
+/// Files a run or comparison writes at the top level of its folder (figures are `STEM.png` and
+/// `STEM.svg` for each of [`crate::output::FIGURES`]); no run label may equal one of them.
+pub const TOP_LEVEL_FILES: &[&str] = &[
+    "summary.json",
+    "metrics.md",
+    "report.html",
+    "timeseries.csv",
+];
+
+/// Why `value` is not a single safe path component, if it is not one: it must be 1 to
+/// [`MAX_NAME_CHARS`] ASCII letters, digits, `-`, `_` or `.`, and not `.` or `..` (so it can
+/// never name a parent, the folder itself, an absolute path or a nested path).
+pub fn path_component_problem(value: &str) -> Option<String> {
+    if value.is_empty() {
+        return Some("expected a non-empty name".into());
+    }
+    if value.chars().count() > MAX_NAME_CHARS {
+        return Some(format!("expected at most {MAX_NAME_CHARS} characters"));
+    }
+    if let Some(ch) = value
+        .chars()
+        .find(|ch| !(ch.is_ascii_alphanumeric() || matches!(ch, '-' | '_' | '.')))
+    {
+        return Some(format!(
+            "contains {ch:?}: expected only letters, digits, `-`, `_` or `.` (it names a directory)"
+        ));
+    }
+    if value == "." || value == ".." {
+        return Some("`.` and `..` are not directory names (it names a directory)".into());
+    }
+    None
+}
+
 struct Checker<'a> {
     file: &'a str,
 }
@@ -868,6 +904,14 @@ impl Scenario {
         }
         let mode = t.mode.unwrap_or_default();
         let period = 1.0 / rate;
+        // the period is the default of `timing.max-step`: blame the rate, the key the user wrote
+        if !period.is_finite() {
+            return Err(c.err(
+                "timing.rate",
+                rate,
+                &format!("the sample period 1/rate = {period} s is not finite"),
+            ));
+        }
         let rtol = c.positive("timing.rtol", t.rtol.unwrap_or(1e-8))?;
         let atol = c.positive("timing.atol", t.atol.unwrap_or(1e-10))?;
         let min_step = c.positive("timing.min-step", t.min_step.unwrap_or(1e-9))?;
@@ -877,7 +921,13 @@ impl Scenario {
             return Err(c.err("timing.max-steps-per-sample", 0, "expected an integer ≥ 1"));
         }
         if min_step >= max_step {
-            return Err(c.err("timing.min-step", min_step, "expected min-step < max-step"));
+            let reason = match t.max_step {
+                Some(_) => "expected min-step < max-step".to_string(),
+                None => format!(
+                    "expected min-step < max-step (default: the period 1/rate = {period} s)"
+                ),
+            };
+            return Err(c.err("timing.min-step", min_step, &reason));
         }
         if mode == Mode::Continuous && delay_samples > 0 {
             return Err(c.err(
@@ -954,15 +1004,17 @@ impl Scenario {
                     };
                     let config = controller_from_table(origin, &key, table, rate, base, &tuned_k1)?;
                     let label = label.unwrap_or_else(|| config.law().name().to_string());
-                    if label.is_empty()
-                        || !label.chars().all(|ch| {
-                            ch.is_ascii_alphanumeric() || ch == '-' || ch == '_' || ch == '.'
-                        })
-                    {
+                    if let Some(reason) = path_component_problem(&label) {
+                        return Err(c.err(&format!("{key}.label"), &label, &reason));
+                    }
+                    let figure = crate::output::FIGURES.iter().any(|f| {
+                        label == format!("{}.png", f.stem) || label == format!("{}.svg", f.stem)
+                    });
+                    if figure || TOP_LEVEL_FILES.contains(&label.as_str()) {
                         return Err(c.err(
                             &format!("{key}.label"),
                             &label,
-                            "expected a non-empty name of letters, digits, `-`, `_` or `.` (it names a directory)",
+                            "is the name of a file the comparison writes next to the run folders",
                         ));
                     }
                     if out.iter().any(|r| r.label == label) {
@@ -1015,6 +1067,22 @@ impl Scenario {
             if a.iter().map(|x| x * x).sum::<f64>() < 1e-24 {
                 return Err(c.err("trajectory.axis", a, "expected a non-zero vector"));
             }
+            // knots = move-time / knot-spacing, bounded before the arc allocates them
+            let knots = (trajectory.move_time / trajectory.knot_spacing).ceil();
+            if knots > crate::trajectory::MAX_ARC_KNOTS {
+                let (key, value) = match tr.knot_spacing {
+                    Some(v) => ("trajectory.knot-spacing", v),
+                    None => ("trajectory.move-time", trajectory.move_time),
+                };
+                return Err(c.err(
+                    key,
+                    value,
+                    &format!(
+                        "move-time / knot-spacing = {knots:e} arc knots would exceed the limit {:e}",
+                        crate::trajectory::MAX_ARC_KNOTS
+                    ),
+                ));
+            }
         }
 
         let ini = raw.initial.unwrap_or_default();
@@ -1055,6 +1123,14 @@ impl Scenario {
                 })
             }
         };
+        // the varied robot must itself be valid (e.g. mass-scale 1e308 gives an infinite mass)
+        if let Err(e) = robot.varied_robot(mismatch.as_ref(), payload.as_ref()) {
+            return Err(SimError::Robot {
+                file: origin.to_string(),
+                key: e.key,
+                message: e.message,
+            });
+        }
         let disturbance = match p.disturbance {
             None => None,
             Some(DisturbanceFile::Step { torque, start_time }) => Some(DisturbanceSpec::Step {
@@ -1175,6 +1251,13 @@ impl Scenario {
         )?;
         let zoom_length = c.positive("output.zoom-length", o.zoom_length.unwrap_or(0.1))?;
 
+        // the name becomes the folder results/<name>: one safe path component (a default name
+        // is a file stem or a built-in name, already a single component)
+        if let Some(name) = &raw.name
+            && let Some(reason) = path_component_problem(name)
+        {
+            return Err(c.err("name", name, &reason));
+        }
         let name = raw.name.unwrap_or_else(|| default_name.to_string());
         Ok(Scenario {
             origin: origin.to_string(),

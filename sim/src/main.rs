@@ -207,7 +207,13 @@ struct Failure {
 
 impl From<SimError> for Failure {
     fn from(e: SimError) -> Self {
-        let code = if e.is_input_error() { 2 } else { 1 };
+        let code = if e.is_stdout_closed() {
+            0
+        } else if e.is_input_error() {
+            2
+        } else {
+            1
+        };
         Failure {
             code,
             error: e.into(),
@@ -456,7 +462,12 @@ fn main() -> ExitCode {
         Err((0, _)) => ExitCode::SUCCESS,
         Err((code, e)) => {
             // One paragraph, no backtrace. Library errors already include their causes.
-            eprintln!("error: {}", e.to_string().replace('\n', " "));
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr().lock(),
+                "error: {}",
+                e.to_string().replace('\n', " ")
+            );
             ExitCode::from(code)
         }
     }

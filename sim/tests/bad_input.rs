@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use sim::SimError;
-use sim::config::Scenario;
+use sim::config::{RobotName, Scenario};
 use sim::simulate::Simulation;
 
 fn load(text: &str) -> Result<Scenario, SimError> {
@@ -127,6 +127,74 @@ const CASES: &[(&str, &str, &[&str])] = &[
         &["compare.preset", "fast"],
     ),
     (
+        "rate 1e-310 blamed on the rate, not the unwritten max-step",
+        "[timing]\nrate = 1e-310\n",
+        &["bad.toml", "timing.rate", "1e-310", "period"],
+    ),
+    (
+        "min-step above the default max-step names the default",
+        "[timing]\nmin-step = 0.01\n",
+        &["timing.min-step", "0.01", "default: the period 1/rate"],
+    ),
+    (
+        "name escaping results/",
+        "name = \"../../x\"\n",
+        &["bad.toml", "`name`", "../../x", "/"],
+    ),
+    (
+        "absolute name",
+        "name = \"/tmp/x\"\n",
+        &["`name`", "/tmp/x"],
+    ),
+    ("name dot-dot", "name = \"..\"\n", &["`name`", "`..`"]),
+    ("name dot", "name = \".\"\n", &["`name`", "`.`"]),
+    ("empty name", "name = \"\"\n", &["`name`", "non-empty"]),
+    (
+        "name with a newline",
+        "name = \"a\\nb\"\n",
+        &["`name`", "\\n"],
+    ),
+    (
+        "name with a backslash",
+        "name = \"..\\\\x\"\n",
+        &["`name`", "\\\\"],
+    ),
+    (
+        "overlong name",
+        "name = \"aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa\"\n",
+        &["`name`", "100 characters"],
+    ),
+    (
+        "compare label dot-dot",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"..\"\n",
+        &["compare.run[1].label", "`..`"],
+    ),
+    (
+        "compare label dot",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \".\"\n",
+        &["compare.run[1].label", "`.`"],
+    ),
+    (
+        "compare label with a slash",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"../x\"\n",
+        &["compare.run[1].label", "'/'"],
+    ),
+    (
+        "compare label equal to a top-level file",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"summary.json\"\n",
+        &["compare.run[1].label", "summary.json", "file"],
+    ),
+    (
+        "compare label equal to the report",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"report.html\"\n",
+        &["compare.run[1].label", "report.html"],
+    ),
+    (
+        "compare label equal to a figure",
+        "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"torques.png\"\n",
+        &["compare.run[1].label", "torques.png"],
+    ),
+    (
         "arc keys on a quintic",
         "[trajectory]\nangle = 1.0\n",
         &["trajectory.kind", "arc"],
@@ -157,6 +225,49 @@ fn an_unreachable_arc_is_rejected_when_the_simulation_is_built() {
         err.contains("bad.toml") && err.contains("trajectory") && err.contains("θ"),
         "{err}"
     );
+}
+
+#[test]
+fn arc_knot_spacing_1e_9_or_1e_300_is_rejected_naming_the_key_not_an_abort() {
+    for spacing in ["1e-9", "1e-300", "5e-324"] {
+        let text = format!(
+            "[trajectory]\nkind = \"arc\"\ncenter-offset = [0.0, 0.0, -0.15]\nknot-spacing = {spacing}\n"
+        );
+        let started = std::time::Instant::now();
+        let err = load(&text).expect_err("too many knots").to_string();
+        assert!(
+            err.contains("bad.toml")
+                && err.contains("trajectory.knot-spacing")
+                && err.contains("1e6"),
+            "{spacing}: {err}"
+        );
+        assert!(started.elapsed().as_secs() < 2, "{spacing}: too slow");
+    }
+    // a huge move time with the default spacing names the key the user wrote
+    let err = load("[trajectory]\nkind = \"arc\"\nmove-time = 1e300\n")
+        .expect_err("too many knots")
+        .to_string();
+    assert!(err.contains("trajectory.move-time"), "{err}");
+    // the limit itself is fine
+    load("[trajectory]\nkind = \"arc\"\nmove-time = 5.0\nknot-spacing = 1e-5\n")
+        .expect("5·10⁵ knots are allowed");
+}
+
+#[test]
+fn timing_rate_1e_310_is_blamed_on_the_rate_not_on_max_step() {
+    let err = load("[timing]\nrate = 1e-310\n")
+        .expect_err("rejected")
+        .to_string();
+    assert!(err.contains("`timing.rate` = 1e-310"), "{err}");
+    assert!(
+        !err.contains("max-step"),
+        "blames a key the file does not have: {err}"
+    );
+    // a written max-step is still checked under its own name
+    let err = load("[timing]\nmax-step = inf\n")
+        .expect_err("rejected")
+        .to_string();
+    assert!(err.contains("`timing.max-step` = inf"), "{err}");
 }
 
 #[test]
@@ -273,4 +384,245 @@ fn dynamics_reads_json_lines_and_names_the_bad_line() {
         err.contains("<stdin>:2") && !err.contains("panicked"),
         "{err}"
     );
+}
+
+fn dynamics_lib(input: &[u8]) -> Result<String, String> {
+    let mut out = Vec::new();
+    sim::dynamics_io::dynamics_json_lines(RobotName::Ur5, input, "states.jsonl", &mut out)
+        .map(|_| String::from_utf8(out).expect("utf-8 output"))
+        .map_err(|e| e.to_string())
+}
+
+const GOOD: &str = r#"{"q":[0,0,0,0,0,0],"qd":[0,0,0,0,0,0],"qdd":[0,0,0,0,0,0]}"#;
+
+#[test]
+fn dynamics_dev_zero_is_a_line_too_long_error_not_an_abort() {
+    // an endless line without a newline: the reader stops after 64 KiB + 1 byte
+    let err = sim::dynamics_io::dynamics_json_lines(
+        RobotName::Ur5,
+        std::io::BufReader::new(std::io::repeat(0)),
+        "zeros",
+        std::io::sink(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.starts_with("zeros:1: ") && err.contains("65536 bytes"),
+        "{err}"
+    );
+    let long = format!("{GOOD}\n{}\n", " ".repeat(70_000));
+    let err = dynamics_lib(long.as_bytes()).unwrap_err();
+    assert!(err.starts_with("states.jsonl:2: "), "{err}");
+    // exactly at the limit is fine (a padded valid line)
+    let padded = format!(
+        "{GOOD}{}\n",
+        " ".repeat(sim::dynamics_io::MAX_LINE_BYTES - GOOD.len())
+    );
+    assert_eq!(
+        dynamics_lib(padded.as_bytes())
+            .expect("64 KiB line")
+            .lines()
+            .count(),
+        1
+    );
+    if std::path::Path::new("/dev/zero").exists() {
+        let (code, out, err) = sim_cli(&["dynamics", "/dev/zero"], None);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(out.is_empty());
+        assert!(
+            err.contains("/dev/zero:1") && err.contains("65536"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn dynamics_non_utf8_line_names_its_line_number() {
+    let mut input = format!("{GOOD}\n").into_bytes();
+    input.extend_from_slice(b"{\"q\":[0,0,0,0,0,\xff]}\n");
+    let err = dynamics_lib(&input).unwrap_err();
+    assert!(
+        err.starts_with("states.jsonl:2: ") && err.contains("UTF-8"),
+        "{err}"
+    );
+    let file = tmp("latin1.jsonl");
+    std::fs::write(&file, &input).unwrap();
+    let (code, _, err) = sim_cli(&["dynamics", &file.display().to_string()], None);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("latin1.jsonl:2") && err.contains("UTF-8"),
+        "{err}"
+    );
+}
+
+#[test]
+fn dynamics_q2_1e18_beyond_the_joint_limits_is_rejected_not_printed() {
+    for (q, joint) in [
+        ("[0,1e18,0,0,0,0]", "joint 2"),
+        ("[0,1e100,0,0,0,0]", "joint 2"),
+        ("[0,0,3.2,0,0,0]", "joint 3"), // the elbow is limited to ±π
+        ("[0,0,0,0,0,-7]", "joint 6"),
+    ] {
+        let line = format!("{GOOD}\n{{\"q\":{q},\"qd\":[0,0,0,0,0,0],\"qdd\":[0,0,0,0,0,0]}}\n");
+        let err = dynamics_lib(line.as_bytes()).unwrap_err();
+        assert!(
+            err.starts_with("states.jsonl:2: ") && err.contains(joint) && err.contains("limits"),
+            "{q}: {err}"
+        );
+        let (code, out, err) = sim_cli(&["dynamics"], Some(&line));
+        assert_eq!(code, Some(2), "{q}: {err}");
+        assert!(
+            err.contains("<stdin>:2") && err.contains(joint),
+            "{q}: {err}"
+        );
+        assert!(!out.contains("null"), "{out}");
+    }
+    // within the limits is fine
+    let ok = r#"{"q":[6.0,-6.0,3.1,0,0,0],"qd":[0,0,0,0,0,0],"qdd":[0,0,0,0,0,0]}"#;
+    dynamics_lib(ok.as_bytes()).expect("inside the limits");
+}
+
+#[test]
+fn dynamics_non_finite_output_is_an_error_never_null() {
+    let line = r#"{"q":[0,0.5,0,0,0,0],"qd":[1e200,1e200,1e200,0,0,0],"qdd":[0,0,0,0,0,0]}"#;
+    let err = dynamics_lib(line.as_bytes()).unwrap_err();
+    assert!(
+        err.starts_with("states.jsonl:1: ") && err.contains("not finite"),
+        "{err}"
+    );
+    let (code, out, err) = sim_cli(&["dynamics"], Some(line));
+    assert_eq!(code, Some(2), "{err}");
+    assert!(!out.contains("null"), "{out}");
+}
+
+#[test]
+fn mass_scale_1e308_or_payload_mass_1e308_is_rejected_naming_the_key() {
+    let cases = [
+        (
+            "[plant.mismatch]\nmass-scale = [1e308, 1.0, 1.0, 1.0, 1.0, 1.0]\ninertia-scale = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n",
+            "plant.mismatch.mass-scale",
+            "link 1",
+        ),
+        (
+            "[plant.mismatch]\nmass-scale = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\ninertia-scale = [1.0, 1.0, 1e308, 1.0, 1.0, 1.0]\n",
+            "plant.mismatch.inertia-scale",
+            "link 3",
+        ),
+        // inertia-scale defaults to mass-scale: the mass is blamed first
+        (
+            "[plant.mismatch]\nmass-scale = [1.0, 1e7, 1.0, 1.0, 1.0, 1.0]\n",
+            "plant.mismatch.mass-scale",
+            "link 2",
+        ),
+        (
+            "[plant.payload]\nmass = 1e308\ncom = [0.0, 0.0, 0.05]\n",
+            "plant.payload.mass",
+            "1e308",
+        ),
+        (
+            "[plant.payload]\nmass = 1.0\ncom = [0.0, 0.0, 1e200]\n",
+            "plant.payload.com",
+            "1e200",
+        ),
+        // the payload alone is at the bound, link 6 plus payload exceeds it
+        (
+            "[plant.payload]\nmass = 1e6\ncom = [0.0, 0.0, 0.05]\n",
+            "plant.payload.mass",
+            "link 6 with this payload",
+        ),
+    ];
+    for (text, key, needle) in cases {
+        let err = load(text)
+            .expect_err("varied robot must be rejected")
+            .to_string();
+        assert!(
+            err.starts_with("bad.toml: ") && err.contains(key) && err.contains(needle),
+            "{key}: {err}"
+        );
+        assert!(err.contains("bound"), "{key}: {err}");
+    }
+    // the CLI: exit 2 (bad input), not 3 (state not finite)
+    let file = tmp("heavy.toml");
+    std::fs::write(&file, cases[0].0).unwrap();
+    let out = tmp("heavy-out");
+    let (code, _, err) = sim_cli(
+        &[
+            "run",
+            &file.display().to_string(),
+            "-o",
+            &out.display().to_string(),
+            "--no-plots",
+            "-q",
+        ],
+        None,
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("plant.mismatch.mass-scale"), "{err}");
+}
+
+/// Runs the CLI in `cwd` and returns (exit code, stderr).
+fn sim_cli_in(cwd: &std::path::Path, args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .current_dir(cwd)
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn scenario_name_dot_dot_cannot_write_outside_results() {
+    // every place a user string becomes a path: the scenario `name` (results/<name>) and each
+    // `[[compare.run]]` `label` (<output>/<label>)
+    let root = tmp("escape");
+    let cwd = root.join("a").join("b");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let abs = root.join("absolute-target");
+    let cases: Vec<(String, &str, &str)> = vec![
+        ("name = \"../../x\"\n".into(), "run", "`name`"),
+        (
+            format!("name = {:?}\n", abs.display().to_string()),
+            "run",
+            "`name`",
+        ),
+        ("name = \"..\"\n".into(), "compare", "`name`"),
+        (
+            "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"..\"\n".into(),
+            "compare",
+            "compare.run[1].label",
+        ),
+        (
+            "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \".\"\n".into(),
+            "compare",
+            "compare.run[1].label",
+        ),
+    ];
+    for (text, command, key) in cases {
+        let file = cwd.join("escape.toml");
+        std::fs::write(&file, format!("duration = 0.01\n{text}")).unwrap();
+        let (code, err) = sim_cli_in(&cwd, &[command, "escape.toml", "--no-plots", "-q"]);
+        assert_eq!(code, Some(2), "{text}: {err}");
+        assert!(
+            err.contains("escape.toml") && err.contains(key),
+            "{text}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(
+            !root.join("x").exists() && !abs.exists(),
+            "{text}: wrote outside results/"
+        );
+        assert!(
+            !cwd.join("results").exists(),
+            "{text}: created results/ for a bad file"
+        );
+    }
+    // a file stem is a safe default name: results/<stem>
+    std::fs::write(cwd.join("ok.toml"), "duration = 0.01\n").unwrap();
+    let (code, err) = sim_cli_in(&cwd, &["run", "ok.toml", "--no-plots", "-q"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(cwd.join("results").join("ok").join("summary.json").exists());
 }
