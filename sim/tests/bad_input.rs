@@ -620,9 +620,9 @@ fn scenario_name_dot_dot_cannot_write_outside_results() {
             "{text}: created results/ for a bad file"
         );
     }
-    // a file stem is a safe default name: results/<stem>
+    // a file stem is a safe default name: results/<stem>/run
     std::fs::write(cwd.join("ok.toml"), "duration = 0.01\n").unwrap();
     let (code, err) = sim_cli_in(&cwd, &["run", "ok.toml", "--no-plots", "-q"]);
     assert_eq!(code, Some(0), "{err}");
-    assert!(cwd.join("results").join("ok").join("summary.json").exists());
+    assert!(cwd.join("results").join("ok").join("run").join("summary.json").exists());
 }
