@@ -810,10 +810,9 @@ fn choose_substeps(
         None => "the rigid-body dynamics".to_string(),
     };
     let fix_keys = if friction {
-        "a larger `plant.friction.smoothing-velocity`, a lower `timing.rate` is no help; raise \
-         `timing.substeps`"
+        "or a larger `plant.friction.smoothing-velocity`, which lowers the stiffness"
     } else {
-        "raise `timing.substeps`"
+        "the stiffness is the rigid body's own"
     };
     if timing.mode == Mode::Continuous {
         return Ok(1);

@@ -111,10 +111,17 @@ pub fn table_cells(results: &[RunResult]) -> (Vec<String>, Vec<Vec<String>>) {
                 fmt_opt(m.cartesian_rms_mm),
             ];
             for b in 0..bands.len() {
-                row.push(
-                    worst_settle(r, b)
-                        .map_or_else(|| MISSING.into(), |(t, j)| format!("{} (j{j})", fmt_num(t))),
-                );
+                // All joints at 0 (never left the band) needs no joint name.
+                row.push(worst_settle(r, b).map_or_else(
+                    || MISSING.into(),
+                    |(t, j)| {
+                        if t == 0.0 {
+                            "0".into()
+                        } else {
+                            format!("{} (j{j})", fmt_num(t))
+                        }
+                    },
+                ));
             }
             let ratio: Option<Vec<f64>> = m
                 .peak_torque
