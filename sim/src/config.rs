@@ -1088,6 +1088,41 @@ impl Scenario {
         let ini = raw.initial.unwrap_or_default();
         let initial_offset = c.finite("initial.offset", ini.offset.unwrap_or([0.0; DOF]))?;
         let initial_velocity = c.finite("initial.velocity", ini.velocity.unwrap_or([0.0; DOF]))?;
+        // Positions far outside a joint's range are not a motion the arm can make, and the
+        // trigonometry loses all precision there (q = 1e18 rad): reject them, naming the key.
+        let limits = robot.position_limit();
+        let start_q: [f64; DOF] = std::array::from_fn(|i| trajectory.start[i] + initial_offset[i]);
+        let mut checks = vec![
+            ("trajectory.start", trajectory.start),
+            ("initial.offset", start_q),
+        ];
+        if kind == TrajectoryKind::Quintic {
+            checks.push(("trajectory.goal", trajectory.goal));
+        }
+        for (key, q) in checks {
+            for i in 0..DOF {
+                let [lo, hi] = limits[i].unwrap_or([
+                    -crate::dynamics_io::CONTINUOUS_JOINT_BOUND,
+                    crate::dynamics_io::CONTINUOUS_JOINT_BOUND,
+                ]);
+                if !(lo..=hi).contains(&q[i]) {
+                    let what = if key == "initial.offset" {
+                        format!("q(0) = start + offset = {} rad on joint {}", q[i], i + 1)
+                    } else {
+                        format!("{} rad on joint {}", q[i], i + 1)
+                    };
+                    return Err(c.err(
+                        key,
+                        q,
+                        &format!(
+                            "{what} is outside the joint's position range [{lo}, {hi}] rad of \
+                             robot `{}`",
+                            robot.name()
+                        ),
+                    ));
+                }
+            }
+        }
 
         // Plant.
         let p = raw.plant.unwrap_or_default();

@@ -165,37 +165,18 @@ enum Command {
     List,
 }
 
-/// Writes to standard output. A closed pipe (`sim list | head -1`) ends the program quietly with
-/// exit code 0; any other failure (a full device) is exit code 1 naming standard output.
-fn write_stdout(args: std::fmt::Arguments<'_>) -> Result<(), Failure> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    out.write_fmt(args).and_then(|()| out.flush()).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::BrokenPipe {
-            Failure {
-                code: 0,
-                error: anyhow::anyhow!("standard output closed"),
-            }
-        } else {
-            Failure {
-                code: 1,
-                error: anyhow::anyhow!("cannot write to standard output: {e}"),
-            }
-        }
-    })
-}
-
-/// `println!` to standard output through [`write_stdout`], returning its error.
+/// `println!` through `sim::stdout::write_stdout`: a closed pipe becomes a quiet exit (code 0),
+/// any other failure exit code 1 naming standard output; never a panic.
 macro_rules! outln {
     ($($arg:tt)*) => {
-        write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+        sim::stdout::write_stdout(&format!("{}\n", format_args!($($arg)*))).map_err(Failure::from)
     };
 }
 
-/// `print!` to standard output through [`write_stdout`].
+/// `print!` through `sim::stdout::write_stdout`.
 macro_rules! out {
     ($($arg:tt)*) => {
-        write_stdout(format_args!($($arg)*))
+        sim::stdout::write_stdout(&format!($($arg)*)).map_err(Failure::from)
     };
 }
 

@@ -215,6 +215,46 @@ fn each_bad_scenario_gives_its_error() {
 }
 
 #[test]
+fn positions_far_outside_the_joint_range_are_rejected_not_run() {
+    // q₂ = 1e18 rad used to run "ok" with a peak torque 2e21 times the limit.
+    for (text, key) in [
+        (
+            "[trajectory]\nstart = [0.0, 1e18, 0.0, 0.0, 0.0, 0.0]\ngoal = [0.0, 1e18, 0.0, 0.0, 0.0, 0.0]\n",
+            "trajectory.start",
+        ),
+        (
+            "[trajectory]\ngoal = [0.0, 0.0, 4.0, 0.0, 0.0, 0.0]\n",
+            "trajectory.goal",
+        ),
+        (
+            "[initial]\noffset = [0.0, 0.0, 0.0, 0.0, 0.0, 7.0]\n",
+            "initial.offset",
+        ),
+    ] {
+        let err = load(text).unwrap_err().to_string();
+        assert!(
+            err.contains("bad.toml") && err.contains(key) && err.contains("position range"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn set_up_cost_does_not_grow_with_the_duration() {
+    // d̄ and the stiffness estimate sample a bounded number of reference points: a 1e6 s run
+    // that diverges after a few samples is set up as fast as an 8 s one (no timing assertion:
+    // the old per-10-ms pre-pass made this test take ~25 s, the bounded one milliseconds).
+    let sc = load("duration = 1e6\n[plant.disturbance]\nkind = \"step\"\ntorque = [0, 0, 0, 0, 0, 50]\nstart-time = 0.0\n")
+        .unwrap();
+    let sim = Simulation::new(&sc).unwrap();
+    let r = sim
+        .run(&sc.controller, &mut sim::simulate::NoSink, &mut |_| {})
+        .unwrap();
+    assert!(r.stop.is_some(), "the wrist must diverge at once");
+    assert!(r.facts.controller_steps < 1000);
+}
+
+#[test]
 fn an_unreachable_arc_is_rejected_when_the_simulation_is_built() {
     let sc = load(
         "[trajectory]\nkind = \"arc\"\ncenter-offset = [0.0, 0.0, 3.0]\naxis = [1.0, 0.0, 0.0]\nangle = 3.0\n",
@@ -624,5 +664,11 @@ fn scenario_name_dot_dot_cannot_write_outside_results() {
     std::fs::write(cwd.join("ok.toml"), "duration = 0.01\n").unwrap();
     let (code, err) = sim_cli_in(&cwd, &["run", "ok.toml", "--no-plots", "-q"]);
     assert_eq!(code, Some(0), "{err}");
-    assert!(cwd.join("results").join("ok").join("run").join("summary.json").exists());
+    assert!(
+        cwd.join("results")
+            .join("ok")
+            .join("run")
+            .join("summary.json")
+            .exists()
+    );
 }
