@@ -105,12 +105,12 @@ pub struct Robot {
 #[derive(Debug, thiserror::Error)]
 pub enum RobotError {
     /// The file could not be read.
-    #[error("{origin}: cannot read the robot file: {source}")]
+    #[error("{origin}: cannot read the robot file: {error}")]
     Io {
         /// File path.
         origin: String,
-        /// Underlying error.
-        source: std::io::Error,
+        /// Underlying error (in the message, so not also a `source` that `{:#}` would repeat).
+        error: std::io::Error,
     },
     /// The TOML is malformed, has an unknown key, a missing key or a wrong type or length.
     #[error("{origin}: {message}")]
@@ -451,9 +451,9 @@ impl Robot {
     pub fn from_file(path: impl AsRef<Path>) -> Result<Robot, RobotError> {
         let path = path.as_ref();
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| RobotError::Io {
             origin: origin.clone(),
-            source,
+            error,
         })?;
         Robot::from_toml_str(&text, &origin)
     }

@@ -371,7 +371,7 @@ mod tests {
 
     #[test]
     fn auto_epsilon_matches_note_values() {
-        // Note §2 numerics item 4: at 1 kHz with the paper's β/γ,
+        // docs/controllers.md §2 numerics item 4: at 1 kHz with the paper's β/γ,
         // ε ≈ (2.6e-3, 2.5e-3, 2.7e-4, 6.8e-5, 4.7e-6, 1.3e-6) rad/s.
         let eps = Regularization::Auto.epsilon(&PAPER_BETA, &PAPER_GAMMA, 1e-3);
         let documented = [2.6e-3, 2.5e-3, 2.7e-4, 6.8e-5, 4.7e-6, 1.3e-6];

@@ -124,7 +124,7 @@ fn n1_smc_converges_exponentially_at_ln10_over_lambda_per_decade() {
     }
 }
 
-/// Note §2 step 3: time to slide from |e| = e0 to 0 on s = 0.
+/// docs/controllers.md §2 step 3: time to slide from |e| = e0 to 0 on s = 0.
 fn terminal_time(beta: f64, gamma: f64, e0: f64) -> f64 {
     gamma / (gamma - 1.0) * beta.powf(1.0 / gamma) * e0.powf((gamma - 1.0) / gamma)
 }
@@ -224,7 +224,7 @@ fn n1_tuned_terminal_laws_converge_in_finite_time() {
 
 #[test]
 fn n1_paper_ntsm_crawls_as_predicted() {
-    // Note §2: with tanh(S) (φ = 1) the reaching term cannot beat the damper (βγ)⁻¹sig(ė, 2−γ):
+    // docs/controllers.md §2: with tanh(S) (φ = 1) the reaching term cannot beat the damper (βγ)⁻¹sig(ė, 2−γ):
     // ė ≈ −(βγ(k1·tanh(s) + k2·s))^{1/(2−γ)} ≈ −(a·s)^p, a = βγ(k1 + k2), p = 1/(2−γ). Integrated,
     // s(t)^{1−p} = s(0)^{1−p} + (p−1)a^p·t, and e ≈ s because ė is tiny. Joints 1–2 stay
     // above 1e-2 rad for the whole run (docs/controllers.md's "1e-2 not reached within 8 s").
@@ -314,7 +314,7 @@ fn tuned_laws_keep_the_predicted_band_under_their_design_disturbance() {
 
 #[test]
 fn sgn_smc_chatters_at_the_sample_rate_and_sat_does_not() {
-    // Note §1 "Sampling": Sgn in a ZOH loop gives torque steps of about ±M̂·k1 every sample.
+    // docs/controllers.md §1 "Sampling": Sgn in a ZOH loop gives torque steps of about ±M̂·k1 every sample.
     let max_step = |log: &[Sample], i: usize| {
         log.windows(2)
             .filter(|w| w[0].t >= 1.0)

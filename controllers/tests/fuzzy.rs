@@ -133,7 +133,7 @@ fn scheduled_gain_is_the_bilinear_interpolation_of_the_rule_table() {
 }
 
 #[test]
-fn note_section_7_oracles() {
+fn docs_section_7_oracles() {
     let f = default_scheduler();
     let label = |i: usize, l: OutputLabel| {
         K1_MIN[i] + (K1_MAX[i] - K1_MIN[i]) * [0.0, 0.25, 0.5, 0.75, 1.0][l.index()]

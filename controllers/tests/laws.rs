@@ -116,7 +116,7 @@ fn random_case(rng: &mut Rng) -> (JointState, Reference) {
 
 #[test]
 fn equivalent_control_keeps_the_state_on_its_surface() {
-    // Note §7: exact model, K1 = K2 = 0, δ = 0 ⇒ ṡ = ė + ψ⊙ë = 0 (NTSM), ṡ = ë + Λė = 0 (SMC).
+    // docs/controllers.md §7: exact model, K1 = K2 = 0, δ = 0 ⇒ ṡ = ė + ψ⊙ë = 0 (NTSM), ṡ = ë + Λė = 0 (SMC).
     let ntsm_gains = NtsmGains {
         k1: [0.0; 6],
         k2: [0.0; 6],
@@ -160,7 +160,7 @@ fn equivalent_control_keeps_the_state_on_its_surface() {
 
 #[test]
 fn reaching_law_signs_match_the_docs() {
-    // Note §7: exact model, K2 = 0, Sgn ⇒ s_i ṡ_i = −ψ_i k1_i |s_i| (NTSM), −k1_i |s_i| (SMC).
+    // docs/controllers.md §7: exact model, K2 = 0, Sgn ⇒ s_i ṡ_i = −ψ_i k1_i |s_i| (NTSM), −k1_i |s_i| (SMC).
     let ntsm_gains = NtsmGains {
         k2: [0.0; 6],
         switching: Switching::Sgn,
@@ -493,7 +493,7 @@ fn steps_are_deterministic_and_reset_clears_state() {
 
 #[test]
 fn regularization_makes_the_equivalent_term_lipschitz() {
-    // Note §2 numerics 3–4: without ε the slope of (βγ)⁻¹sig(ė, 2−γ) is unbounded at ė = 0;
+    // docs/controllers.md §2 numerics 3–4: without ε the slope of (βγ)⁻¹sig(ė, 2−γ) is unbounded at ė = 0;
     // with ε = auto it is exactly 1/(2T) there.
     let reference = Reference {
         q: Q_INITIAL,

@@ -63,7 +63,7 @@ fn generated_models_evaluate_their_own_robot_file() {
 
 #[test]
 fn gravity_at_zero_matches_the_docs_oracle() {
-    // Note §7: g(0) ≈ (0, −53.8, −15.6, 0, 0, 0) N·m with UR's DH and masses (z up); the paper
+    // docs/controllers.md §7: g(0) ≈ (0, −53.8, −15.6, 0, 0, 0) N·m with UR's DH and masses (z up); the paper
     // model reproduces the study's (0, −51.49, −14.61, …).
     let (_, h) = Ur5.mass_matrix_and_bias(&[0.0; 6], &[0.0; 6]);
     let expected = [0.0, -53.8, -15.6, 0.0, 0.0, 0.0];

@@ -579,9 +579,11 @@ pub const MAX_NAME_CHARS: usize = 100;
 /// `STEM.svg` for each of [`crate::output::FIGURES`]); no run label may equal one of them.
 pub const TOP_LEVEL_FILES: &[&str] = &[
     "summary.json",
+    "summary.json.partial",
     "metrics.md",
     "report.html",
     "timeseries.csv",
+    crate::experiment::OUTPUT_MARKER,
 ];
 
 /// Why `value` is not a single safe path component, if it is not one: it must be 1 to
@@ -1007,21 +1009,28 @@ impl Scenario {
                     if let Some(reason) = path_component_problem(&label) {
                         return Err(c.err(&format!("{key}.label"), &label, &reason));
                     }
+                    // Compared ignoring case: the folders must not collide on case-insensitive
+                    // file systems either.
                     let figure = crate::output::FIGURES.iter().any(|f| {
-                        label == format!("{}.png", f.stem) || label == format!("{}.svg", f.stem)
+                        label.eq_ignore_ascii_case(&format!("{}.png", f.stem))
+                            || label.eq_ignore_ascii_case(&format!("{}.svg", f.stem))
                     });
-                    if figure || TOP_LEVEL_FILES.contains(&label.as_str()) {
+                    if figure
+                        || TOP_LEVEL_FILES
+                            .iter()
+                            .any(|f| label.eq_ignore_ascii_case(f))
+                    {
                         return Err(c.err(
                             &format!("{key}.label"),
                             &label,
                             "is the name of a file the comparison writes next to the run folders",
                         ));
                     }
-                    if out.iter().any(|r| r.label == label) {
+                    if out.iter().any(|r| r.label.eq_ignore_ascii_case(&label)) {
                         return Err(c.err(
                             &format!("{key}.label"),
                             &label,
-                            "labels must be unique",
+                            "labels must be unique (ignoring case: they name folders)",
                         ));
                     }
                     out.push(ControllerRun { label, config });

@@ -23,6 +23,37 @@ use crate::output::{
 };
 use crate::simulate::{RunResult, Simulation};
 
+/// Most rows one `timeseries.csv` may get (≈ 1.2 kB each, so ≈ 12 GB); a longer or faster run
+/// must decimate with `output.record-every` / `--record-every`.
+pub const MAX_CSV_ROWS: u64 = 10_000_000;
+
+/// Refuses a run whose time series would exceed [`MAX_CSV_ROWS`] rows, naming the key to change.
+///
+/// # Errors
+/// [`SimError::InvalidValue`] for `output.record-every`.
+pub fn check_output_size(scenario: &Scenario, opts: &OutputOptions) -> Result<(), SimError> {
+    let every = opts.record_every.unwrap_or(scenario.record_every).max(1);
+    let samples = (scenario.duration * scenario.timing.rate).round() + 1.0;
+    let rows = (samples / every as f64).ceil();
+    if rows > MAX_CSV_ROWS as f64 {
+        let needed = (samples / MAX_CSV_ROWS as f64).ceil();
+        return Err(SimError::InvalidValue {
+            file: scenario.origin.clone(),
+            key: "output.record-every".into(),
+            value: every.to_string(),
+            reason: format!(
+                "timeseries.csv would get {rows:.3e} rows (about {:.0} GB; duration {} s at {} Hz), \
+                 more than the limit of {MAX_CSV_ROWS}: set `output.record-every` (or \
+                 --record-every) to at least {needed:.0}",
+                rows * 1.2e-6,
+                scenario.duration,
+                scenario.timing.rate
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// The marker file of an output folder.
 pub const OUTPUT_MARKER: &str = ".sim-output.json";
 
@@ -238,6 +269,7 @@ pub fn run_scenario(
     opts: &OutputOptions,
     progress: &mut dyn FnMut(&str, f64),
 ) -> Result<RunResult, SimError> {
+    check_output_size(scenario, opts)?;
     let sim = prepared(scenario, opts)?;
     let run = &scenario.controller;
     prepare_output_dir(dir, OutputKind::Run, &[], opts.force)?;
@@ -271,6 +303,7 @@ pub fn compare(
     opts: &OutputOptions,
     progress: &mut dyn FnMut(&str, f64),
 ) -> Result<Vec<RunResult>, SimError> {
+    check_output_size(scenario, opts)?;
     let sim = prepared(scenario, opts)?;
     let labels: Vec<&str> = scenario.compare.iter().map(|r| r.label.as_str()).collect();
     prepare_output_dir(dir, OutputKind::Compare, &labels, opts.force)?;

@@ -107,8 +107,14 @@ struct Common {
     /// against the rounding floor; exit 4 if a run is not converged.
     #[arg(long)]
     check_convergence: bool,
-    /// Tolerance of --check-convergence on max |Δq| (rad).
-    #[arg(long, value_name = "RAD", default_value_t = sim::simulate::DEFAULT_CONVERGENCE_TOLERANCE)]
+    /// Tolerance of --check-convergence on max |Δq| (rad, finite, > 0).
+    #[arg(
+        long,
+        value_name = "RAD",
+        default_value_t = sim::simulate::DEFAULT_CONVERGENCE_TOLERANCE,
+        value_parser = positive_finite,
+        requires = "check_convergence"
+    )]
     convergence_tolerance: f64,
     /// Run even if an explicit timing.substeps is outside RK4's stability region (warns).
     #[arg(long)]
@@ -178,6 +184,16 @@ macro_rules! out {
     ($($arg:tt)*) => {
         sim::stdout::write_stdout(&format!($($arg)*)).map_err(Failure::from)
     };
+}
+
+/// Parses a finite number > 0 (a tolerance).
+fn positive_finite(text: &str) -> Result<f64, String> {
+    let v: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("expected a finite number > 0, got {text}"))
+    }
 }
 
 /// An error with the exit code it maps to.
@@ -419,7 +435,7 @@ fn print_header(sc: &Scenario, r: &RunResult) -> Result<(), Failure> {
     outln!(
         "d̄ = ({}) rad/s² for τ̄ = ({}) N·m",
         f(&r.d_bar),
-        f(&sc.design_disturbance_bound)
+        f(&r.design_torque_bound)
     )?;
     match r.facts.substeps {
         Some(n) => outln!(

@@ -216,6 +216,8 @@ pub struct RunResult {
     pub facts: RunFacts,
     /// The design bound d̄ of the scenario (rad/s²).
     pub d_bar: [f64; DOF],
+    /// The torque bound τ̄ behind d̄ (N·m): design bound plus the plant friction's bound.
+    pub design_torque_bound: [f64; DOF],
     /// The smallest switching gain the law can apply (k1, or k1_min for FGSTSM) (rad/s²);
     /// `None` for computed torque.
     pub switching_gain_floor: Option<[f64; DOF]>,
@@ -246,6 +248,7 @@ pub struct Simulation {
     trajectory: AnyTrajectory,
     velocity_limit: [f64; DOF],
     d_bar: [f64; DOF],
+    design_torque_bound: [f64; DOF],
     stiffness: StiffnessEstimate,
     substeps: u32,
     warnings: Vec<String>,
@@ -314,7 +317,8 @@ impl Simulation {
             effort_limit: robot.effort_limit(),
             saturation: scenario.saturation,
         };
-        let d_bar = design_bound(scenario, &nominal, &trajectory)?;
+        let (d_bar, design_torque_bound) =
+            design_bound(scenario, &nominal, &trajectory, friction.as_ref())?;
         let stiffness = estimate_stiffness(
             &plant,
             &trajectory,
@@ -330,6 +334,7 @@ impl Simulation {
             trajectory,
             velocity_limit: robot.velocity_limit(),
             d_bar,
+            design_torque_bound,
             stiffness,
             substeps,
             warnings,
@@ -360,9 +365,14 @@ impl Simulation {
     pub fn plant(&self) -> &Plant {
         &self.plant
     }
-    /// d̄ (rad/s²) for the scenario's design disturbance bound.
+    /// d̄ (rad/s²) for [`Simulation::design_torque_bound`].
     pub fn d_bar(&self) -> [f64; DOF] {
         self.d_bar
+    }
+    /// The torque bound τ̄ behind d̄ (N·m): the scenario's design bound plus the plant
+    /// friction's bound along the reference.
+    pub fn design_torque_bound(&self) -> [f64; DOF] {
+        self.design_torque_bound
     }
     /// The plant's stiffness estimate.
     pub fn stiffness(&self) -> &StiffnessEstimate {
@@ -518,6 +528,7 @@ impl Simulation {
             metrics: m,
             facts,
             d_bar: self.d_bar,
+            design_torque_bound: self.design_torque_bound,
             switching_gain_floor: floor,
             reaching_condition_holds: floor.map(|k| std::array::from_fn(|i| k[i] > self.d_bar[i])),
             warnings: self.warnings.clone(),
@@ -772,23 +783,37 @@ impl std::fmt::Display for ConvergenceReport {
 
 /// d̄ along the reference at a bounded number of points (the reference is constant after its
 /// settle time, so the points cover `[0, min(duration, settle)]` and the end).
+///
+/// The torque bound is the scenario's design bound plus, when the plant has friction, the
+/// friction's own bound along the reference `F_c + F_v·max|q̇_d|`: the controllers' model has no
+/// friction, so it is part of the lumped uncertainty. Returns (d̄ in rad/s², τ̄ used in N·m).
 fn design_bound(
     scenario: &Scenario,
     nominal: &RigidBodyModel,
     trajectory: &AnyTrajectory,
-) -> Result<[f64; DOF], SimError> {
+    friction: Option<&crate::config::Friction>,
+) -> Result<([f64; DOF], [f64; DOF]), SimError> {
     let span = scenario.duration.min(trajectory.settle_time()).max(0.0);
     let n = ((span / 0.01).ceil() as usize).clamp(1, D_BAR_POINTS - 1);
-    let qs = (0..=n)
-        .map(|k| trajectory.sample(span * k as f64 / n as f64).q)
-        .chain(std::iter::once(trajectory.sample(scenario.duration).q));
-    controllers::acceleration_bound(nominal, qs, &scenario.design_disturbance_bound).map_err(|e| {
-        SimError::Robot {
+    let refs: Vec<Reference> = (0..=n)
+        .map(|k| trajectory.sample(span * k as f64 / n as f64))
+        .chain(std::iter::once(trajectory.sample(scenario.duration)))
+        .collect();
+    let mut tau_bar = scenario.design_disturbance_bound;
+    if let Some(f) = friction {
+        for j in 0..DOF {
+            let peak = refs.iter().map(|r| r.qd[j].abs()).fold(0.0, f64::max);
+            tau_bar[j] += f.coulomb[j] + f.viscous[j] * peak;
+        }
+    }
+    let qs = refs.iter().map(|r| r.q);
+    controllers::acceleration_bound(nominal, qs, &tau_bar)
+        .map(|d| (d, tau_bar))
+        .map_err(|e| SimError::Robot {
             file: scenario.origin.clone(),
             key: "robot".into(),
             message: e.to_string(),
-        }
-    })
+        })
 }
 
 /// The RK4 substep count: automatic from the stiffness, or the explicit count if it is stable.

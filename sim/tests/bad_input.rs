@@ -255,6 +255,43 @@ fn set_up_cost_does_not_grow_with_the_duration() {
 }
 
 #[test]
+fn a_time_series_of_terabytes_is_refused_naming_the_key() {
+    // duration 1e6 s at 1 kHz used to start writing a 1.2 TB timeseries.csv.
+    let sc = load("duration = 1e6\n").unwrap();
+    let opts = sim::experiment::OutputOptions::default();
+    let err = sim::experiment::check_output_size(&sc, &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("output.record-every") && err.contains("bad.toml"),
+        "{err}"
+    );
+    // Decimated enough, it is accepted.
+    let opts = sim::experiment::OutputOptions {
+        record_every: Some(1000),
+        ..Default::default()
+    };
+    sim::experiment::check_output_size(&sc, &opts).unwrap();
+}
+
+#[test]
+fn reserved_or_case_colliding_labels_are_refused() {
+    for (text, needle) in [
+        (
+            "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \".sim-output.json\"\n",
+            "compare.run[1].label",
+        ),
+        (
+            "[[compare.run]]\nlaw = \"smc\"\npreset = \"paper\"\nlabel = \"a\"\n[[compare.run]]\nlaw = \"ntsm\"\npreset = \"paper\"\nlabel = \"A\"\n",
+            "compare.run[2].label",
+        ),
+    ] {
+        let err = load(text).unwrap_err().to_string();
+        assert!(err.contains(needle), "{err}");
+    }
+}
+
+#[test]
 fn an_unreachable_arc_is_rejected_when_the_simulation_is_built() {
     let sc = load(
         "[trajectory]\nkind = \"arc\"\ncenter-offset = [0.0, 0.0, 3.0]\naxis = [1.0, 0.0, 0.0]\nangle = 3.0\n",

@@ -133,8 +133,8 @@ pub fn write_report(
         h.push_str("</tr>\n");
         let _ = write!(
             h,
-            "<tr><td>design τ̄ (N·m)</td>{}</tr>\n<tr><td>d̄ (rad/s²)</td>{}</tr>\n",
-            vec_cells(&scenario.design_disturbance_bound),
+            "<tr><td>τ̄: design bound + plant friction (N·m)</td>{}</tr>\n<tr><td>d̄ (rad/s²)</td>{}</tr>\n",
+            vec_cells(&first.design_torque_bound),
             vec_cells(&first.d_bar)
         );
         for r in results {

@@ -132,7 +132,12 @@ pub fn table_cells(results: &[RunResult]) -> (Vec<String>, Vec<Vec<String>>) {
                 fmt_opt(m.chattering_index),
                 fmt_opt(m.hf_total),
                 worst_cell(ratio.as_deref()),
-                fmt_num(r.facts.real_time_factor),
+                // A run that never advanced has no real-time factor.
+                if r.facts.simulated_time_s > 0.0 {
+                    fmt_num(r.facts.real_time_factor)
+                } else {
+                    MISSING.to_string()
+                },
                 status_cell(r),
             ]);
             row
