@@ -26,7 +26,7 @@ use crate::integrate::{Dopri5, Dopri5Options, StepStats, rk4_substeps};
 use crate::metrics::{MetricSample, Metrics, MetricsAccumulator, MetricsConfig};
 use crate::model::RigidBodyModel;
 use crate::plant::{Disturbance, Plant, STATE, Sensor};
-use crate::stiffness::{RK4_STABLE_H_RHO, StiffnessEstimate, estimate_stiffness};
+use crate::stiffness::{RK4_ACCURATE_H_RHO, RK4_STABLE_H_RHO, StiffnessEstimate, estimate_stiffness};
 use crate::trajectory::{AnyTrajectory, ArcSpec, CartesianArc, Quintic, Trajectory};
 
 /// Dimension of the continuous-mode state: plant (q, q̇) and the law's state z.
@@ -689,8 +689,8 @@ pub const CONVERGENCE_PROBE: f64 = 1e-12;
 /// A step-halving difference up to this multiple of the rounding floor counts as converged.
 pub const FLOOR_FACTOR: f64 = 10.0;
 /// Default tolerance of the convergence check on max |Δq| (rad). Smooth laws on a non-stiff
-/// plant agree to ~1e-12 rad; with stiff friction resolved at `h·ρ ≈ 2` the heavily damped fast
-/// transient costs a few 1e-9 rad.
+/// plant agree to ~1e-12 rad; a stiff friction mode resolved at `h·ρ ≤ 1` costs at most a few
+/// 1e-9 rad in its heavily damped transient.
 pub const DEFAULT_CONVERGENCE_TOLERANCE: f64 = 1e-8;
 
 /// What `--check-convergence` reports for one controller.
@@ -850,8 +850,8 @@ fn choose_substeps(
                     key: "timing.substeps".into(),
                     value: "\"auto\"".into(),
                     reason: format!(
-                        "the plant's stiffest mode is {:.3e} 1/s ({cause}); RK4 needs h·ρ ≤ \
-                         {RK4_STABLE_H_RHO}, i.e. {required} substeps per {period:.3e} s period, \
+                        "the plant's stiffest mode is {:.3e} 1/s ({cause}); \"auto\" keeps h·ρ ≤ \
+                         {RK4_ACCURATE_H_RHO}, i.e. {required} substeps per {period:.3e} s period, \
                          more than the limit of {MAX_SUBSTEPS}: use a larger \
                          `plant.friction.smoothing-velocity` or a higher `timing.rate`",
                         stiffness.spectral_radius
@@ -868,9 +868,10 @@ fn choose_substeps(
             let message = format!(
                 "{n} RK4 substeps per {period:.3e} s period give h·ρ = {h_rho:.3} > \
                  {RK4_STABLE_H_RHO} (the plant's stiffest mode is {:.3e} 1/s: {cause}); RK4 is \
-                 unstable or far from converged there: use `substeps = \"auto\"` or at least \
-                 {required} ({fix_keys})",
-                stiffness.spectral_radius
+                 unstable or far from converged there: use `substeps = \"auto\"` ({required} \
+                 here, h·ρ ≤ {RK4_ACCURATE_H_RHO}) or at least {stable} ({fix_keys})",
+                stiffness.spectral_radius,
+                stable = stiffness.stable_substeps(period)
             );
             if timing.allow_unstable {
                 warnings.push(format!(

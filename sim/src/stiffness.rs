@@ -5,8 +5,11 @@
 //! plant alone, `ẋ = f(t, x; τ)`. Its stiffness is the spectral radius ρ of the Jacobian
 //! `J = ∂f/∂x` (12×12): the rigid-body terms, and above all the friction slope
 //! `∂τ_f/∂q̇ = F_v + F_c/v_s` (at q̇ = 0) divided by the joint inertia, which on a light wrist
-//! reaches 10⁵ 1/s. RK4's stability region contains the left half-disc of radius 2.61, so the
-//! step `h = T/n` is chosen with `h·ρ ≤ 2.0` (a 30 % margin).
+//! reaches 10⁵ 1/s. RK4's stability region contains the left half-disc of radius 2.61: an explicit
+//! step with `h·ρ > 2.0` (a 30 % margin) is refused as unstable. The automatic choice goes further
+//! and takes `h·ρ ≤ 1.0`, where RK4 also resolves the fastest mode (its amplification per step is
+//! within 2 % of e^{hλ}, against a factor 2 at h·ρ = 2), so a step-halving check finds the runs
+//! converged to ~1e-9 rad even on a stiff friction mode.
 //!
 //! ρ is estimated numerically (central-difference Jacobian, eigenvalues by Schur decomposition)
 //! at a bounded number of points along the reference, each at the reference velocity and at
@@ -22,6 +25,8 @@ use crate::trajectory::{AnyTrajectory, Trajectory};
 
 /// `h·ρ` allowed for RK4 (its stability region contains the left half-disc of radius 2.61).
 pub const RK4_STABLE_H_RHO: f64 = 2.0;
+/// `h·ρ` of the automatic substep choice: RK4 resolves the fastest mode, not only stays stable.
+pub const RK4_ACCURATE_H_RHO: f64 = 1.0;
 /// Points along the reference at which the Jacobian is evaluated (at most).
 pub const STIFFNESS_POINTS: usize = 101;
 
@@ -52,20 +57,26 @@ impl StiffnessEstimate {
         (r >= 0.5 * self.spectral_radius && r > 0.0).then_some(j + 1)
     }
 
-    /// Smallest RK4 substep count per period `T` (s) with `h·ρ ≤ RK4_STABLE_H_RHO`.
+    /// Smallest RK4 substep count per period `T` (s) with `h·ρ ≤ RK4_STABLE_H_RHO` (stable).
+    pub fn stable_substeps(&self, period: f64) -> u64 {
+        substeps_for(self.spectral_radius * period, RK4_STABLE_H_RHO)
+    }
+
+    /// The automatic RK4 substep count per period `T` (s): the smallest with
+    /// `h·ρ ≤ RK4_ACCURATE_H_RHO`.
     pub fn required_substeps(&self, period: f64) -> u64 {
-        let n = (self.spectral_radius * period / RK4_STABLE_H_RHO).ceil();
-        if n.is_finite() {
-            (n as u64).max(1)
-        } else {
-            u64::MAX
-        }
+        substeps_for(self.spectral_radius * period, RK4_ACCURATE_H_RHO)
     }
 
     /// `h·ρ` for `substeps` steps per period `T`.
     pub fn h_rho(&self, period: f64, substeps: u32) -> f64 {
         self.spectral_radius * period / f64::from(substeps.max(1))
     }
+}
+
+fn substeps_for(rho_t: f64, h_rho: f64) -> u64 {
+    let n = (rho_t / h_rho).ceil();
+    if n.is_finite() { (n as u64).max(1) } else { u64::MAX }
 }
 
 /// Estimates the plant's stiffness along `trajectory` over `[0, duration]` (see the module docs).

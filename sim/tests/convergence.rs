@@ -65,18 +65,25 @@ fn auto_substeps_follow_the_friction_stiffness_of_the_light_wrist() {
     let sim = Simulation::new(&sc).unwrap();
     let st = sim.stiffness();
     // The smoothed Coulomb slope of joint 6 over its link-only inertia: F_c/(v_s·M₆₆) ≈
-    // 0.5/(0.01 · 1.3e-4) ≈ 3.8e5 1/s dominates, so RK4 needs h ≤ 2/ρ ≈ 5 µs.
+    // 0.5/(0.01 · 1.3e-4) ≈ 3.8e5 1/s dominates; "auto" takes h·ρ ≤ 1, h ≤ 2.6 µs.
     assert_eq!(st.dominant_friction_joint(), Some(6), "{st:?}");
     assert!(
         st.spectral_radius > 3e5 && st.spectral_radius < 6e5,
         "{st:?}"
     );
     let n = sim.substeps();
-    assert!(f64::from(n) * 2.0 >= st.spectral_radius * 1e-3, "{n}");
+    let h_rho = sim::stiffness::RK4_ACCURATE_H_RHO;
+    assert!(f64::from(n) * h_rho >= st.spectral_radius * 1e-3, "{n}");
     assert!(
-        f64::from(n - 1) * 2.0 < st.spectral_radius * 1e-3,
+        f64::from(n - 1) * h_rho < st.spectral_radius * 1e-3,
         "{n} is not the smallest"
     );
+    // The geared wrist (armature 0.12 kg·m²) under its own friction: ρ ≈ 1.9e3 1/s, 2 substeps.
+    let geared = Simulation::new(
+        &Scenario::load_for("paper", Some(sim::config::RobotName::Ur5Geared)).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(geared.substeps(), 2, "{:?}", geared.stiffness());
     // The nominal plant without friction is not stiff at 1 kHz.
     let paper = Simulation::new(&Scenario::load("paper").unwrap()).unwrap();
     assert_eq!(paper.substeps(), 1);
@@ -126,4 +133,23 @@ fn the_check_detects_an_unconverged_integration() {
         .check_convergence(&sc.controller, DEFAULT_CONVERGENCE_TOLERANCE)
         .unwrap();
     assert!(!report.converged, "{report}");
+}
+
+#[test]
+fn every_law_of_the_paper_comparison_converges_on_both_plants() {
+    use sim::config::RobotName;
+    for robot in [RobotName::Ur5, RobotName::Ur5Geared] {
+        for preset in [controllers::Preset::Paper, controllers::Preset::Tuned] {
+            let mut sc = Scenario::load_for("paper", Some(robot)).unwrap();
+            sc.set_compare_preset(preset);
+            let sim = Simulation::new(&sc).unwrap();
+            for run in &sc.compare {
+                let report = sim
+                    .check_convergence(run, DEFAULT_CONVERGENCE_TOLERANCE)
+                    .unwrap();
+                eprintln!("{} {preset}: {report}", robot.name());
+                assert!(report.converged, "{} {preset}: {report}", robot.name());
+            }
+        }
+    }
 }
