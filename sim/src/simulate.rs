@@ -26,7 +26,9 @@ use crate::integrate::{Dopri5, Dopri5Options, StepStats, rk4_substeps};
 use crate::metrics::{MetricSample, Metrics, MetricsAccumulator, MetricsConfig};
 use crate::model::RigidBodyModel;
 use crate::plant::{Disturbance, Plant, STATE, Sensor};
-use crate::stiffness::{RK4_ACCURATE_H_RHO, RK4_STABLE_H_RHO, StiffnessEstimate, estimate_stiffness};
+use crate::stiffness::{
+    RK4_ACCURATE_H_RHO, RK4_STABLE_H_RHO, StiffnessEstimate, estimate_stiffness,
+};
 use crate::trajectory::{AnyTrajectory, ArcSpec, CartesianArc, Quintic, Trajectory};
 
 /// Dimension of the continuous-mode state: plant (q, q̇) and the law's state z.

@@ -76,7 +76,11 @@ impl StiffnessEstimate {
 
 fn substeps_for(rho_t: f64, h_rho: f64) -> u64 {
     let n = (rho_t / h_rho).ceil();
-    if n.is_finite() { (n as u64).max(1) } else { u64::MAX }
+    if n.is_finite() {
+        (n as u64).max(1)
+    } else {
+        u64::MAX
+    }
 }
 
 /// Estimates the plant's stiffness along `trajectory` over `[0, duration]` (see the module docs).
