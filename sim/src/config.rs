@@ -1116,9 +1116,9 @@ impl Scenario {
                 ]);
                 if !(lo..=hi).contains(&q[i]) {
                     let what = if key == "initial.offset" {
-                        format!("q(0) = start + offset = {} rad on joint {}", q[i], i + 1)
+                        format!("q(0) = start + offset = {:?} rad on joint {}", q[i], i + 1)
                     } else {
-                        format!("{} rad on joint {}", q[i], i + 1)
+                        format!("{:?} rad on joint {}", q[i], i + 1)
                     };
                     return Err(c.err(
                         key,
