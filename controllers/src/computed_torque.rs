@@ -11,7 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::gains::{self, GainError};
-use crate::linearizing::linearizing_torque;
+use crate::linearizing::{linearizing_torque, memoryless_steps};
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference};
 
 /// Diagonal PD gains of the computed-torque law. TOML keys: `kp`, `kd`.
@@ -107,26 +107,9 @@ impl<M: Dynamics> Controller for ComputedTorque<M> {
         "computed-torque"
     }
 
-    /// `τ = M̂(q̈_d + Kd ė + Kp e) + ĥ`. Signals: `tau_equivalent = M̂ q̈_d + ĥ` (feed-forward and
-    /// linearisation), `tau_switching = M̂(Kd ė + Kp e)` (the PD feedback); s, ṡ, k1 are 0.
-    fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
-        let mut signals = self.signals;
-        let tau = self.evaluate(state, reference, &mut signals);
-        self.signals = signals;
-        tau
-    }
-
-    fn torque_continuous(
-        &self,
-        _t: f64,
-        state: &JointState,
-        reference: &Reference,
-        _z: &[f64; DOF],
-        z_dot: &mut [f64; DOF],
-        signals: &mut ControllerSignals,
-    ) -> [f64; DOF] {
-        *z_dot = [0.0; DOF];
-        self.evaluate(state, reference, signals)
+    memoryless_steps! {
+        /// `τ = M̂(q̈_d + Kd ė + Kp e) + ĥ`. Signals: `tau_equivalent = M̂ q̈_d + ĥ` (feed-forward and
+        /// linearisation), `tau_switching = M̂(Kd ė + Kp e)` (the PD feedback); s, ṡ, k1 are 0.
     }
 
     fn signals(&self) -> &ControllerSignals {

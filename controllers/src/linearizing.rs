@@ -29,3 +29,34 @@ pub(crate) fn linearizing_torque<M: Dynamics + ?Sized>(
     }
     tau
 }
+
+/// The two `Controller` steps of a memoryless law (no state between samples) with an inherent
+/// `fn evaluate(&self, &JointState, &Reference, &mut ControllerSignals) -> [f64; DOF]` and a
+/// `signals` field: the digital step stores the signals, the continuous-time step is `evaluate`
+/// itself with ż = 0. The doc comment given is the digital step's.
+macro_rules! memoryless_steps {
+    ($(#[$doc:meta])*) => {
+        $(#[$doc])*
+        fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
+            let mut signals = self.signals;
+            let tau = self.evaluate(state, reference, &mut signals);
+            self.signals = signals;
+            tau
+        }
+
+        /// The law has no state: ż = 0 and τ is the digital step's law at (t, x).
+        fn torque_continuous(
+            &self,
+            _t: f64,
+            state: &JointState,
+            reference: &Reference,
+            _z: &[f64; DOF],
+            z_dot: &mut [f64; DOF],
+            signals: &mut ControllerSignals,
+        ) -> [f64; DOF] {
+            *z_dot = [0.0; DOF];
+            self.evaluate(state, reference, signals)
+        }
+    };
+}
+pub(crate) use memoryless_steps;

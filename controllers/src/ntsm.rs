@@ -18,7 +18,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::gains::{self, GainError};
-use crate::linearizing::linearizing_torque;
+use crate::linearizing::{linearizing_torque, memoryless_steps};
 use crate::smc::TUNED_K1;
 use crate::switching::{sig, sig_regularized};
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
@@ -333,27 +333,10 @@ impl<M: Dynamics> Controller for Ntsm<M> {
         "ntsm"
     }
 
-    /// One NTSM step. Signals: `s` (rad), `k1` (constant),
-    /// `tau_equivalent = M̂(q̈_d + (BΓ)⁻¹ sig(ė, 2−Γ)) + ĥ`, `tau_switching = M̂(K1 sw(s) + K2 s)`;
-    /// `s_dot` is 0.
-    fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
-        let mut signals = self.signals;
-        let tau = self.evaluate(state, reference, &mut signals);
-        self.signals = signals;
-        tau
-    }
-
-    fn torque_continuous(
-        &self,
-        _t: f64,
-        state: &JointState,
-        reference: &Reference,
-        _z: &[f64; DOF],
-        z_dot: &mut [f64; DOF],
-        signals: &mut ControllerSignals,
-    ) -> [f64; DOF] {
-        *z_dot = [0.0; DOF];
-        self.evaluate(state, reference, signals)
+    memoryless_steps! {
+        /// One NTSM step. Signals: `s` (rad), `k1` (constant),
+        /// `tau_equivalent = M̂(q̈_d + (BΓ)⁻¹ sig(ė, 2−Γ)) + ĥ`, `tau_switching = M̂(K1 sw(s) + K2 s)`;
+        /// `s_dot` is 0.
     }
 
     fn signals(&self) -> &ControllerSignals {

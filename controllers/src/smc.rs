@@ -13,7 +13,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::gains::{self, GainError};
-use crate::linearizing::linearizing_torque;
+use crate::linearizing::{linearizing_torque, memoryless_steps};
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
 /// Switching gain of the `tuned` presets (rad/s²): `1.25·d̄` for τ̄ = (2.5, 2.5, 2.5, 0.25, 0.25,
@@ -146,26 +146,9 @@ impl<M: Dynamics> Controller for Smc<M> {
         "smc"
     }
 
-    /// One SMC step. Signals: `s` (rad/s), `k1` (constant), `tau_equivalent = M̂(q̈_d + Λė) + ĥ`,
-    /// `tau_switching = M̂(K1 sw(s) + K2 s)`; `s_dot` is 0.
-    fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
-        let mut signals = self.signals;
-        let tau = self.evaluate(state, reference, &mut signals);
-        self.signals = signals;
-        tau
-    }
-
-    fn torque_continuous(
-        &self,
-        _t: f64,
-        state: &JointState,
-        reference: &Reference,
-        _z: &[f64; DOF],
-        z_dot: &mut [f64; DOF],
-        signals: &mut ControllerSignals,
-    ) -> [f64; DOF] {
-        *z_dot = [0.0; DOF];
-        self.evaluate(state, reference, signals)
+    memoryless_steps! {
+        /// One SMC step. Signals: `s` (rad/s), `k1` (constant), `tau_equivalent = M̂(q̈_d + Λė) + ĥ`,
+        /// `tau_switching = M̂(K1 sw(s) + K2 s)`; `s_dot` is 0.
     }
 
     fn signals(&self) -> &ControllerSignals {
