@@ -383,6 +383,17 @@ pub struct Friction {
     pub smoothing_velocity: f64,
 }
 
+impl Friction {
+    /// The friction's bound along a reference, `F_c,j + F_v,j · max|q̇_d,j|` per joint (N·m):
+    /// what the controllers' friction-free model leaves in the lumped uncertainty.
+    pub fn bound_along(&self, reference: &[controllers::Reference]) -> [f64; DOF] {
+        std::array::from_fn(|j| {
+            let peak = reference.iter().map(|r| r.qd[j].abs()).fold(0.0, f64::max);
+            self.coulomb[j] + self.viscous[j] * peak
+        })
+    }
+}
+
 /// Payload: point mass at a flange-frame position.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Payload {

@@ -114,9 +114,9 @@ impl RobotName {
             .collect();
         let mut tau_bar = crate::config::DEFAULT_TAU_BAR.map(|t| 0.5 * t);
         if let Some(f) = self.file_friction() {
+            let bound = f.bound_along(&samples);
             for j in 0..DOF {
-                let peak = samples.iter().map(|r| r.qd[j].abs()).fold(0.0, f64::max);
-                tau_bar[j] += f.coulomb[j] + f.viscous[j] * peak;
+                tau_bar[j] += bound[j];
             }
         }
         let model = self.generated();

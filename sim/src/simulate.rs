@@ -449,15 +449,11 @@ impl Simulation {
         let period = sc.timing.period();
         let law_bands = controllers::reaching_band(&run.config, &self.d_bar, period);
         let reaching_band = std::array::from_fn(|i| match (&sc.reaching_band, law_bands[i]) {
-            (Some(b), Err(controllers::NoBand::NoSlidingVariable)) => {
-                let _ = b;
+            (_, Err(controllers::NoBand::NoSlidingVariable)) => {
                 Err("the law has no sliding variable".to_string())
             }
             (Some(b), _) => Ok(b[i]),
             (None, Ok(b)) => Ok(b),
-            (None, Err(controllers::NoBand::NoSlidingVariable)) => {
-                Err("the law has no sliding variable".to_string())
-            }
             (None, Err(controllers::NoBand::GainsBelowBound)) => Err(format!(
                 "no reaching band: k1 ≤ d̄ = {:.3} rad/s² and K2 = 0 on joint {}",
                 self.d_bar[i],
@@ -803,9 +799,9 @@ fn design_bound(
         .collect();
     let mut tau_bar = scenario.design_disturbance_bound;
     if let Some(f) = friction {
+        let bound = f.bound_along(&refs);
         for j in 0..DOF {
-            let peak = refs.iter().map(|r| r.qd[j].abs()).fold(0.0, f64::max);
-            tau_bar[j] += f.coulomb[j] + f.viscous[j] * peak;
+            tau_bar[j] += bound[j];
         }
     }
     let qs = refs.iter().map(|r| r.q);
