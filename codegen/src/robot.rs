@@ -509,6 +509,77 @@ impl Robot {
         Ok(out)
     }
 
+    /// Returns a copy with each link's centre of mass moved by `com_shift[i]` (m, link DH
+    /// frame), the diagonal of its inertia about the centre of mass (I_xx, I_yy, I_zz)
+    /// multiplied by `axis_scale[i]` and its products (I_xy, I_xz, I_yz) shifted by
+    /// `product_shift[i]` (kg·m², kept symmetric): independent perturbations of every one of a
+    /// link's ten inertial parameters (Monte Carlo campaigns). The result must be physically
+    /// consistent (positive-definite inertia meeting the triangle inequality, within the file
+    /// bounds); otherwise the error names the link and the perturbation that broke it.
+    pub fn with_link_perturbation(
+        &self,
+        com_shift: &[[f64; 3]; DOF],
+        axis_scale: &[[f64; 3]; DOF],
+        product_shift: &[[f64; 3]; DOF],
+    ) -> Result<Robot, RobotError> {
+        let check = Checker {
+            origin: &self.origin,
+        };
+        let mut out = self.clone();
+        for (i, link) in out.links.iter_mut().enumerate() {
+            let loc = format!("link {}", i + 1);
+            check.finite(&loc, "com-shift", &com_shift[i])?;
+            check.finite(&loc, "inertia-product-shift", &product_shift[i])?;
+            for &s in &axis_scale[i] {
+                check.positive(&loc, "inertia-axis-scale", s)?;
+            }
+            for k in 0..3 {
+                link.com[k] += com_shift[i][k];
+                link.inertia[k][k] *= axis_scale[i][k];
+            }
+            for (k, (a, b)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
+                link.inertia[a][b] += product_shift[i][k];
+                link.inertia[b][a] += product_shift[i][k];
+            }
+            check.link(&loc, link).map_err(|e| {
+                reattribute(e, |location, field, value, reason| {
+                    let (name, shown) = match field {
+                        "com" => ("com-shift", format!("{:?}", com_shift[i])),
+                        _ => (
+                            "inertia-axis-scale",
+                            format!(
+                                "{:?} with inertia-product-shift {:?}",
+                                axis_scale[i], product_shift[i]
+                            ),
+                        ),
+                    };
+                    (
+                        location.to_string(),
+                        name.to_string(),
+                        shown,
+                        format!("the perturbed link {field} is {value}, which {reason}"),
+                    )
+                })
+            })?;
+        }
+        Ok(out)
+    }
+
+    /// Returns a copy with joint i's rotor inertia (armature, reflected through the gear, kg·m²)
+    /// set to `armature[i]` (each finite, ≥ 0 and within the file bound).
+    pub fn with_armature(&self, armature: &[f64; DOF]) -> Result<Robot, RobotError> {
+        let check = Checker {
+            origin: &self.origin,
+        };
+        let mut out = self.clone();
+        for (i, joint) in out.joints.iter_mut().enumerate() {
+            let loc = format!("joint {}", i + 1);
+            check.bounded(&loc, "armature", armature[i], true, MAX_INERTIA, "kg·m²")?;
+            joint.armature = armature[i];
+        }
+        Ok(out)
+    }
+
     /// Returns a copy with a point mass `mass` (kg) rigidly fixed to the flange (link 6) at
     /// `com_in_flange` (m, flange frame = DH frame 6). Link 6's mass, centre of mass and inertia
     /// about the new centre of mass are combined by the parallel-axis theorem. The payload's

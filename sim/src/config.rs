@@ -251,6 +251,8 @@ pub struct PlantFile {
     pub mismatch: Option<MismatchFile>,
     /// External disturbance torque.
     pub disturbance: Option<DisturbanceFile>,
+    /// Rotor inertia (armature) of the plant's joints, replacing the robot file's (kg·m²).
+    pub armature: Option<[f64; DOF]>,
 }
 
 /// `[plant.friction]`: `τ_f = F_v q̇ + F_c tanh(q̇/v_s)`.
@@ -275,7 +277,9 @@ pub struct PayloadFile {
     pub com: [f64; 3],
 }
 
-/// `[plant.mismatch]`: plant link i has mass × `mass-scale[i]`, inertia × `inertia-scale[i]`.
+/// `[plant.mismatch]`: plant link i has mass × `mass-scale[i]`, inertia × `inertia-scale[i]`;
+/// optionally its centre of mass shifted, and the diagonal and products of its inertia about the
+/// centre of mass perturbed independently (every inertial parameter, for Monte Carlo).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub struct MismatchFile {
@@ -283,6 +287,12 @@ pub struct MismatchFile {
     pub mass_scale: [f64; DOF],
     /// Inertia (about the COM) scale per link (default: equal to `mass-scale`).
     pub inertia_scale: Option<[f64; DOF]>,
+    /// COM shift per link, link DH frame (m; default 0).
+    pub com_shift: Option<[[f64; 3]; DOF]>,
+    /// Extra scale of (I_xx, I_yy, I_zz) about the COM per link (default 1).
+    pub inertia_axis_scale: Option<[[f64; 3]; DOF]>,
+    /// Shift of (I_xy, I_xz, I_yz) about the COM per link (kg·m²; default 0).
+    pub inertia_product_shift: Option<[[f64; 3]; DOF]>,
 }
 
 /// `[plant.disturbance]`, tagged by `kind`.
@@ -403,13 +413,28 @@ pub struct Payload {
     pub com: [f64; 3],
 }
 
-/// Plant link scaling.
+/// Plant link scaling and perturbation (`[plant.mismatch]`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Mismatch {
     /// Mass scale per link.
     pub mass_scale: [f64; DOF],
     /// Inertia scale per link.
     pub inertia_scale: [f64; DOF],
+    /// COM shift per link, link DH frame (m).
+    pub com_shift: [[f64; 3]; DOF],
+    /// Extra scale of (I_xx, I_yy, I_zz) about the COM per link.
+    pub inertia_axis_scale: [[f64; 3]; DOF],
+    /// Shift of (I_xy, I_xz, I_yz) about the COM per link (kg·m²).
+    pub inertia_product_shift: [[f64; 3]; DOF],
+}
+
+impl Mismatch {
+    /// True if only the per-link mass and inertia scales are set (no COM or axis perturbation).
+    pub fn is_scaling_only(&self) -> bool {
+        self.com_shift == [[0.0; 3]; DOF]
+            && self.inertia_axis_scale == [[1.0; 3]; DOF]
+            && self.inertia_product_shift == [[0.0; 3]; DOF]
+    }
 }
 
 /// External disturbance torque τ_d(t) (N·m).
@@ -563,6 +588,8 @@ pub struct Scenario {
     pub payload: Option<Payload>,
     /// Mismatch.
     pub mismatch: Option<Mismatch>,
+    /// Plant rotor inertia replacing the robot file's (kg·m²).
+    pub armature: Option<[f64; DOF]>,
     /// Disturbance.
     pub disturbance: Option<DisturbanceSpec>,
     /// Sensor.
@@ -1172,14 +1199,37 @@ impl Scenario {
                     "plant.mismatch.inertia-scale",
                     m.inertia_scale.unwrap_or(mass_scale),
                 )?;
+                let rows = |key: &str, v: Option<[[f64; 3]; DOF]>, default: f64| {
+                    let v = v.unwrap_or([[default; 3]; DOF]);
+                    if v.iter().flatten().all(|x| x.is_finite()) {
+                        Ok(v)
+                    } else {
+                        Err(c.err(key, v, "expected finite numbers"))
+                    }
+                };
                 Some(Mismatch {
                     mass_scale,
                     inertia_scale,
+                    com_shift: rows("plant.mismatch.com-shift", m.com_shift, 0.0)?,
+                    inertia_axis_scale: rows(
+                        "plant.mismatch.inertia-axis-scale",
+                        m.inertia_axis_scale,
+                        1.0,
+                    )?,
+                    inertia_product_shift: rows(
+                        "plant.mismatch.inertia-product-shift",
+                        m.inertia_product_shift,
+                        0.0,
+                    )?,
                 })
             }
         };
+        let armature = match p.armature {
+            None => None,
+            Some(a) => Some(c.nonnegative_all("plant.armature", a)?),
+        };
         // the varied robot must itself be valid (e.g. mass-scale 1e308 gives an infinite mass)
-        if let Err(e) = robot.varied_robot(mismatch.as_ref(), payload.as_ref()) {
+        if let Err(e) = robot.varied_robot(mismatch.as_ref(), payload.as_ref(), armature.as_ref()) {
             return Err(SimError::Robot {
                 file: origin.to_string(),
                 key: e.key,
@@ -1331,6 +1381,7 @@ impl Scenario {
             friction,
             payload,
             mismatch,
+            armature,
             disturbance,
             sensor,
             window_start,
@@ -1401,6 +1452,7 @@ impl Scenario {
         m.insert("friction", json!(self.friction));
         m.insert("payload", json!(self.payload));
         m.insert("mismatch", json!(self.mismatch));
+        m.insert("armature_kg_m2", json!(self.armature));
         m.insert("disturbance", json!(self.disturbance));
         m.insert("sensor", json!(self.sensor));
         m.insert(

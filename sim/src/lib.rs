@@ -23,6 +23,7 @@ pub mod plant;
 pub mod simulate;
 pub mod stdout;
 pub mod stiffness;
+pub mod sweep;
 pub mod trajectory;
 
 pub use error::SimError;

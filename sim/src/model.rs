@@ -128,7 +128,9 @@ impl RobotName {
     }
 
     /// The robot with the scenario's variations (link `i` mass × `mass_scale[i]`, inertia ×
-    /// `inertia_scale[i]`, COM unchanged, then a point payload rigidly added to link 6), or
+    /// `inertia_scale[i]`; then the COM shifts and inertia axis/product perturbations of
+    /// [`Robot::with_link_perturbation`]; then a point payload rigidly added to link 6; then the
+    /// joints' armature replaced), or
     /// `None` when there are none. The varied robot satisfies the robot file bounds of
     /// [`codegen::robot`] (finite, mass ≤ 10⁶ kg, inertia entries ≤ 10⁶ kg·m², …).
     ///
@@ -138,8 +140,9 @@ impl RobotName {
         self,
         mismatch: Option<&Mismatch>,
         payload: Option<&Payload>,
+        armature: Option<&[f64; DOF]>,
     ) -> Result<Option<Robot>, VariationError> {
-        if mismatch.is_none() && payload.is_none() {
+        if mismatch.is_none() && payload.is_none() && armature.is_none() {
             return Ok(None);
         }
         let mut robot =
@@ -158,6 +161,24 @@ impl RobotName {
                     key: key_of("plant.mismatch", &e),
                     message: e.to_string(),
                 })?;
+            if !m.is_scaling_only() {
+                robot = robot
+                    .with_link_perturbation(
+                        &m.com_shift,
+                        &m.inertia_axis_scale,
+                        &m.inertia_product_shift,
+                    )
+                    .map_err(|e| VariationError {
+                        key: key_of("plant.mismatch", &e),
+                        message: e.to_string(),
+                    })?;
+            }
+        }
+        if let Some(a) = armature {
+            robot = robot.with_armature(a).map_err(|e| VariationError {
+                key: "plant.armature".into(),
+                message: e.to_string(),
+            })?;
         }
         if let Some(p) = payload {
             robot = robot
@@ -179,8 +200,9 @@ impl RobotName {
         self,
         mismatch: Option<&Mismatch>,
         payload: Option<&Payload>,
+        armature: Option<&[f64; DOF]>,
     ) -> Result<RigidBodyModel, VariationError> {
-        Ok(match self.varied_robot(mismatch, payload)? {
+        Ok(match self.varied_robot(mismatch, payload, armature)? {
             None => self.generated(),
             Some(robot) => RigidBodyModel::Numeric(Arc::new(NumericModel::new(&robot))),
         })

@@ -276,7 +276,11 @@ impl Simulation {
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
         let robot = scenario.robot;
         let plant_model = robot
-            .plant_model(scenario.mismatch.as_ref(), scenario.payload.as_ref())
+            .plant_model(
+                scenario.mismatch.as_ref(),
+                scenario.payload.as_ref(),
+                scenario.armature.as_ref(),
+            )
             .map_err(|e| SimError::Robot {
                 file: scenario.origin.clone(),
                 key: e.key,
