@@ -894,6 +894,31 @@ impl Scenario {
             .map_err(|e| locate_controller_error(e, text))
     }
 
+    /// Like [`Scenario::from_toml_str_for`] for a TOML tree already parsed (campaigns build one
+    /// per sample from the base scenario and the axis values).
+    ///
+    /// # Errors
+    /// As [`Scenario::from_toml_str`] (without line numbers).
+    pub fn from_toml_table_for(
+        table: toml::Table,
+        origin: &str,
+        default_name: &str,
+        base: Option<&Path>,
+        robot: Option<RobotName>,
+    ) -> Result<Scenario, SimError> {
+        let mut raw: ScenarioFile =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| SimError::Parse {
+                    file: origin.to_string(),
+                    message: e.to_string().trim_end().to_string(),
+                })?;
+        if robot.is_some() {
+            raw.robot = robot;
+        }
+        Scenario::validate(raw, origin, default_name, base)
+    }
+
     fn validate(
         raw: ScenarioFile,
         origin: &str,

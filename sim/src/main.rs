@@ -21,6 +21,10 @@ use sim::config::{BUILTIN_SCENARIOS, RobotName, Scenario};
 use sim::experiment::{OutputOptions, compare, run_scenario};
 use sim::output::metrics_table;
 use sim::simulate::RunResult;
+use sim::sweep::runner::{SweepOptions, run_sweep};
+use sim::sweep::shard::merge;
+use sim::sweep::slurm::{SlurmOptions, submit, write_slurm};
+use sim::sweep::spec::{BUILTIN_CAMPAIGNS, Campaign};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -167,8 +171,113 @@ enum Command {
         /// Input file (default: standard input).
         file: Option<PathBuf>,
     },
-    /// List robots, controllers and built-in scenarios.
+    /// Campaigns: a comparison over grids and Monte Carlo draws, in parallel, resumable,
+    /// shardable (Slurm); runs.csv, summary.json, metrics.md, figures, report.html.
+    ///
+    /// `sim sweep SPEC -o DIR` runs (or resumes) a campaign; `sim sweep merge DIR… -o OUT`
+    /// merges shard outputs. SPEC is a built-in campaign (see `sim list`) or a spec file.
+    Sweep(SweepArgs),
+    /// List robots, controllers, built-in scenarios and campaigns.
     List,
+}
+
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    merge: Option<SweepCommand>,
+    /// Built-in campaign name or path to a campaign spec (TOML).
+    #[arg(required = true)]
+    spec: Option<String>,
+    /// Output directory [default: results/<campaign>/sweep, or …/shard-I-of-N]. Rerunning the
+    /// same command resumes it (completed runs are skipped).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Run only shard I of N (1-based): the samples s with s mod N = I − 1.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    shard: Option<(u64, u64)>,
+    /// Worker threads [default: every core].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1024))]
+    threads: Option<u64>,
+    /// Rerun and keep the time series of the K best and K worst runs per controller.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    keep_timeseries: usize,
+    /// Replace the spec's and the scenario's robot.
+    #[arg(long, value_enum)]
+    robot: Option<RobotArg>,
+    /// Start afresh in a folder that holds another campaign or command's output.
+    #[arg(long)]
+    force: bool,
+    /// Do not draw figures or the report.
+    #[arg(long)]
+    no_plots: bool,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+    /// Measure instead of writing outputs: simulated seconds per wall second of the first
+    /// --bench-samples samples, bare runs versus the campaign runner on 1 and on all threads.
+    #[arg(long, conflicts_with_all = ["shard", "slurm"])]
+    bench: bool,
+    /// Samples --bench runs.
+    #[arg(long, value_name = "N", default_value_t = 40, requires = "bench")]
+    bench_samples: u64,
+    /// Write a Slurm job array (one shard per task) and a dependent merge job into
+    /// DIR/slurm/ instead of running.
+    #[arg(long)]
+    slurm: bool,
+    /// --slurm: array tasks [default: min(samples, 100), capped by MaxArraySize].
+    #[arg(long, value_name = "N", requires = "slurm", value_parser = clap::value_parser!(u64).range(1..))]
+    tasks: Option<u64>,
+    /// --slurm: time limit per task (minutes or [D-]HH:MM:SS).
+    #[arg(long, requires = "slurm")]
+    time: Option<String>,
+    /// --slurm: partition.
+    #[arg(long, requires = "slurm")]
+    partition: Option<String>,
+    /// --slurm: CPUs (threads) per task.
+    #[arg(long, value_name = "N", default_value_t = 1, requires = "slurm")]
+    cpus_per_task: u32,
+    /// --slurm: submit the scripts with sbatch.
+    #[arg(long, requires = "slurm")]
+    submit: bool,
+}
+
+#[derive(Subcommand, Debug)]
+enum SweepCommand {
+    /// Merge the shard folders of one campaign into the outputs of an unsharded run.
+    Merge {
+        /// Shard output folders (every shard I/N of the campaign, in any order).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Start afresh in a folder that holds something else.
+        #[arg(long)]
+        force: bool,
+        /// Do not draw figures or the report.
+        #[arg(long)]
+        no_plots: bool,
+    },
+}
+
+/// Parses `I/N` with 1 ≤ I ≤ N.
+fn parse_shard(text: &str) -> Result<(u64, u64), String> {
+    let (i, n) = text
+        .split_once('/')
+        .ok_or_else(|| format!("expected I/N (e.g. 3/10), got {text:?}"))?;
+    let i: u64 = i
+        .trim()
+        .parse()
+        .map_err(|_| format!("shard index {i:?} is not a number"))?;
+    let n: u64 = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("shard count {n:?} is not a number"))?;
+    if n == 0 || i == 0 || i > n {
+        return Err(format!("expected 1 ≤ I ≤ N, got {i}/{n}"));
+    }
+    Ok((i, n))
 }
 
 /// `println!` through `sim::stdout::write_stdout`: a closed pipe becomes a quiet exit (code 0),
@@ -304,6 +413,165 @@ fn report_stops(results: &[RunResult]) -> Result<(), Failure> {
     }
 }
 
+fn sweep(args: SweepArgs) -> Result<(), Failure> {
+    if let Some(SweepCommand::Merge {
+        dirs,
+        output,
+        force,
+        no_plots,
+    }) = args.merge
+    {
+        let summary = merge(&dirs, &output, !no_plots, force)?;
+        outln!(
+            "merged {} shard folder(s): {} runs of campaign `{}` into {}",
+            dirs.len(),
+            summary.runs_present,
+            summary.campaign.name,
+            output.display()
+        )?;
+        return Ok(());
+    }
+    let spec = args.spec.unwrap_or_default();
+    let campaign = Campaign::load(&spec, args.robot.map(Into::into))?;
+    let name = campaign.info.name.clone();
+    let runs_total = campaign.samples() * campaign.info.controllers.len() as u64;
+    let default_dir = || {
+        let mut d = PathBuf::from("results").join(&name).join("sweep");
+        if let Some((i, n)) = args.shard {
+            d = d.join(format!("shard-{i}-of-{n}"));
+        }
+        d
+    };
+    let dir = args.output.clone().unwrap_or_else(default_dir);
+    if args.slurm {
+        let exe = std::env::current_exe().map_err(|e| Failure {
+            code: 1,
+            error: anyhow::anyhow!("cannot locate this program: {e}"),
+        })?;
+        let opts = SlurmOptions {
+            tasks: args.tasks,
+            time: args.time,
+            partition: args.partition,
+            cpus_per_task: args.cpus_per_task,
+            submit: args.submit,
+            force: args.force,
+        };
+        let plan = write_slurm(&campaign, &dir, &exe, &opts)?;
+        outln!(
+            "campaign `{name}`: {runs_total} runs in {} array tasks; scripts in {}",
+            plan.tasks,
+            plan.array_script
+                .parent()
+                .map_or(dir.clone(), PathBuf::from)
+                .display()
+        )?;
+        if let Some(n) = &plan.note {
+            outln!("note: {n}")?;
+        }
+        if opts.submit {
+            let (array, merge_id) = submit(&plan)?;
+            outln!(
+                "submitted: array job {array}, merge job {merge_id} (afterok); watch with `squeue -j {array},{merge_id}`"
+            )?;
+        } else {
+            outln!("submit with: bash {}", plan.submit_script.display())?;
+        }
+        return Ok(());
+    }
+    if args.bench {
+        return sweep_bench(&campaign, args.bench_samples, args.threads);
+    }
+    let opts = SweepOptions {
+        threads: args.threads.map(|n| n as usize),
+        shard: args.shard,
+        keep_timeseries: args.keep_timeseries,
+        plots: !args.no_plots,
+        force: args.force,
+        progress: !args.quiet,
+        interrupt: interrupt_flag(),
+        limit: None,
+    };
+    let outcome = run_sweep(&campaign, &dir, &opts)?;
+    let rate = outcome.simulated_s / outcome.wall_s.max(1e-9);
+    eprintln!(
+        "campaign `{name}`: {} runs done now, {} resumed, {} of {} did not complete; {:.1} s wall,          {:.0} simulated s per wall s",
+        outcome.runs_done,
+        outcome.runs_skipped,
+        outcome.runs_failed,
+        outcome.runs_expected,
+        outcome.wall_s,
+        rate
+    );
+    if outcome.interrupted {
+        return Err(Failure {
+            code: 130,
+            error: anyhow::anyhow!(
+                "interrupted: every finished run is in {}; rerun the same command to resume",
+                dir.join("runs.csv").display()
+            ),
+        });
+    }
+    outln!("{}", dir.join("metrics.md").display())?;
+    Ok(())
+}
+
+/// `sim sweep --bench`: bare runs (plan, set-up and simulation of each run, nothing else)
+/// versus the campaign runner on one and on all threads, over the first `n` samples.
+fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), Failure> {
+    let n = n.min(campaign.samples()).max(1);
+    let start = std::time::Instant::now();
+    let mut simulated = 0.0;
+    for s in 0..n {
+        let plan = campaign.sample(s)?;
+        let sim = sim::simulate::Simulation::new(&plan.scenario)?;
+        for run in &plan.scenario.compare {
+            let r = sim.run(run, &mut sim::simulate::NoSink, &mut |_| {})?;
+            simulated += r.stop.as_ref().map_or(plan.scenario.duration, |s| s.time());
+        }
+    }
+    let bare = start.elapsed().as_secs_f64();
+    let tmp = std::env::temp_dir().join(format!("sim-sweep-bench-{}", std::process::id()));
+    let mut timed = Vec::new();
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    for t in [1, threads.map_or(cores, |t| t as usize)] {
+        let dir = tmp.join(format!("threads-{t}"));
+        let opts = SweepOptions {
+            threads: Some(t),
+            limit: Some(n),
+            force: true,
+            ..SweepOptions::default()
+        };
+        let start = std::time::Instant::now();
+        let out = run_sweep(campaign, &dir, &opts)?;
+        timed.push((t, start.elapsed().as_secs_f64(), out));
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
+    let runs = n * campaign.info.controllers.len() as u64;
+    outln!(
+        "campaign `{}`: {n} samples, {runs} runs, {simulated:.0} simulated s",
+        campaign.info.name
+    )?;
+    outln!(
+        "  bare runs, 1 thread       {bare:8.2} s wall  {:10.0} simulated s / wall s",
+        simulated / bare
+    )?;
+    for (t, wall, _) in &timed {
+        outln!(
+            "  campaign runner, {t} thread(s) {wall:8.2} s wall  {:10.0} simulated s / wall s",
+            simulated / wall
+        )?;
+    }
+    let one = timed[0].1;
+    outln!(
+        "  runner overhead on 1 thread: {:+.1} % of the bare runs",
+        100.0 * (one / bare - 1.0)
+    )?;
+    if let Some((t, wall, _)) = timed.get(1) {
+        outln!("  parallel speed-up on {t} threads: {:.2}×", one / wall)?;
+    }
+    Ok(())
+}
+
 fn execute(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::List => {
@@ -320,8 +588,19 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                 let sc = Scenario::load(name)?;
                 outln!("  {:<16} {}", name, sc.description)?;
             }
+            outln!("campaigns (sim sweep):")?;
+            for (name, _) in BUILTIN_CAMPAIGNS {
+                let c = Campaign::load(name, None)?;
+                outln!(
+                    "  {:<22} {} ({} runs)",
+                    name,
+                    c.info.description,
+                    c.samples() * c.info.controllers.len() as u64
+                )?;
+            }
             Ok(())
         }
+        Command::Sweep(args) => sweep(args),
         Command::Dynamics { robot, file } => {
             let stdout = std::io::stdout().lock();
             match file {

@@ -11,6 +11,15 @@
 //! shard outputs and [`slurm`] writes the job-array scripts.
 
 pub mod columns;
+pub mod figures;
+pub mod output;
+pub mod plan;
+pub mod report;
+pub mod runner;
 pub mod runs;
+pub mod shard;
+pub mod slurm;
+pub mod spec;
 pub mod stats;
 pub mod summary;
+pub mod toml_path;

@@ -1,0 +1,334 @@
+//! Executes a campaign: the pending samples of a shard on a thread pool (rayon), one row per
+//! (sample, controller) appended to `runs.csv` as each run finishes, a progress bar with ETA on
+//! a terminal, interruption at the next sample boundary of every run (nothing written is lost),
+//! and the final outputs (sorted `runs.csv`, `summary.json`, `metrics.md`, figures, report and
+//! the `--keep-timeseries` reruns) once every run of the shard is present.
+//!
+//! The unit of work is one sample: its plant, reference and noise are built once and shared by
+//! its controllers (common random numbers). [`simulate_sample`] is the seam where a batch of
+//! lanes (several samples per instruction) can replace the scalar runs without changing a row.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::columns::metric_values;
+use super::output::{OutputState, finish_outputs, prepare_sweep_dir};
+use super::plan::SamplePlan;
+use super::runs::{RunRow, RunStatus, RunTable, RunsWriter};
+use super::spec::Campaign;
+use crate::SimError;
+use crate::config::Mode;
+use crate::simulate::{NoSink, Simulation, StopReason};
+
+/// Options of `sim sweep`.
+#[derive(Clone, Debug, Default)]
+pub struct SweepOptions {
+    /// Worker threads (default: every core).
+    pub threads: Option<usize>,
+    /// Shard `(i, n)`, 1-based: samples s with s mod n = i − 1.
+    pub shard: Option<(u64, u64)>,
+    /// Rerun and keep the time series of the K best and K worst runs per controller.
+    pub keep_timeseries: usize,
+    /// Draw figures and the report.
+    pub plots: bool,
+    /// Replace an output folder that holds something else.
+    pub force: bool,
+    /// Show a progress bar (on a terminal).
+    pub progress: bool,
+    /// Stop flag (SIGINT/SIGTERM).
+    pub interrupt: Option<Arc<AtomicBool>>,
+    /// Only the first N samples of the shard (`--bench`).
+    pub limit: Option<u64>,
+}
+
+/// What a sweep did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepOutcome {
+    /// Runs this shard consists of.
+    pub runs_expected: u64,
+    /// Runs that were already in `runs.csv` (resumed).
+    pub runs_skipped: u64,
+    /// Runs simulated now.
+    pub runs_done: u64,
+    /// Runs that did not complete (diverged, integrator failure), over the whole shard.
+    pub runs_failed: u64,
+    /// Whether the sweep was interrupted before every run was present.
+    pub interrupted: bool,
+    /// Simulated seconds of the runs done now.
+    pub simulated_s: f64,
+    /// Wall time (s) of the simulation phase.
+    pub wall_s: f64,
+    /// Σ of the bare per-run simulation wall times (s), for the overhead figure.
+    pub bare_run_s: f64,
+}
+
+/// The samples of shard `(i, n)` (all samples without one).
+pub fn shard_samples(total: u64, shard: Option<(u64, u64)>) -> impl Iterator<Item = u64> {
+    let (i, n) = shard.unwrap_or((1, 1));
+    (0..total).filter(move |s| s % n == i - 1)
+}
+
+/// A run's row from its result.
+fn row_of(
+    plan: &SamplePlan,
+    sim: &Simulation,
+    label: &str,
+    law: &str,
+    stop: Option<&StopReason>,
+    metrics: &crate::metrics::Metrics,
+    bands: &[f64],
+) -> RunRow {
+    let sc = sim.scenario();
+    let status = match stop {
+        None => RunStatus::Completed,
+        Some(StopReason::IntegratorFailed { .. }) => RunStatus::IntegratorFailed,
+        Some(_) => RunStatus::Diverged,
+    };
+    let digital = sc.timing.mode == Mode::Digital;
+    RunRow {
+        sample: plan.sample,
+        grid: plan.grid,
+        replicate: plan.replicate,
+        params: plan.params.clone(),
+        controller: label.to_string(),
+        law: law.to_string(),
+        status,
+        stop_time_s: stop.map_or(sc.duration, StopReason::time),
+        substeps: digital.then(|| sim.substeps()),
+        h_rho: digital.then(|| {
+            sim.stiffness().spectral_radius * sc.timing.period() / f64::from(sim.substeps())
+        }),
+        metrics: metric_values(metrics, bands),
+    }
+}
+
+/// Simulates the controllers `labels` of one sample (all of them share its plant and noise).
+/// Returns the rows, the bare simulation time (s), or `None` for a run that was interrupted
+/// (it is not a result and is rerun on resume).
+///
+/// # Errors
+/// Set-up errors of the sample (an arc that cannot be tracked, no stable substep count).
+pub fn simulate_sample(
+    campaign: &Campaign,
+    plan: &SamplePlan,
+    labels: &[String],
+    interrupt: Option<&Arc<AtomicBool>>,
+) -> Result<Vec<(Option<RunRow>, f64)>, SimError> {
+    let mut sim = Simulation::new(&plan.scenario)?;
+    if let Some(flag) = interrupt {
+        sim = sim.with_interrupt(flag.clone());
+    }
+    let mut out = Vec::with_capacity(labels.len());
+    for run in plan
+        .scenario
+        .compare
+        .iter()
+        .filter(|r| labels.contains(&r.label))
+    {
+        if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            out.push((None, 0.0));
+            continue;
+        }
+        let start = Instant::now();
+        let result = sim.run(run, &mut NoSink, &mut |_| {})?;
+        let bare = start.elapsed().as_secs_f64();
+        let row = match &result.stop {
+            Some(StopReason::Interrupted { .. }) => None,
+            stop => Some(row_of(
+                plan,
+                &sim,
+                &run.label,
+                run.config.law().name(),
+                stop.as_ref(),
+                &result.metrics,
+                &campaign.bands,
+            )),
+        };
+        out.push((row, bare));
+    }
+    Ok(out)
+}
+
+/// Runs (or resumes) `campaign` into `dir`.
+///
+/// # Errors
+/// Spec/sample validation errors (before any run), set-up errors of a sample, I/O errors.
+pub fn run_sweep(
+    campaign: &Campaign,
+    dir: &Path,
+    opts: &SweepOptions,
+) -> Result<SweepOutcome, SimError> {
+    let samples: Vec<u64> = shard_samples(campaign.samples(), opts.shard)
+        .take(opts.limit.map_or(usize::MAX, |n| n as usize))
+        .collect();
+    let labels: Vec<String> = campaign
+        .info
+        .controllers
+        .iter()
+        .map(|c| c.label.clone())
+        .collect();
+    let runs_expected = samples.len() as u64 * labels.len() as u64;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| SimError::InvalidValue {
+            file: "command line".into(),
+            key: "--threads".into(),
+            value: format!("{:?}", opts.threads),
+            reason: e.to_string(),
+        })?;
+
+    // Every sample must be a valid scenario before anything runs (named errors, nothing lost).
+    pool.install(|| {
+        samples
+            .par_iter()
+            .try_for_each(|&s| campaign.sample(s).map(|_| ()))
+    })?;
+
+    let state: OutputState = prepare_sweep_dir(campaign, dir, opts.shard, opts.force)?;
+    let runs_path = dir.join("runs.csv");
+    let empty = RunTable {
+        params: campaign.param_columns(),
+        metrics: campaign.metric_columns.clone(),
+        rows: Vec::new(),
+    };
+    let (existing, keep) = if state.resume && runs_path.exists() {
+        RunTable::read(&runs_path, &empty.params, &empty.metrics)?
+    } else {
+        (empty.clone(), 0)
+    };
+    let sample_set: BTreeSet<u64> = samples.iter().copied().collect();
+    if let Some(stray) = existing
+        .rows
+        .iter()
+        .find(|r| !sample_set.contains(&r.sample))
+    {
+        return Err(SimError::Parse {
+            file: runs_path.display().to_string(),
+            message: format!(
+                "sample {} is not in this shard; the folder holds another shard's runs",
+                stray.sample
+            ),
+        });
+    }
+    let done: BTreeSet<(u64, String)> = existing.rows.iter().map(RunRow::key).collect();
+    let pending: Vec<(u64, Vec<String>)> = samples
+        .iter()
+        .map(|&s| {
+            let missing: Vec<String> = labels
+                .iter()
+                .filter(|l| !done.contains(&(s, (*l).clone())))
+                .cloned()
+                .collect();
+            (s, missing)
+        })
+        .filter(|(_, m)| !m.is_empty())
+        .collect();
+    let runs_skipped = done.len() as u64;
+    let writer = Mutex::new(RunsWriter::open(&runs_path, &empty, keep)?);
+
+    let bar = progress_bar(opts.progress, runs_expected, runs_skipped);
+    let simulated_ns = AtomicU64::new(0);
+    let bare_ns = AtomicU64::new(0);
+    let done_now = AtomicU64::new(0);
+    let start = Instant::now();
+    let interrupt = opts.interrupt.as_ref();
+    let first_error: Mutex<Option<SimError>> = Mutex::new(None);
+    pool.install(|| {
+        pending.par_iter().for_each(|(s, missing)| {
+            if interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
+                || first_error.lock().map(|e| e.is_some()).unwrap_or(true)
+            {
+                return;
+            }
+            let result = campaign
+                .sample(*s)
+                .and_then(|plan| simulate_sample(campaign, &plan, missing, interrupt));
+            match result {
+                Ok(rows) => {
+                    for (row, bare) in rows {
+                        let Some(row) = row else { continue };
+                        let appended = writer
+                            .lock()
+                            .map_err(|_| SimError::Parse {
+                                file: runs_path.display().to_string(),
+                                message: "a worker panicked while writing".into(),
+                            })
+                            .and_then(|mut w| w.append(&row));
+                        if let Err(e) = appended {
+                            if let Ok(mut slot) = first_error.lock() {
+                                slot.get_or_insert(e);
+                            }
+                            return;
+                        }
+                        simulated_ns.fetch_add((row.stop_time_s * 1e9) as u64, Ordering::Relaxed);
+                        bare_ns.fetch_add((bare * 1e9) as u64, Ordering::Relaxed);
+                        done_now.fetch_add(1, Ordering::Relaxed);
+                        if let Some(b) = &bar {
+                            b.inc(1);
+                        }
+                    }
+                }
+                Err(e) => {
+                    if let Ok(mut slot) = first_error.lock() {
+                        slot.get_or_insert(e);
+                    }
+                }
+            }
+        });
+    });
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    drop(writer);
+    if let Some(e) = first_error.into_inner().ok().flatten() {
+        return Err(e);
+    }
+
+    let (table, _) = RunTable::read(&runs_path, &empty.params, &empty.metrics)?;
+    let present = table.rows.len() as u64;
+    let interrupted = present < runs_expected;
+    let runs_failed = table
+        .rows
+        .iter()
+        .filter(|r| r.status != RunStatus::Completed)
+        .count() as u64;
+    finish_outputs(campaign, dir, table, runs_expected, opts, !interrupted)?;
+    Ok(SweepOutcome {
+        runs_expected,
+        runs_skipped,
+        runs_done: done_now.load(Ordering::Relaxed),
+        runs_failed,
+        interrupted,
+        simulated_s: simulated_ns.load(Ordering::Relaxed) as f64 * 1e-9,
+        wall_s,
+        bare_run_s: bare_ns.load(Ordering::Relaxed) as f64 * 1e-9,
+    })
+}
+
+fn progress_bar(show: bool, total: u64, done: u64) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !show || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs ({per_sec}, ETA {eta})",
+    ) {
+        bar.set_style(style);
+    }
+    bar.set_position(done);
+    bar.reset_eta();
+    Some(bar)
+}
+
+/// Where the `--keep-timeseries` reruns go.
+pub fn timeseries_dir(dir: &Path) -> PathBuf {
+    dir.join("timeseries")
+}

@@ -1,0 +1,336 @@
+//! Campaign runner (`sim sweep`): determinism across thread counts and shard splits, merge
+//! equal to an unsharded run, resume after SIGTERM, named spec errors, and a grid point equal
+//! to the single run of the same scenario.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use sim::config::Scenario;
+use sim::simulate::{NoSink, Simulation};
+use sim::sweep::columns::metric_values;
+use sim::sweep::runner::{SweepOptions, run_sweep};
+use sim::sweep::runs::RunTable;
+use sim::sweep::shard::merge;
+use sim::sweep::spec::Campaign;
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sweep-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A small campaign: 3 grid points × 2 Monte Carlo replicates × 2 controllers, 0.3 s each.
+const SMALL: &str = r#"
+name = "small"
+scenario = "paper"
+seed = 11
+samples = 2
+controllers = ["smc", "fgstsm"]
+[set]
+duration = 0.3
+"plant.mismatch.mass-scale" = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+"initial.offset" = [0.01, -0.01, 0.01, 0.0, 0.0, 0.0]
+plant.payload = { mass = 0.0, com = [0.0, 0.0, 0.05] }
+[[grid]]
+name = "payload"
+path = "plant.payload.mass"
+values = [0.0, 1.0, 2.5]
+[[random]]
+name = "mass"
+path = "plant.mismatch.mass-scale"
+distribution = "uniform"
+low = 0.9
+high = 1.1
+elementwise = true
+"#;
+
+fn write_spec(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("spec.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn opts(threads: usize, shard: Option<(u64, u64)>) -> SweepOptions {
+    SweepOptions {
+        threads: Some(threads),
+        shard,
+        plots: false,
+        ..SweepOptions::default()
+    }
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap()
+}
+
+#[test]
+fn results_do_not_depend_on_threads_shards_or_order_and_merge_equals_one_run() {
+    let root = temp("determinism");
+    let spec = write_spec(&root, SMALL);
+    let c = Campaign::load(spec.to_str().unwrap(), None).unwrap();
+    assert_eq!(c.samples(), 6);
+    let one = root.join("one");
+    let two = root.join("two");
+    let out1 = run_sweep(&c, &one, &opts(1, None)).unwrap();
+    assert_eq!((out1.runs_expected, out1.runs_done), (12, 12));
+    run_sweep(&c, &two, &opts(2, None)).unwrap();
+    assert_eq!(read(&one.join("runs.csv")), read(&two.join("runs.csv")));
+    assert_eq!(
+        read(&one.join("summary.json")),
+        read(&two.join("summary.json"))
+    );
+    // shards: 3 of them, run in reverse order, then merged
+    let mut dirs = Vec::new();
+    for i in (1..=3).rev() {
+        let d = root.join(format!("shard{i}"));
+        let o = run_sweep(&c, &d, &opts(1, Some((i, 3)))).unwrap();
+        assert_eq!(o.runs_expected, 4);
+        dirs.push(d);
+    }
+    let merged = root.join("merged");
+    merge(&dirs, &merged, false, false).unwrap();
+    assert_eq!(read(&one.join("runs.csv")), read(&merged.join("runs.csv")));
+    assert_eq!(
+        read(&one.join("summary.json")),
+        read(&merged.join("summary.json"))
+    );
+    // a missing shard or a repeated one is refused by name
+    let err = merge(&dirs[..2], &root.join("m2"), false, false)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("missing"), "{err}");
+    let twice = vec![dirs[0].clone(), dirs[0].clone(), dirs[1].clone()];
+    let err = merge(&twice, &root.join("m3"), false, false)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("twice"), "{err}");
+    // controllers of a sample share its plant: the draws are in the row, equal for both
+    let t = RunTable::read(&one.join("runs.csv"), &c.param_columns(), &c.metric_columns)
+        .unwrap()
+        .0;
+    for pair in t.rows.chunks(2) {
+        assert_eq!(pair[0].sample, pair[1].sample);
+        assert_eq!(pair[0].params, pair[1].params);
+    }
+    // replicates share their draws across grid points (common random numbers)
+    let mass = |s: u64| t.rows.iter().find(|r| r.sample == s).unwrap().params[1..].to_vec();
+    assert_eq!(mass(0), mass(2));
+    assert_ne!(mass(0), mass(1));
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn a_grid_point_is_the_single_run_of_the_same_scenario() {
+    let root = temp("single");
+    let spec = write_spec(
+        &root,
+        r#"
+scenario = "paper"
+controllers = ["fgstsm"]
+[set]
+duration = 0.4
+"plant.mismatch.mass-scale" = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+[[grid]]
+path = "plant.mismatch.mass-scale"
+values = [0.8, 1.3]
+"#,
+    );
+    let c = Campaign::load(spec.to_str().unwrap(), None).unwrap();
+    run_sweep(&c, &root.join("out"), &opts(2, None)).unwrap();
+    let t = RunTable::read(
+        &root.join("out/runs.csv"),
+        &c.param_columns(),
+        &c.metric_columns,
+    )
+    .unwrap()
+    .0;
+    // the same scenario written by hand, run by the simulator directly
+    let text = r#"
+duration = 0.4
+[controller]
+law = "fgstsm"
+preset = "paper"
+[plant.mismatch]
+mass-scale = [1.3, 1.3, 1.3, 1.3, 1.3, 1.3]
+"#;
+    let sc = Scenario::from_toml_str(text, "by hand", "x", None).unwrap();
+    let sim = Simulation::new(&sc).unwrap();
+    let r = sim.run(&sc.controller, &mut NoSink, &mut |_| {}).unwrap();
+    let expected = metric_values(&r.metrics, &sc.bands);
+    let row = t.rows.iter().find(|r| r.grid == 1).unwrap();
+    assert_eq!(row.metrics, expected);
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+/// The error of a spec with `top` keys, `[set]` keys `set` and the tables `body`, or
+/// `accepted` if it plans and runs.
+fn spec_error3(top: &str, set: &str, body: &str) -> String {
+    let text = format!(
+        "scenario = \"paper\"\ncontrollers = [\"smc\"]\n{top}\n[set]\nduration = 0.05\n{set}\n{body}"
+    );
+    let root = temp("spec-error");
+    let spec = write_spec(&root, &text);
+    let c = Campaign::load(spec.to_str().unwrap(), None);
+    let message = match c {
+        Err(e) => e.to_string(),
+        // errors of a drawn sample surface when the campaign plans its samples
+        Ok(c) => run_sweep(&c, &root.join("out"), &opts(1, None))
+            .map(|_| "accepted".to_string())
+            .unwrap_or_else(|e| e.to_string()),
+    };
+    std::fs::remove_dir_all(&root).unwrap();
+    message
+}
+
+fn spec_error(body: &str) -> String {
+    spec_error3("", "", body)
+}
+
+#[test]
+fn spec_errors_name_the_key_and_the_value() {
+    let e = spec_error("[[grid]]\npath = \"plant.mismatch.mass-scal\"\nvalues = [1.0]\n");
+    assert!(e.contains("mass-scal"), "{e}");
+    let e = spec_error("[[grid]]\npath = \"sensor.q-std\"\nlinspace = [0.0, 1.0, 0]\n");
+    assert!(e.contains("grid[1].linspace") && e.contains("empty"), "{e}");
+    let e = spec_error("[[grid]]\npath = \"sensor.q-std\"\nvalues = []\n");
+    assert!(e.contains("grid[1].values"), "{e}");
+    let e = spec_error3(
+        "samples = 3",
+        "",
+        "[[random]]\npath = \"sensor.q-std\"\ndistribution = \"normal\"\nmean = 0.0\nstd = -1.0\n",
+    );
+    assert!(e.contains("random[1].std") && e.contains("-1"), "{e}");
+    let e = spec_error3("samples = 0", "", "");
+    assert!(e.contains("`samples` = 0"), "{e}");
+    let e = spec_error(
+        "[[random]]\npath = \"sensor.q-std\"\ndistribution = \"uniform\"\nlow = 0.0\nhigh = 1e-4\n",
+    );
+    assert!(e.contains("samples"), "{e}");
+    let e = spec_error("[[grid]]\npath = \"seed\"\nvalues = [1]\n");
+    assert!(e.contains("grid[1].path"), "{e}");
+    let e = spec_error("[[grid]]\npath = \"controller.k9\"\nvalues = [1.0]\n");
+    assert!(e.contains("k9"), "{e}");
+    // a distribution that makes a mass ≤ 0: rejected, naming the sample, the key and the value…
+    let scale = "\"plant.mismatch.mass-scale\" = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]";
+    let mass = "[[random]]\npath = \"plant.mismatch.mass-scale\"\ndistribution = \"normal\"\n\
+                mean = 1.0\nstd = 1.0\nelementwise = true\n";
+    let e = spec_error3("samples = 40", scale, mass);
+    assert!(
+        e.contains("sample") && e.contains("plant.mismatch.mass-scale") && e.contains("> 0"),
+        "{e}"
+    );
+    // …or kept admissible as the spec says
+    let e = spec_error3(
+        "samples = 40",
+        scale,
+        &format!("{mass}min = 0.05\nmax = 3.0\noutside = \"error\"\n"),
+    );
+    assert!(e.contains("admissible range"), "{e}");
+    for policy in ["clip", "resample"] {
+        let e = spec_error3(
+            "samples = 40",
+            scale,
+            &format!("{mass}min = 0.05\noutside = \"{policy}\"\n"),
+        );
+        assert_eq!(e, "accepted", "{policy}");
+    }
+}
+
+#[test]
+fn a_killed_sweep_resumes_to_the_same_outputs_without_duplicates() {
+    let root = temp("resume");
+    let spec = write_spec(
+        &root,
+        r#"
+scenario = "paper"
+seed = 3
+samples = 30
+controllers = ["smc", "ntsm"]
+[set]
+duration = 0.5
+"initial.offset" = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+[[random]]
+path = "initial.offset"
+distribution = "normal"
+mean = 0.0
+std = 0.01
+elementwise = true
+"#,
+    );
+    let exe = env!("CARGO_BIN_EXE_sim");
+    let killed = root.join("killed");
+    let mut child = Command::new(exe)
+        .args([
+            "sweep",
+            spec.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--no-plots",
+            "-q",
+            "-o",
+        ])
+        .arg(&killed)
+        .spawn()
+        .unwrap();
+    // wait for a few rows, then SIGTERM
+    let runs = killed.join("runs.csv");
+    let start = std::time::Instant::now();
+    loop {
+        let lines = std::fs::read_to_string(&runs).map_or(0, |t| t.lines().count());
+        if lines >= 5 || start.elapsed().as_secs() > 120 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let code = child.wait().unwrap().code();
+    let c = Campaign::load(spec.to_str().unwrap(), None).unwrap();
+    let partial = RunTable::read(&runs, &c.param_columns(), &c.metric_columns)
+        .unwrap()
+        .0;
+    if code == Some(130) {
+        assert!(partial.rows.len() < 60, "interrupted but complete");
+    } else {
+        // the machine was fast enough to finish first: still a valid outcome, nothing to resume
+        assert_eq!(code, Some(0));
+    }
+    // rerun: resumes, finishes, and equals an uninterrupted run
+    let status = Command::new(exe)
+        .args(["sweep", spec.to_str().unwrap(), "--no-plots", "-q", "-o"])
+        .arg(&killed)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let clean = root.join("clean");
+    run_sweep(&c, &clean, &opts(2, None)).unwrap();
+    let resumed = read(&runs);
+    assert_eq!(resumed, read(&clean.join("runs.csv")));
+    assert_eq!(
+        read(&killed.join("summary.json")),
+        read(&clean.join("summary.json"))
+    );
+    // no duplicate rows (the reader rejects duplicates) and every run present
+    let t = RunTable::read(&runs, &c.param_columns(), &c.metric_columns)
+        .unwrap()
+        .0;
+    assert_eq!(t.rows.len(), 60);
+    // another campaign in the same folder is refused by name
+    let other = write_spec(
+        &root,
+        "scenario = \"paper\"\ncontrollers = [\"smc\"]\n[set]\nduration = 0.05\n",
+    );
+    let c2 = Campaign::load(other.to_str().unwrap(), None).unwrap();
+    let err = run_sweep(&c2, &killed, &opts(1, None))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("another spec") && err.contains("--force"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&root).unwrap();
+}
