@@ -510,17 +510,19 @@ impl Robot {
     }
 
     /// Returns a copy with each link's centre of mass moved by `com_shift[i]` (m, link DH
-    /// frame), the diagonal of its inertia about the centre of mass (I_xx, I_yy, I_zz)
-    /// multiplied by `axis_scale[i]` and its products (I_xy, I_xz, I_yz) shifted by
-    /// `product_shift[i]` (kg·m², kept symmetric): independent perturbations of every one of a
-    /// link's ten inertial parameters (Monte Carlo campaigns). The result must be physically
-    /// consistent (positive-definite inertia meeting the triangle inequality, within the file
-    /// bounds); otherwise the error names the link and the perturbation that broke it.
+    /// frame); the second moments of its mass distribution about the centre of mass along the
+    /// link axes, Σ_kk of Σ = ½·tr(I)·1 − I (Σ_xx = ∫ρx², …), multiplied by `axis_scale[i]`
+    /// (I rebuilt as tr(Σ)·1 − Σ, so any positive scales keep the triangle inequality); and
+    /// the result turned by the rotation vector `rotation[i]` (rad, axis × angle, link frame):
+    /// I' = R·I·Rᵀ, which moves the products of inertia and keeps consistency. Together these
+    /// perturb every one of a link's ten inertial parameters (Monte Carlo campaigns) while
+    /// staying physically consistent; the result is still checked (positive definite, triangle
+    /// inequality, file bounds) and an error names the link and the perturbation.
     pub fn with_link_perturbation(
         &self,
         com_shift: &[[f64; 3]; DOF],
         axis_scale: &[[f64; 3]; DOF],
-        product_shift: &[[f64; 3]; DOF],
+        rotation: &[[f64; 3]; DOF],
     ) -> Result<Robot, RobotError> {
         let check = Checker {
             origin: &self.origin,
@@ -529,17 +531,31 @@ impl Robot {
         for (i, link) in out.links.iter_mut().enumerate() {
             let loc = format!("link {}", i + 1);
             check.finite(&loc, "com-shift", &com_shift[i])?;
-            check.finite(&loc, "inertia-product-shift", &product_shift[i])?;
+            check.finite(&loc, "inertia-rotation", &rotation[i])?;
             for &s in &axis_scale[i] {
                 check.positive(&loc, "inertia-axis-scale", s)?;
             }
+            let half_trace = 0.5 * (0..3).map(|k| link.inertia[k][k]).sum::<f64>();
+            let mut sigma = nalgebra::Matrix3::from_fn(|a, b| {
+                let delta = if a == b { half_trace } else { 0.0 };
+                delta - link.inertia[a][b]
+            });
             for k in 0..3 {
                 link.com[k] += com_shift[i][k];
-                link.inertia[k][k] *= axis_scale[i][k];
+                // Σ_kk scaled, and the products of Σ with it so Σ keeps its correlation
+                for j in 0..3 {
+                    sigma[(k, j)] *= axis_scale[i][k].sqrt();
+                    sigma[(j, k)] *= axis_scale[i][k].sqrt();
+                }
             }
-            for (k, (a, b)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
-                link.inertia[a][b] += product_shift[i][k];
-                link.inertia[b][a] += product_shift[i][k];
+            let r = nalgebra::Rotation3::new(nalgebra::Vector3::from(rotation[i]));
+            let turned = r.matrix() * sigma * r.matrix().transpose();
+            let trace = turned.trace();
+            for a in 0..3 {
+                for b in 0..3 {
+                    let delta = if a == b { trace } else { 0.0 };
+                    link.inertia[a][b] = delta - turned[(a, b)];
+                }
             }
             check.link(&loc, link).map_err(|e| {
                 reattribute(e, |location, field, value, reason| {
@@ -548,8 +564,8 @@ impl Robot {
                         _ => (
                             "inertia-axis-scale",
                             format!(
-                                "{:?} with inertia-product-shift {:?}",
-                                axis_scale[i], product_shift[i]
+                                "{:?} with inertia-rotation {:?}",
+                                axis_scale[i], rotation[i]
                             ),
                         ),
                     };

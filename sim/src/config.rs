@@ -289,10 +289,12 @@ pub struct MismatchFile {
     pub inertia_scale: Option<[f64; DOF]>,
     /// COM shift per link, link DH frame (m; default 0).
     pub com_shift: Option<[[f64; 3]; DOF]>,
-    /// Extra scale of (I_xx, I_yy, I_zz) about the COM per link (default 1).
+    /// Scale of the second moments of mass (Σ_xx, Σ_yy, Σ_zz) about the COM along the link
+    /// axes, Σ = ½·tr(I)·1 − I, per link (default 1; any positive scale stays physical).
     pub inertia_axis_scale: Option<[[f64; 3]; DOF]>,
-    /// Shift of (I_xy, I_xz, I_yz) about the COM per link (kg·m²; default 0).
-    pub inertia_product_shift: Option<[[f64; 3]; DOF]>,
+    /// Rotation vector (rad, axis × angle, link frame) turning each link's inertia about its
+    /// COM, I' = R·I·Rᵀ (default 0): moves the products of inertia, stays physical.
+    pub inertia_rotation: Option<[[f64; 3]; DOF]>,
 }
 
 /// `[plant.disturbance]`, tagged by `kind`.
@@ -422,10 +424,10 @@ pub struct Mismatch {
     pub inertia_scale: [f64; DOF],
     /// COM shift per link, link DH frame (m).
     pub com_shift: [[f64; 3]; DOF],
-    /// Extra scale of (I_xx, I_yy, I_zz) about the COM per link.
+    /// Scale of the second moments of mass (Σ_xx, Σ_yy, Σ_zz) about the COM per link.
     pub inertia_axis_scale: [[f64; 3]; DOF],
-    /// Shift of (I_xy, I_xz, I_yz) about the COM per link (kg·m²).
-    pub inertia_product_shift: [[f64; 3]; DOF],
+    /// Rotation vector turning each link's inertia about its COM (rad).
+    pub inertia_rotation: [[f64; 3]; DOF],
 }
 
 impl Mismatch {
@@ -433,7 +435,7 @@ impl Mismatch {
     pub fn is_scaling_only(&self) -> bool {
         self.com_shift == [[0.0; 3]; DOF]
             && self.inertia_axis_scale == [[1.0; 3]; DOF]
-            && self.inertia_product_shift == [[0.0; 3]; DOF]
+            && self.inertia_rotation == [[0.0; 3]; DOF]
     }
 }
 
@@ -1241,9 +1243,9 @@ impl Scenario {
                         m.inertia_axis_scale,
                         1.0,
                     )?,
-                    inertia_product_shift: rows(
-                        "plant.mismatch.inertia-product-shift",
-                        m.inertia_product_shift,
+                    inertia_rotation: rows(
+                        "plant.mismatch.inertia-rotation",
+                        m.inertia_rotation,
                         0.0,
                     )?,
                 })

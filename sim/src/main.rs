@@ -520,6 +520,11 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
 fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), Failure> {
     let n = n.min(campaign.samples()).max(1);
     let start = std::time::Instant::now();
+    for s in 0..n {
+        campaign.sample(s)?;
+    }
+    let planning = start.elapsed().as_secs_f64() / n as f64;
+    let start = std::time::Instant::now();
     let mut simulated = 0.0;
     for s in 0..n {
         let plan = campaign.sample(s)?;
@@ -561,6 +566,10 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
             simulated / wall
         )?;
     }
+    outln!(
+        "  building one sample's scenario (planning): {:.2} ms",
+        1e3 * planning
+    )?;
     let one = timed[0].1;
     outln!(
         "  runner overhead on 1 thread: {:+.1} % of the bare runs",

@@ -107,6 +107,15 @@ impl RobotName {
     /// geared arm it is part of the lumped uncertainty); rounded to 3 significant digits
     /// (docs/controllers.md §4, "Presets"). A property of the robot, never of the scenario.
     pub fn tuned_k1(self) -> [f64; DOF] {
+        // a constant of the robot: computed once per process (campaigns validate thousands of
+        // scenarios)
+        static CACHE: [std::sync::OnceLock<[f64; DOF]>; RobotName::ALL.len()] =
+            [const { std::sync::OnceLock::new() }; RobotName::ALL.len()];
+        let index = RobotName::ALL.iter().position(|&r| r == self).unwrap_or(0);
+        *CACHE[index].get_or_init(|| self.compute_tuned_k1())
+    }
+
+    fn compute_tuned_k1(self) -> [f64; DOF] {
         use crate::trajectory::{Quintic, Trajectory};
         let reference = Quintic::new(crate::config::PAPER_START, crate::config::PAPER_GOAL, 5.0);
         let samples: Vec<_> = (0..=500)
@@ -166,7 +175,7 @@ impl RobotName {
                     .with_link_perturbation(
                         &m.com_shift,
                         &m.inertia_axis_scale,
-                        &m.inertia_product_shift,
+                        &m.inertia_rotation,
                     )
                     .map_err(|e| VariationError {
                         key: key_of("plant.mismatch", &e),
