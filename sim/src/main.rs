@@ -515,69 +515,68 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `sim sweep --bench`: bare runs (plan, set-up and simulation of each run, nothing else)
-/// versus the campaign runner on one and on all threads, over the first `n` samples.
+/// `sim sweep --bench`: bare runs (each sample's scenario, set-up and the simulation of each
+/// controller, nothing else) versus the campaign runner on one and on all threads, over the
+/// first `n` samples; three interleaved repetitions, medians reported (the machine is shared).
 fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), Failure> {
+    const REPEATS: usize = 3;
     let n = n.min(campaign.samples()).max(1);
     let start = std::time::Instant::now();
     for s in 0..n {
         campaign.sample(s)?;
     }
     let planning = start.elapsed().as_secs_f64() / n as f64;
-    let start = std::time::Instant::now();
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let wide = threads.map_or(cores, |t| t as usize);
+    let tmp = std::env::temp_dir().join(format!("sim-sweep-bench-{}", std::process::id()));
     let mut simulated = 0.0;
-    for s in 0..n {
-        let plan = campaign.sample(s)?;
-        let sim = sim::simulate::Simulation::new(&plan.scenario)?;
-        for run in &plan.scenario.compare {
-            let r = sim.run(run, &mut sim::simulate::NoSink, &mut |_| {})?;
-            simulated += r.stop.as_ref().map_or(plan.scenario.duration, |s| s.time());
+    let (mut bare, mut one, mut many) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..REPEATS {
+        let start = std::time::Instant::now();
+        simulated = 0.0;
+        for s in 0..n {
+            let plan = campaign.sample(s)?;
+            let sim = sim::simulate::Simulation::new(&plan.scenario)?;
+            for run in &plan.scenario.compare {
+                let r = sim.run(run, &mut sim::simulate::NoSink, &mut |_| {})?;
+                simulated += r.stop.as_ref().map_or(plan.scenario.duration, |s| s.time());
+            }
+        }
+        bare.push(start.elapsed().as_secs_f64());
+        for (t, times) in [(1, &mut one), (wide, &mut many)] {
+            let dir = tmp.join(format!("threads-{t}"));
+            let opts = SweepOptions {
+                threads: Some(t),
+                limit: Some(n),
+                force: true,
+                ..SweepOptions::default()
+            };
+            let start = std::time::Instant::now();
+            run_sweep(campaign, &dir, &opts)?;
+            times.push(start.elapsed().as_secs_f64());
+            let _ = std::fs::remove_dir_all(&dir);
         }
     }
-    let bare = start.elapsed().as_secs_f64();
-    let tmp = std::env::temp_dir().join(format!("sim-sweep-bench-{}", std::process::id()));
-    let mut timed = Vec::new();
-    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-    for t in [1, threads.map_or(cores, |t| t as usize)] {
-        let dir = tmp.join(format!("threads-{t}"));
-        let opts = SweepOptions {
-            threads: Some(t),
-            limit: Some(n),
-            force: true,
-            ..SweepOptions::default()
-        };
-        let start = std::time::Instant::now();
-        let out = run_sweep(campaign, &dir, &opts)?;
-        timed.push((t, start.elapsed().as_secs_f64(), out));
-    }
     let _ = std::fs::remove_dir_all(&tmp);
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (bare, one, many) = (median(&mut bare), median(&mut one), median(&mut many));
     let runs = n * campaign.info.controllers.len() as u64;
     outln!(
-        "campaign `{}`: {n} samples, {runs} runs, {simulated:.0} simulated s",
+        "campaign `{}`: first {n} samples, {runs} runs, {simulated:.0} simulated s; medians of          {REPEATS} interleaved repetitions",
         campaign.info.name
     )?;
+    outln!("  bare runs, 1 thread          {bare:8.2} s wall {:8.0} simulated s / wall s", simulated / bare)?;
+    outln!("  campaign runner, 1 thread    {one:8.2} s wall {:8.0} simulated s / wall s", simulated / one)?;
     outln!(
-        "  bare runs, 1 thread       {bare:8.2} s wall  {:10.0} simulated s / wall s",
-        simulated / bare
+        "  campaign runner, {wide} threads   {many:8.2} s wall {:8.0} simulated s / wall s",
+        simulated / many
     )?;
-    for (t, wall, _) in &timed {
-        outln!(
-            "  campaign runner, {t} thread(s) {wall:8.2} s wall  {:10.0} simulated s / wall s",
-            simulated / wall
-        )?;
-    }
-    outln!(
-        "  building one sample's scenario (planning): {:.2} ms",
-        1e3 * planning
-    )?;
-    let one = timed[0].1;
-    outln!(
-        "  runner overhead on 1 thread: {:+.1} % of the bare runs",
-        100.0 * (one / bare - 1.0)
-    )?;
-    if let Some((t, wall, _)) = timed.get(1) {
-        outln!("  parallel speed-up on {t} threads: {:.2}×", one / wall)?;
-    }
+    outln!("  building one sample's scenario: {:.3} ms", 1e3 * planning)?;
+    outln!("  runner overhead on 1 thread: {:+.1} % of the bare runs", 100.0 * (one / bare - 1.0))?;
+    outln!("  parallel speed-up, {wide} threads over 1: {:.2}×", one / many)?;
     Ok(())
 }
 

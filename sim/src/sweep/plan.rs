@@ -99,6 +99,18 @@ fn admissible_draw(
 }
 
 impl Campaign {
+    /// Builds and validates every sample in `samples` (in parallel on the current rayon pool),
+    /// so no run starts from a campaign with an invalid sample.
+    ///
+    /// # Errors
+    /// The first invalid sample's error (see [`Campaign::sample`]).
+    pub fn check_samples(&self, samples: &[u64]) -> Result<(), SimError> {
+        use rayon::prelude::*;
+        samples
+            .par_iter()
+            .try_for_each(|&s| self.sample(s).map(|_| ()))
+    }
+
     /// Number of samples G·R.
     pub fn samples(&self) -> u64 {
         self.info.samples()

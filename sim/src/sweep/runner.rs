@@ -184,11 +184,7 @@ pub fn run_sweep(
         })?;
 
     // Every sample must be a valid scenario before anything runs (named errors, nothing lost).
-    pool.install(|| {
-        samples
-            .par_iter()
-            .try_for_each(|&s| campaign.sample(s).map(|_| ()))
-    })?;
+    pool.install(|| campaign.check_samples(&samples))?;
 
     let state: OutputState = prepare_sweep_dir(campaign, dir, opts.shard, opts.force)?;
     let runs_path = dir.join("runs.csv");
@@ -239,6 +235,7 @@ pub fn run_sweep(
     let start = Instant::now();
     let interrupt = opts.interrupt.as_ref();
     let first_error: Mutex<Option<SimError>> = Mutex::new(None);
+    let last_log = Mutex::new(Instant::now());
     pool.install(|| {
         pending.par_iter().for_each(|(s, missing)| {
             if interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
@@ -271,6 +268,8 @@ pub fn run_sweep(
                         done_now.fetch_add(1, Ordering::Relaxed);
                         if let Some(b) = &bar {
                             b.inc(1);
+                        } else if opts.progress {
+                            log_progress(&last_log, &done_now, runs_expected, runs_skipped, start);
                         }
                     }
                 }
@@ -310,6 +309,24 @@ pub fn run_sweep(
         wall_s,
         bare_run_s: bare_ns.load(Ordering::Relaxed) as f64 * 1e-9,
     })
+}
+
+/// Without a terminal (a batch job's log), one progress line at most every 30 s.
+fn log_progress(last: &Mutex<Instant>, done: &AtomicU64, total: u64, skipped: u64, start: Instant) {
+    let Ok(mut last) = last.lock() else { return };
+    if last.elapsed().as_secs_f64() < 30.0 {
+        return;
+    }
+    *last = Instant::now();
+    let now = done.load(Ordering::Relaxed);
+    let elapsed = start.elapsed().as_secs_f64();
+    let left = total.saturating_sub(skipped + now);
+    let eta = if now > 0 { elapsed / now as f64 * left as f64 } else { f64::NAN };
+    eprintln!(
+        "sweep: {}/{total} runs ({:.0} %), {elapsed:.0} s elapsed, ETA {eta:.0} s",
+        skipped + now,
+        100.0 * (skipped + now) as f64 / total.max(1) as f64
+    );
 }
 
 fn progress_bar(show: bool, total: u64, done: u64) -> Option<indicatif::ProgressBar> {

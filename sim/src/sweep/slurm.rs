@@ -106,6 +106,8 @@ pub fn write_slurm(
         return Err(invalid("--partition", p, "expected a partition name"));
     }
     let samples = campaign.samples();
+    // every sample must be valid before anything is submitted
+    campaign.check_samples(&(0..samples).collect::<Vec<_>>())?;
     let wanted = opts.tasks.unwrap_or(DEFAULT_TASKS.min(samples));
     if wanted == 0 {
         return Err(invalid("--tasks", "0", "expected at least one task"));
