@@ -11,6 +11,8 @@
 //! shard outputs and [`slurm`] writes the job-array scripts.
 
 pub mod columns;
+pub mod figures;
+pub mod report;
 pub mod runs;
 pub mod stats;
 pub mod summary;
