@@ -568,15 +568,27 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
         "campaign `{}`: first {n} samples, {runs} runs, {simulated:.0} simulated s; medians of          {REPEATS} interleaved repetitions",
         campaign.info.name
     )?;
-    outln!("  bare runs, 1 thread          {bare:8.2} s wall {:8.0} simulated s / wall s", simulated / bare)?;
-    outln!("  campaign runner, 1 thread    {one:8.2} s wall {:8.0} simulated s / wall s", simulated / one)?;
+    outln!(
+        "  bare runs, 1 thread          {bare:8.2} s wall {:8.0} simulated s / wall s",
+        simulated / bare
+    )?;
+    outln!(
+        "  campaign runner, 1 thread    {one:8.2} s wall {:8.0} simulated s / wall s",
+        simulated / one
+    )?;
     outln!(
         "  campaign runner, {wide} threads   {many:8.2} s wall {:8.0} simulated s / wall s",
         simulated / many
     )?;
     outln!("  building one sample's scenario: {:.3} ms", 1e3 * planning)?;
-    outln!("  runner overhead on 1 thread: {:+.1} % of the bare runs", 100.0 * (one / bare - 1.0))?;
-    outln!("  parallel speed-up, {wide} threads over 1: {:.2}×", one / many)?;
+    outln!(
+        "  runner overhead on 1 thread: {:+.1} % of the bare runs",
+        100.0 * (one / bare - 1.0)
+    )?;
+    outln!(
+        "  parallel speed-up, {wide} threads over 1: {:.2}×",
+        one / many
+    )?;
     Ok(())
 }
 

@@ -36,7 +36,9 @@ pub const AXIS_LIMIT: f64 = 1e12;
 /// Smallest value drawn on a log axis (smaller magnitudes, e.g. an exact 0, are drawn here).
 pub const LOG_FLOOR: f64 = 1e-12;
 
-fn register_font() -> bool {
+/// Registers the embedded DejaVu Sans as plotters' `sans-serif` (once per process); false if
+/// plotters refused it.
+pub(crate) fn register_font() -> bool {
     static OK: OnceLock<bool> = OnceLock::new();
     *OK.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()

@@ -113,8 +113,11 @@ fn all_or_none(v: [Option<f64>; DOF]) -> Option<[f64; DOF]> {
     }
 }
 
+/// Reads one scalar metric of a run.
+type ScalarGetter = fn(&Metrics) -> Option<f64>;
+
 /// Scalar metrics: column name and getter.
-const SCALAR_METRICS: &[(&str, fn(&Metrics) -> Option<f64>)] = &[
+const SCALAR_METRICS: &[(&str, ScalarGetter)] = &[
     ("cartesian_rms_mm", |m| m.cartesian_rms_mm),
     ("cartesian_max_mm", |m| m.cartesian_max_mm),
     ("effort_total_n2m2s", |m| m.effort_total),

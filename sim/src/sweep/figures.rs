@@ -20,7 +20,6 @@
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::sync::OnceLock;
 
 use controllers::Law;
 use plotters::coord::Shift;
@@ -35,8 +34,6 @@ use super::stats::Stats;
 use super::summary::{CampaignInfo, GridGroup, SweepSummary};
 use crate::SimError;
 use crate::output::{AXIS_LIMIT, fmt_num};
-
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Metrics drawn as heat maps, CDFs and the scatter: tracking error and chattering.
 const ERROR_METRIC: &str = "rms_error_max_rad";
@@ -59,13 +56,7 @@ pub struct SweepFigure {
     pub caption: String,
 }
 
-fn register_font() -> bool {
-    static OK: OnceLock<bool> = OnceLock::new();
-    *OK.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
-            && plotters::style::register_font("sans-serif", FontStyle::Bold, FONT).is_ok()
-    })
-}
+use crate::output::register_font;
 
 /// Marker shape of a controller (cycled by position, so equal colours stay distinguishable).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -321,7 +321,11 @@ fn log_progress(last: &Mutex<Instant>, done: &AtomicU64, total: u64, skipped: u6
     let now = done.load(Ordering::Relaxed);
     let elapsed = start.elapsed().as_secs_f64();
     let left = total.saturating_sub(skipped + now);
-    let eta = if now > 0 { elapsed / now as f64 * left as f64 } else { f64::NAN };
+    let eta = if now > 0 {
+        elapsed / now as f64 * left as f64
+    } else {
+        f64::NAN
+    };
     eprintln!(
         "sweep: {}/{total} runs ({:.0} %), {elapsed:.0} s elapsed, ETA {eta:.0} s",
         skipped + now,

@@ -174,8 +174,7 @@ impl RunTable {
     /// Sorts the rows by (sample, controller order) with `order` the controllers' labels.
     pub fn sort(&mut self, order: &[String]) {
         let rank = |label: &str| order.iter().position(|l| l == label).unwrap_or(usize::MAX);
-        self.rows
-            .sort_by(|a, b| (a.sample, rank(&a.controller)).cmp(&(b.sample, rank(&b.controller))));
+        self.rows.sort_by_key(|r| (r.sample, rank(&r.controller)));
     }
 
     /// Writes the whole table to `path` through a temporary file renamed into place.

@@ -34,7 +34,12 @@ pub fn quantile(sorted: &[f64], p: f64) -> Option<f64> {
     let h = (sorted.len() - 1) as f64 * p.clamp(0.0, 1.0);
     let lo = h.floor() as usize;
     let hi = (lo + 1).min(sorted.len() - 1);
-    Some(sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo]))
+    let frac = h - lo as f64;
+    // exact order statistics need no interpolation (and 0 × ∞ must not make a NaN)
+    if frac == 0.0 || sorted[lo] == sorted[hi] {
+        return Some(sorted[lo]);
+    }
+    Some(sorted[lo] + frac * (sorted[hi] - sorted[lo]))
 }
 
 impl Stats {
@@ -129,6 +134,8 @@ mod tests {
         assert!((s.std.unwrap() - (101.0f64 * 102.0 / 12.0).sqrt()).abs() < 1e-12);
         assert_eq!((s.q05, s.q50, s.q95), (Some(5.0), Some(50.0), Some(95.0)));
         assert_eq!((s.min, s.max), (Some(0.0), Some(100.0)));
+        // an infinite value next to the quantile does not make it NaN
+        assert_eq!(quantile(&[0.5, 1.0, f64::INFINITY], 0.5), Some(1.0));
         // interpolation: [1, 2, 3, 4] at p = 0.05 is 1 + 0.15
         assert!((quantile(&[1.0, 2.0, 3.0, 4.0], 0.05).unwrap() - 1.15).abs() < 1e-15);
     }
