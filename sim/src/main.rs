@@ -493,15 +493,25 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
     };
     let outcome = run_sweep(&campaign, &dir, &opts)?;
     let rate = outcome.simulated_s / outcome.wall_s.max(1e-9);
-    eprintln!(
-        "campaign `{name}`: {} runs done now, {} resumed, {} of {} did not complete; {:.1} s wall,          {:.0} simulated s per wall s",
-        outcome.runs_done,
-        outcome.runs_skipped,
-        outcome.runs_failed,
-        outcome.runs_expected,
-        outcome.wall_s,
-        rate
-    );
+    if outcome.runs_done == 0 && !outcome.interrupted {
+        eprintln!(
+            "campaign `{name}`: all {} runs were already in {} ({} did not complete); outputs \
+             rewritten from it",
+            outcome.runs_expected,
+            dir.join("runs.csv").display(),
+            outcome.runs_failed
+        );
+    } else {
+        eprintln!(
+            "campaign `{name}`: {} runs done now, {} resumed, {} of {} did not complete; {:.1} s wall,          {:.0} simulated s per wall s",
+            outcome.runs_done,
+            outcome.runs_skipped,
+            outcome.runs_failed,
+            outcome.runs_expected,
+            outcome.wall_s,
+            rate
+        );
+    }
     if outcome.interrupted {
         return Err(Failure {
             code: 130,

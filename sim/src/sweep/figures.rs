@@ -2374,7 +2374,7 @@ mod tests {
         assert_eq!(p.series[1].markers.len(), 3);
         assert_eq!(p.series[1].missing_x, vec![1000.0]);
         assert!(
-            rms.figure.caption.contains("smc at gain = 1000.0"),
+            rms.figure.caption.contains("smc at gain = 1000"),
             "{}",
             rms.figure.caption
         );

@@ -524,7 +524,7 @@ mod tests {
         let (figs, html) = report_of("one-axis", &case);
         check_common(&case, &figs, &html);
         assert!(
-            html.contains("<td class=\"l\">1.0, 10.0, 100.0, 1000.0</td>"),
+            html.contains("<td class=\"l\">1, 10, 100, 1000</td>"),
             "grid values"
         );
         assert!(html.contains("36 present of 36 expected (complete)"));
@@ -540,7 +540,7 @@ mod tests {
         let (figs, html) = report_of("two-axes", &case);
         check_common(&case, &figs, &html);
         assert!(html.contains("INCOMPLETE: 35 of 36 expected runs are present"));
-        assert!(html.contains("<td class=\"l\">0.8, 1.0, 1.2</td>"));
+        assert!(html.contains("<td class=\"l\">0.8, 1, 1.2</td>"));
         assert!(html.contains("<td class=\"l\">0.0001, 0.001, 0.01, 0.1</td>"));
         assert!(html.contains("1 integrator-failed"));
     }

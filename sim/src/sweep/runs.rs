@@ -74,9 +74,19 @@ impl ParamValue {
     }
 }
 
+/// Shown in tables, titles and figure labels: numbers to 6 significant digits (a logspace value
+/// 0.31622776601683805 reads 0.316228, 1.9999999999999998 reads 2); `runs.csv` keeps them exact.
 impl std::fmt::Display for ParamValue {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.cell())
+        match self {
+            ParamValue::Number(v) if v.is_finite() && *v != 0.0 => {
+                let scale = 10f64.powi(5 - v.abs().log10().floor() as i32);
+                let rounded = (v * scale).round() / scale;
+                let text = num(if rounded.is_finite() { rounded } else { *v });
+                f.write_str(text.strip_suffix(".0").unwrap_or(&text))
+            }
+            _ => f.write_str(&self.cell()),
+        }
     }
 }
 
@@ -413,6 +423,16 @@ mod tests {
                 metrics: vec![Some(1.0 / 3.0), None],
             }],
         }
+    }
+
+    #[test]
+    fn displayed_values_are_compact_and_cells_exact() {
+        let v = ParamValue::Number(10f64.powf(-0.5));
+        assert_eq!(v.to_string(), "0.316228");
+        assert_eq!(ParamValue::Number(1.9999999999999998).to_string(), "2");
+        assert_eq!(ParamValue::Number(0.10000000000000002).to_string(), "0.1");
+        assert_eq!(ParamValue::Number(1e-6).to_string(), "1e-6");
+        assert_eq!(v.cell(), "0.31622776601683794");
     }
 
     #[test]
