@@ -541,6 +541,7 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
     let tmp = std::env::temp_dir().join(format!("sim-sweep-bench-{}", std::process::id()));
     let mut simulated = 0.0;
     let (mut bare, mut one, mut many) = (Vec::new(), Vec::new(), Vec::new());
+    let mut accounted = Vec::new();
     for _ in 0..REPEATS {
         let start = std::time::Instant::now();
         simulated = 0.0;
@@ -562,8 +563,11 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
                 ..SweepOptions::default()
             };
             let start = std::time::Instant::now();
-            run_sweep(campaign, &dir, &opts)?;
+            let out = run_sweep(campaign, &dir, &opts)?;
             times.push(start.elapsed().as_secs_f64());
+            if t == 1 {
+                accounted.push(out.machinery_s / out.bare_run_s);
+            }
             let _ = std::fs::remove_dir_all(&dir);
         }
     }
@@ -573,9 +577,10 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
         v[v.len() / 2]
     };
     let (bare, one, many) = (median(&mut bare), median(&mut one), median(&mut many));
+    let accounted = median(&mut accounted);
     let runs = n * campaign.info.controllers.len() as u64;
     outln!(
-        "campaign `{}`: first {n} samples, {runs} runs, {simulated:.0} simulated s; medians of          {REPEATS} interleaved repetitions",
+        "campaign `{}`: first {n} samples, {runs} runs, {simulated:.0} simulated s; medians of {REPEATS} interleaved repetitions",
         campaign.info.name
     )?;
     outln!(
@@ -592,7 +597,13 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
     )?;
     outln!("  building one sample's scenario: {:.3} ms", 1e3 * planning)?;
     outln!(
-        "  runner overhead on 1 thread: {:+.1} % of the bare runs",
+        "  campaign machinery (planning, validation, rows, summary), timed directly: {:.2} % of \
+         the bare simulation time",
+        100.0 * accounted
+    )?;
+    outln!(
+        "  wall-time difference, runner on 1 thread versus bare runs: {:+.1} % (noisy on a \
+         shared machine)",
         100.0 * (one / bare - 1.0)
     )?;
     outln!(

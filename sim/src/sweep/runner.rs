@@ -63,8 +63,12 @@ pub struct SweepOutcome {
     pub simulated_s: f64,
     /// Wall time (s) of the simulation phase.
     pub wall_s: f64,
-    /// Σ of the bare per-run simulation wall times (s), for the overhead figure.
+    /// Σ of the bare simulation times (s): each sample's set-up and its runs, as `sim run`
+    /// would spend them (the overhead figure's denominator).
     pub bare_run_s: f64,
+    /// Σ of the campaign machinery's own times (s): validating and building the samples,
+    /// writing rows, reading them back, the summary and outputs (measured directly).
+    pub machinery_s: f64,
 }
 
 /// The samples of shard `(i, n)` (all samples without one).
@@ -108,8 +112,9 @@ fn row_of(
 }
 
 /// Simulates the controllers `labels` of one sample (all of them share its plant and noise).
-/// Returns the rows, the bare simulation time (s), or `None` for a run that was interrupted
-/// (it is not a result and is rerun on resume).
+/// Returns per run its row (`None` for a run that was interrupted: it is not a result and is
+/// rerun on resume) and its bare simulation time (s; the first run also carries the sample's
+/// set-up).
 ///
 /// # Errors
 /// Set-up errors of the sample (an arc that cannot be tracked, no stable substep count).
@@ -119,7 +124,9 @@ pub fn simulate_sample(
     labels: &[String],
     interrupt: Option<&Arc<AtomicBool>>,
 ) -> Result<Vec<(Option<RunRow>, f64)>, SimError> {
+    let setup_start = Instant::now();
     let mut sim = Simulation::new(&plan.scenario)?;
+    let mut setup = setup_start.elapsed().as_secs_f64();
     if let Some(flag) = interrupt {
         sim = sim.with_interrupt(flag.clone());
     }
@@ -136,7 +143,7 @@ pub fn simulate_sample(
         }
         let start = Instant::now();
         let result = sim.run(run, &mut NoSink, &mut |_| {})?;
-        let bare = start.elapsed().as_secs_f64();
+        let bare = start.elapsed().as_secs_f64() + std::mem::take(&mut setup);
         let row = match &result.stop {
             Some(StopReason::Interrupted { .. }) => None,
             stop => Some(row_of(
@@ -184,7 +191,9 @@ pub fn run_sweep(
         })?;
 
     // Every sample must be a valid scenario before anything runs (named errors, nothing lost).
+    let validation_start = Instant::now();
     pool.install(|| campaign.check_samples(&samples))?;
+    let validation_s = validation_start.elapsed().as_secs_f64();
 
     let state: OutputState = prepare_sweep_dir(campaign, dir, opts.shard, opts.force)?;
     let runs_path = dir.join("runs.csv");
@@ -231,6 +240,8 @@ pub fn run_sweep(
     let bar = progress_bar(opts.progress, runs_expected, runs_skipped);
     let simulated_ns = AtomicU64::new(0);
     let bare_ns = AtomicU64::new(0);
+    let machinery_ns = AtomicU64::new(0);
+    let ns = |t: Instant| t.elapsed().as_nanos() as u64;
     let done_now = AtomicU64::new(0);
     let start = Instant::now();
     let interrupt = opts.interrupt.as_ref();
@@ -243,13 +254,16 @@ pub fn run_sweep(
             {
                 return;
             }
-            let result = campaign
-                .sample(*s)
-                .and_then(|plan| simulate_sample(campaign, &plan, missing, interrupt));
+            let plan_start = Instant::now();
+            let plan = campaign.sample(*s);
+            machinery_ns.fetch_add(ns(plan_start), Ordering::Relaxed);
+            let result = plan.and_then(|plan| simulate_sample(campaign, &plan, missing, interrupt));
             match result {
                 Ok(rows) => {
                     for (row, bare) in rows {
+                        bare_ns.fetch_add((bare * 1e9) as u64, Ordering::Relaxed);
                         let Some(row) = row else { continue };
+                        let write_start = Instant::now();
                         let appended = writer
                             .lock()
                             .map_err(|_| SimError::Parse {
@@ -257,6 +271,7 @@ pub fn run_sweep(
                                 message: "a worker panicked while writing".into(),
                             })
                             .and_then(|mut w| w.append(&row));
+                        machinery_ns.fetch_add(ns(write_start), Ordering::Relaxed);
                         if let Err(e) = appended {
                             if let Ok(mut slot) = first_error.lock() {
                                 slot.get_or_insert(e);
@@ -264,7 +279,6 @@ pub fn run_sweep(
                             return;
                         }
                         simulated_ns.fetch_add((row.stop_time_s * 1e9) as u64, Ordering::Relaxed);
-                        bare_ns.fetch_add((bare * 1e9) as u64, Ordering::Relaxed);
                         done_now.fetch_add(1, Ordering::Relaxed);
                         if let Some(b) = &bar {
                             b.inc(1);
@@ -290,6 +304,7 @@ pub fn run_sweep(
         return Err(e);
     }
 
+    let finish_start = Instant::now();
     let (table, _) = RunTable::read(&runs_path, &empty.params, &empty.metrics)?;
     let present = table.rows.len() as u64;
     let interrupted = present < runs_expected;
@@ -299,6 +314,9 @@ pub fn run_sweep(
         .filter(|r| r.status != RunStatus::Completed)
         .count() as u64;
     finish_outputs(campaign, dir, table, runs_expected, opts, !interrupted)?;
+    let machinery_s = machinery_ns.load(Ordering::Relaxed) as f64 * 1e-9
+        + validation_s
+        + finish_start.elapsed().as_secs_f64();
     Ok(SweepOutcome {
         runs_expected,
         runs_skipped,
@@ -308,6 +326,7 @@ pub fn run_sweep(
         simulated_s: simulated_ns.load(Ordering::Relaxed) as f64 * 1e-9,
         wall_s,
         bare_run_s: bare_ns.load(Ordering::Relaxed) as f64 * 1e-9,
+        machinery_s,
     })
 }
 
