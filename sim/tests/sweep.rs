@@ -334,3 +334,45 @@ elementwise = true
     );
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+#[test]
+fn kept_time_series_are_the_best_and_worst_runs_rerun_exactly() {
+    let root = temp("keep");
+    let spec = write_spec(&root, SMALL);
+    let c = Campaign::load(spec.to_str().unwrap(), None).unwrap();
+    let dir = root.join("out");
+    let o = SweepOptions {
+        keep_timeseries: 1,
+        ..opts(2, None)
+    };
+    run_sweep(&c, &dir, &o).unwrap();
+    let t = RunTable::read(&dir.join("runs.csv"), &c.param_columns(), &c.metric_columns)
+        .unwrap()
+        .0;
+    let col = c
+        .metric_columns
+        .iter()
+        .position(|m| m == "rms_error_max_rad")
+        .unwrap();
+    for label in ["smc", "fgstsm"] {
+        let mut mine: Vec<_> = t.rows.iter().filter(|r| r.controller == label).collect();
+        mine.sort_by(|a, b| a.metrics[col].unwrap().total_cmp(&b.metrics[col].unwrap()));
+        for (row, tag) in [(mine[0], "best"), (mine[mine.len() - 1], "worst")] {
+            let sub = dir.join(format!("timeseries/{label}-s{}-{tag}", row.sample));
+            let csv = std::fs::read_to_string(sub.join("timeseries.csv")).unwrap();
+            // 0.3 s at 1 kHz: 301 samples and the header
+            assert_eq!(csv.lines().count(), 302, "{}", sub.display());
+            let summary: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(sub.join("summary.json")).unwrap())
+                    .unwrap();
+            let rms = summary["result"]["metrics"]["rms_error"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .fold(f64::MIN, f64::max);
+            assert_eq!(Some(rms), row.metrics[col], "the rerun is the same run");
+        }
+    }
+    std::fs::remove_dir_all(&root).unwrap();
+}
