@@ -173,7 +173,8 @@ pub fn prepare_output_dir(
     std::fs::write(&path, marker.to_string() + "\n").map_err(io_err(&path))
 }
 
-fn remove_if_exists(path: &Path) -> Result<(), SimError> {
+/// Removes `path` if it exists.
+pub(crate) fn remove_if_exists(path: &Path) -> Result<(), SimError> {
     match std::fs::remove_file(path) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),

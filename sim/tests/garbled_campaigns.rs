@@ -12,7 +12,8 @@ use proptest::prelude::*;
 use sim::sweep::spec::{BUILTIN_CAMPAIGNS, Campaign, SpecSource};
 
 fn garbled_spec() -> impl Strategy<Value = String> {
-    proptest::sample::select(BUILTIN_CAMPAIGNS).prop_flat_map(|(_, text)| mutate::garbled_text(text))
+    proptest::sample::select(BUILTIN_CAMPAIGNS)
+        .prop_flat_map(|(_, text)| mutate::garbled_text(text))
 }
 
 proptest! {

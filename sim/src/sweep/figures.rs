@@ -511,6 +511,18 @@ fn curve(label: &str, style: Style, mut points: Vec<CurvePoint>, band: bool) -> 
 }
 
 /// The median and 5–95 % band of `st` (each only if finite).
+/// Adds "`label` at `axis` = x, …" to `missing` for the points of a curve without a value.
+fn note_missing(points: &[CurvePoint], label: &str, axis: &str, missing: &mut Vec<String>) {
+    let absent: Vec<String> = points
+        .iter()
+        .filter(|p| p.mid.is_none())
+        .map(|p| ParamValue::Number(p.x).to_string())
+        .collect();
+    if !absent.is_empty() {
+        missing.push(format!("{label} at {axis} = {}", listing(&absent)));
+    }
+}
+
 fn quantile_point(x: f64, st: Option<&Stats>) -> CurvePoint {
     let finite = |v: Option<f64>| v.filter(|v| v.is_finite());
     let mid = st.and_then(|s| finite(s.q50));
@@ -601,19 +613,7 @@ fn param_metric_figure(s: &SweepSummary, styles: &[Style], metric: &str) -> Buil
             tally.with_value += st.map_or(0, |st| st.n);
             points.push(quantile_point(x, st));
         }
-        let absent: Vec<String> = points
-            .iter()
-            .filter(|p| p.mid.is_none())
-            .map(|p| ParamValue::Number(p.x).to_string())
-            .collect();
-        if !absent.is_empty() {
-            missing.push(format!(
-                "{} at {} = {}",
-                ctrl.label,
-                axis.name,
-                listing(&absent)
-            ));
-        }
+        note_missing(&points, &ctrl.label, &axis.name, &mut missing);
         covered.push(tally.describe(&ctrl.label));
         series.push(curve(&ctrl.label, *style, points, band));
     }
@@ -683,19 +683,7 @@ fn param_failure_figure(s: &SweepSummary, styles: &[Style]) -> Built {
                 band: None,
             });
         }
-        let absent: Vec<String> = points
-            .iter()
-            .filter(|p| p.mid.is_none())
-            .map(|p| ParamValue::Number(p.x).to_string())
-            .collect();
-        if !absent.is_empty() {
-            missing.push(format!(
-                "{} at {} = {}",
-                ctrl.label,
-                axis.name,
-                listing(&absent)
-            ));
-        }
+        note_missing(&points, &ctrl.label, &axis.name, &mut missing);
         counts.push(format!("{}: {failed} of {runs} runs failed", ctrl.label));
         series.push(curve(&ctrl.label, *style, points, false));
     }

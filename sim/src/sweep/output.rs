@@ -11,7 +11,7 @@ use super::runs::{RunStatus, RunTable};
 use super::spec::Campaign;
 use super::summary::{SweepSummary, summarise, summary_markdown};
 use crate::SimError;
-use crate::experiment::{OUTPUT_MARKER, OutputOptions, run_into};
+use crate::experiment::{OUTPUT_MARKER, OutputOptions, remove_if_exists, run_into};
 use crate::simulate::Simulation;
 
 /// Files a sweep writes at the top of its folder (besides figures, listed in the marker).
@@ -66,17 +66,6 @@ fn write_marker(
     });
     let path = dir.join(OUTPUT_MARKER);
     std::fs::write(&path, marker.to_string() + "\n").map_err(io(&path))
-}
-
-fn remove_if_exists(path: &Path) -> Result<(), SimError> {
-    match std::fs::remove_file(path) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(source) => Err(SimError::Write {
-            path: path.to_path_buf(),
-            source,
-        }),
-    }
 }
 
 /// Removes what an earlier sweep wrote into `dir` (its files, the figures its marker lists and
