@@ -50,6 +50,22 @@ pub enum SimError {
         /// The robot validator's message.
         message: String,
     },
+    /// Neither a built-in campaign nor a spec file.
+    #[error("unknown campaign `{name}`: not a built-in campaign ({builtins}) and not a file")]
+    UnknownCampaign {
+        /// What the user typed.
+        name: String,
+        /// Comma-separated built-in names.
+        builtins: String,
+    },
+    /// Another process is writing the same campaign folder.
+    #[error("{}: {reason}", path.display())]
+    Locked {
+        /// The lock file.
+        path: PathBuf,
+        /// Who holds it and what to do.
+        reason: String,
+    },
     /// Neither a built-in scenario nor a readable file.
     #[error("unknown scenario `{name}`: not a built-in scenario ({builtins}) and no such file")]
     UnknownScenario {

@@ -221,9 +221,9 @@ struct SweepArgs {
     /// Samples --bench runs.
     #[arg(long, value_name = "N", default_value_t = 40, requires = "bench")]
     bench_samples: u64,
-    /// Write a Slurm job array (one shard per task) and a dependent merge job into
-    /// DIR/slurm/ instead of running.
-    #[arg(long)]
+    /// Write a Slurm job array (one shard per task, --cpus-per-task threads each) and a
+    /// dependent merge job into DIR/slurm/ instead of running.
+    #[arg(long, conflicts_with_all = ["shard", "threads", "keep_timeseries"])]
     slurm: bool,
     /// --slurm: array tasks [default: min(samples, 100), capped by MaxArraySize].
     #[arg(long, value_name = "N", requires = "slurm", value_parser = clap::value_parser!(u64).range(1..))]
@@ -455,6 +455,7 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
             cpus_per_task: args.cpus_per_task,
             submit: args.submit,
             force: args.force,
+            plots: !args.no_plots,
         };
         let plan = write_slurm(&campaign, &dir, &exe, &opts)?;
         outln!(

@@ -169,7 +169,9 @@ fn spec_error3(top: &str, set: &str, body: &str) -> String {
     let text = format!(
         "scenario = \"paper\"\ncontrollers = [\"smc\"]\n{top}\n[set]\nduration = 0.05\n{set}\n{body}"
     );
-    let root = temp("spec-error");
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let root = temp(&format!("spec-error-{n}"));
     let spec = write_spec(&root, &text);
     let c = Campaign::load(spec.to_str().unwrap(), None);
     let message = match c {
@@ -374,5 +376,127 @@ fn kept_time_series_are_the_best_and_worst_runs_rerun_exactly() {
             assert_eq!(Some(rms), row.metrics[col], "the rerun is the same run");
         }
     }
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn more_spec_errors_are_named() {
+    let big: String = (1..=4)
+        .map(|k| format!("[[grid]]\nname = \"a{k}\"\npath = \"sensor.q-std\"\nlinspace = [0.0, 1e-6, 65536]\n"))
+        .collect();
+    let e = spec_error(&big);
+    assert!(e.contains("exceeds"), "{e}");
+    let e = spec_error("[[grid]]\nname = \"a,b\"\npath = \"sensor.q-std\"\nvalues = [0.0]\n");
+    assert!(e.contains("grid[1].name") && e.contains("comma"), "{e}");
+    let e = spec_error("[[grid]]\nname = \"status\"\npath = \"sensor.q-std\"\nvalues = [0.0]\n");
+    assert!(e.contains("another column"), "{e}");
+    let e = spec_error3(
+        "samples = 2",
+        "",
+        "[[random]]\npath = \"sensor.q-std\"\ndistribution = \"uniform\"\nlow = -1e308\nhigh = 1e308\n",
+    );
+    assert!(
+        e.contains("random[1].high") && e.contains("not finite"),
+        "{e}"
+    );
+}
+
+#[test]
+fn elementwise_gain_draws_scale_each_controllers_own_gains() {
+    let root = temp("gains");
+    let spec = write_spec(
+        &root,
+        r#"
+scenario = "paper"
+samples = 2
+seed = 4
+controllers = ["smc", "ntsm"]
+[set]
+duration = 0.05
+[[random]]
+path = "controller.phi"
+mode = "scale"
+distribution = "uniform"
+low = 0.5
+high = 2.0
+elementwise = true
+"#,
+    );
+    let c = Campaign::load(spec.to_str().unwrap(), None).unwrap();
+    let plan = c.sample(1).unwrap();
+    let draws: Vec<f64> = plan.params.iter().map(|p| p.as_f64().unwrap()).collect();
+    assert_eq!(draws.len(), 6);
+    let phi = |k: usize| -> Vec<f64> {
+        let t = toml::Table::try_from(&plan.scenario.compare[k].config).unwrap();
+        t["phi"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect()
+    };
+    let base = |law| {
+        let cfg =
+            controllers::ControllerConfig::preset_for(law, controllers::Preset::Paper, &[0.0; 6]);
+        let t = toml::Table::try_from(&cfg).unwrap();
+        t["phi"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect::<Vec<_>>()
+    };
+    for (k, law) in [controllers::Law::Smc, controllers::Law::Ntsm]
+        .into_iter()
+        .enumerate()
+    {
+        let b = base(law);
+        for j in 0..6 {
+            assert_eq!(phi(k)[j], b[j] * draws[j], "controller {k} joint {j}");
+        }
+    }
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn a_sample_that_cannot_be_set_up_is_a_result_and_the_folder_is_locked_while_running() {
+    let root = temp("setup");
+    // an explicit single RK4 substep is stable for the base plant but not once a drawn
+    // viscous friction of 10–20 N·m·s/rad acts on the light wrist
+    let spec = write_spec(
+        &root,
+        r#"
+scenario = "paper"
+samples = 2
+controllers = ["smc", "fgstsm"]
+[set]
+duration = 0.05
+"timing.substeps" = 1
+plant.friction = { viscous = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], coulomb = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0] }
+[[random]]
+path = "plant.friction.viscous"
+distribution = "uniform"
+low = 10.0
+high = 20.0
+"#,
+    );
+    let c = Campaign::load(spec.to_str().unwrap(), None).unwrap();
+    let dir = root.join("out");
+    let out = run_sweep(&c, &dir, &opts(1, None)).unwrap();
+    assert_eq!((out.runs_expected, out.runs_failed), (4, 4));
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&dir.join("summary.json"))).unwrap();
+    let g = &summary["groups"][0]["controllers"][0];
+    assert_eq!(g["failure_rate"], 1.0);
+    assert_eq!(g["statuses"]["setup-failed"], 2);
+    // a second process cannot write into a folder that is being written
+    let lock = sim::sweep::output::DirLock::take(&dir).unwrap();
+    let err = run_sweep(&c, &dir, &opts(1, None)).unwrap_err().to_string();
+    assert!(
+        err.contains(".sweep.lock") && err.contains("running a sweep"),
+        "{err}"
+    );
+    drop(lock);
+    run_sweep(&c, &dir, &opts(1, None)).unwrap();
     std::fs::remove_dir_all(&root).unwrap();
 }

@@ -25,6 +25,65 @@ pub const SWEEP_FILES: &[&str] = &[
     "campaign.json",
 ];
 
+/// An exclusive claim on a campaign folder (`.sweep.lock` holding the process id), so two
+/// processes never append to the same `runs.csv`; released when dropped. A lock whose process
+/// is gone (killed with SIGKILL) is taken over.
+#[derive(Debug)]
+pub struct DirLock {
+    path: PathBuf,
+}
+
+/// The lock file's name.
+pub const LOCK_FILE: &str = ".sweep.lock";
+
+impl DirLock {
+    /// Takes the lock of `dir`.
+    ///
+    /// # Errors
+    /// [`SimError::Locked`] when a live process holds it; [`SimError::Write`].
+    pub fn take(dir: &Path) -> Result<DirLock, SimError> {
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let path = dir.join(LOCK_FILE);
+        for _ in 0..2 {
+            match std::fs::File::create_new(&path) {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    writeln!(f, "{}", std::process::id()).map_err(io(&path))?;
+                    return Ok(DirLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                    let pid: Option<u32> = holder.trim().parse().ok();
+                    let alive = pid.is_some_and(|p| Path::new(&format!("/proc/{p}")).exists());
+                    if alive {
+                        return Err(SimError::Locked {
+                            path,
+                            reason: format!(
+                                "process {} is running a sweep in this folder; wait for it, or \
+                                 use another `-o` folder",
+                                holder.trim()
+                            ),
+                        });
+                    }
+                    // a stale lock of a process that no longer exists
+                    remove_if_exists(&path)?;
+                }
+                Err(source) => return Err(SimError::Write { path, source }),
+            }
+        }
+        Err(SimError::Locked {
+            path,
+            reason: "could not take the lock (another process keeps taking it)".into(),
+        })
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
 /// What [`prepare_sweep_dir`] found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct OutputState {
@@ -105,7 +164,10 @@ pub fn prepare_sweep_dir(
     let fingerprint = campaign.fingerprint();
     if dir.exists() {
         let marker = read_marker(dir);
-        let empty = std::fs::read_dir(dir).map_err(io(dir))?.next().is_none();
+        let empty = std::fs::read_dir(dir)
+            .map_err(io(dir))?
+            .flatten()
+            .all(|e| e.file_name() == LOCK_FILE);
         let command = marker
             .as_ref()
             .and_then(|m| m.get("command"))

@@ -8,9 +8,9 @@ use rand_distr::{Distribution as _, LogNormal, Normal, Uniform};
 use toml::Value;
 
 use super::runs::ParamValue;
-use super::spec::{Campaign, Distribution, OutsidePolicy, RandomAxis, write_target};
+use super::spec::{Campaign, Distribution, OutsidePolicy, RandomAxis, Target, write_target};
 use super::summary::mix_seed;
-use super::toml_path::{as_number, map_numbers};
+use super::toml_path::{ApplyMode, as_number, map_numbers};
 use crate::SimError;
 use crate::config::Scenario;
 
@@ -98,6 +98,27 @@ fn admissible_draw(
     ))
 }
 
+/// `current` with its i-th number combined with `draws[i]` by `mode`.
+fn combine(current: &Value, draws: &[Value], mode: ApplyMode) -> Result<Value, String> {
+    let mut it = draws.iter();
+    let mut bad = false;
+    let combined = map_numbers(current, &mut |x| {
+        let d = it.next().and_then(as_number).unwrap_or_else(|| {
+            bad = true;
+            0.0
+        });
+        match mode {
+            ApplyMode::Set => d,
+            ApplyMode::Scale => x * d,
+            ApplyMode::Add => x + d,
+        }
+    });
+    if bad {
+        return Err("elementwise draws must be numbers, one per number at the path".into());
+    }
+    combined.ok_or_else(|| format!("the path holds {current}, not numbers"))
+}
+
 impl Campaign {
     /// Builds and validates every sample in `samples` (in parallel on the current rayon pool),
     /// so no run starts from a campaign with an invalid sample.
@@ -109,6 +130,29 @@ impl Campaign {
         samples
             .par_iter()
             .try_for_each(|&s| self.sample(s).map(|_| ()))
+    }
+
+    /// Sets up the base scenario's simulation and builds every controller once, so an error
+    /// that would hit every sample (an unreadable `.fis` file, an unstable explicit substep
+    /// count) is reported before anything runs; a set-up failure of a single drawn sample is
+    /// recorded as that sample's result instead.
+    ///
+    /// # Errors
+    /// The set-up error, naming the spec.
+    pub fn check_setup(&self) -> Result<(), SimError> {
+        let origin = format!("{} (base scenario with [set])", self.origin);
+        let scenario = Scenario::from_toml_table_for(
+            self.base.clone(),
+            &origin,
+            &self.info.name,
+            self.base_dir.as_deref(),
+            self.robot,
+        )?;
+        let sim = crate::simulate::Simulation::new(&scenario)?;
+        for run in &scenario.compare {
+            sim.build_controller(run)?;
+        }
+        Ok(())
     }
 
     /// Number of samples G·R.
@@ -155,44 +199,32 @@ impl Campaign {
                 );
             }
             let value = if axis.elementwise {
-                // one draw per number at the path, in order, applied with the axis mode
-                let current = super::spec::read_target(&table, &axis.target)
-                    .cloned()
-                    .ok_or_else(|| {
-                        fail(&what, "(missing)".into(), "no value at the path".into())
-                    })?;
-                let mut it = draws.iter();
-                let mode = axis.mode;
-                let mut bad = None;
-                let combined = map_numbers(&current, &mut |x| {
-                    let d = it.next().and_then(as_number).unwrap_or_else(|| {
-                        bad = Some("elementwise draws must be numbers");
-                        0.0
-                    });
-                    match mode {
-                        super::toml_path::ApplyMode::Set => d,
-                        super::toml_path::ApplyMode::Scale => x * d,
-                        super::toml_path::ApplyMode::Add => x + d,
-                    }
-                });
-                if let Some(b) = bad {
-                    return Err(fail(&what, format!("{draws:?}"), b.into()));
+                // one draw per number at the path, in order, combined with each target's own
+                // value (every controller table keeps its own gains)
+                let targets: Vec<Target> = match &axis.target {
+                    Target::Controller { path, labels } => labels
+                        .iter()
+                        .map(|l| Target::Controller {
+                            path: path.clone(),
+                            labels: vec![l.clone()],
+                        })
+                        .collect(),
+                    t => vec![t.clone()],
+                };
+                let mut last = Value::Boolean(false);
+                for target in &targets {
+                    let current = super::spec::read_target(&table, target)
+                        .cloned()
+                        .ok_or_else(|| {
+                            fail(&what, "(missing)".into(), "no value at the path".into())
+                        })?;
+                    let combined = combine(&current, &draws, axis.mode)
+                        .map_err(|reason| fail(&what, format!("{draws:?}"), reason))?;
+                    write_target(&mut table, target, ApplyMode::Set, &combined)
+                        .map_err(|e| fail(&what, combined.to_string(), e))?;
+                    last = combined;
                 }
-                let combined = combined.ok_or_else(|| {
-                    fail(
-                        &what,
-                        current.to_string(),
-                        "the path holds something other than numbers".into(),
-                    )
-                })?;
-                write_target(
-                    &mut table,
-                    &axis.target,
-                    super::toml_path::ApplyMode::Set,
-                    &combined,
-                )
-                .map_err(|e| fail(&what, combined.to_string(), e))?;
-                combined
+                last
             } else {
                 let v = &draws[0];
                 write_target(&mut table, &axis.target, axis.mode, v)

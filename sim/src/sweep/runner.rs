@@ -111,55 +111,116 @@ fn row_of(
     }
 }
 
+/// One run's outcome in a sample.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    /// The row; `None` for a run that was interrupted (not a result: rerun on resume).
+    pub row: Option<RunRow>,
+    /// Bare simulation time (s); the first run of a sample also carries its set-up.
+    pub bare_s: f64,
+    /// Why the run could not be set up, if it could not (its row says `setup-failed`).
+    pub setup_error: Option<String>,
+}
+
+/// A `setup-failed` row: nothing was simulated, every metric is missing.
+fn setup_failed_row(campaign: &Campaign, plan: &SamplePlan, label: &str, law: &str) -> RunRow {
+    RunRow {
+        sample: plan.sample,
+        grid: plan.grid,
+        replicate: plan.replicate,
+        params: plan.params.clone(),
+        controller: label.to_string(),
+        law: law.to_string(),
+        status: RunStatus::SetupFailed,
+        stop_time_s: 0.0,
+        substeps: None,
+        h_rho: None,
+        metrics: vec![None; campaign.metric_columns.len()],
+    }
+}
+
 /// Simulates the controllers `labels` of one sample (all of them share its plant and noise).
-/// Returns per run its row (`None` for a run that was interrupted: it is not a result and is
-/// rerun on resume) and its bare simulation time (s; the first run also carries the sample's
-/// set-up).
-///
-/// # Errors
-/// Set-up errors of the sample (an arc that cannot be tracked, no stable substep count).
+/// A run that cannot be set up is a result (`setup-failed`), not an error: one awkward draw
+/// must not stop a campaign that could never then be finished.
 pub fn simulate_sample(
     campaign: &Campaign,
     plan: &SamplePlan,
     labels: &[String],
     interrupt: Option<&Arc<AtomicBool>>,
-) -> Result<Vec<(Option<RunRow>, f64)>, SimError> {
-    let setup_start = Instant::now();
-    let mut sim = Simulation::new(&plan.scenario)?;
-    let mut setup = setup_start.elapsed().as_secs_f64();
-    if let Some(flag) = interrupt {
-        sim = sim.with_interrupt(flag.clone());
-    }
-    let mut out = Vec::with_capacity(labels.len());
-    for run in plan
+) -> Vec<RunOutcome> {
+    let runs: Vec<_> = plan
         .scenario
         .compare
         .iter()
         .filter(|r| labels.contains(&r.label))
-    {
+        .collect();
+    let setup_start = Instant::now();
+    let sim = match Simulation::new(&plan.scenario) {
+        Ok(sim) => sim,
+        Err(e) => {
+            return runs
+                .iter()
+                .map(|run| RunOutcome {
+                    row: Some(setup_failed_row(
+                        campaign,
+                        plan,
+                        &run.label,
+                        run.config.law().name(),
+                    )),
+                    bare_s: 0.0,
+                    setup_error: Some(e.to_string()),
+                })
+                .collect();
+        }
+    };
+    let sim = match interrupt {
+        Some(flag) => sim.with_interrupt(flag.clone()),
+        None => sim,
+    };
+    let mut setup = setup_start.elapsed().as_secs_f64();
+    let mut out = Vec::with_capacity(runs.len());
+    for run in runs {
         if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
-            out.push((None, 0.0));
+            out.push(RunOutcome {
+                row: None,
+                bare_s: 0.0,
+                setup_error: None,
+            });
             continue;
         }
         let start = Instant::now();
-        let result = sim.run(run, &mut NoSink, &mut |_| {})?;
-        let bare = start.elapsed().as_secs_f64() + std::mem::take(&mut setup);
-        let row = match &result.stop {
-            Some(StopReason::Interrupted { .. }) => None,
-            stop => Some(row_of(
-                plan,
-                &sim,
-                &run.label,
-                run.config.law().name(),
-                stop.as_ref(),
-                &result.metrics,
-                &campaign.bands,
-            )),
-        };
-        out.push((row, bare));
+        let result = sim.run(run, &mut NoSink, &mut |_| {});
+        let bare_s = start.elapsed().as_secs_f64() + std::mem::take(&mut setup);
+        let law = run.config.law().name();
+        out.push(match result {
+            Err(e) => RunOutcome {
+                row: Some(setup_failed_row(campaign, plan, &run.label, law)),
+                bare_s,
+                setup_error: Some(e.to_string()),
+            },
+            Ok(result) => RunOutcome {
+                row: match &result.stop {
+                    Some(StopReason::Interrupted { .. }) => None,
+                    stop => Some(row_of(
+                        plan,
+                        &sim,
+                        &run.label,
+                        law,
+                        stop.as_ref(),
+                        &result.metrics,
+                        &campaign.bands,
+                    )),
+                },
+                bare_s,
+                setup_error: None,
+            },
+        });
     }
-    Ok(out)
+    out
 }
+
+/// Set-up failures printed as warnings (the rest are only counted in the summary).
+const MAX_SETUP_WARNINGS: u64 = 10;
 
 /// Runs (or resumes) `campaign` into `dir`.
 ///
@@ -193,8 +254,10 @@ pub fn run_sweep(
     // Every sample must be a valid scenario before anything runs (named errors, nothing lost).
     let validation_start = Instant::now();
     pool.install(|| campaign.check_samples(&samples))?;
+    campaign.check_setup()?;
     let validation_s = validation_start.elapsed().as_secs_f64();
 
+    let _lock = super::output::DirLock::take(dir)?;
     let state: OutputState = prepare_sweep_dir(campaign, dir, opts.shard, opts.force)?;
     let runs_path = dir.join("runs.csv");
     let empty = RunTable {
@@ -218,6 +281,21 @@ pub fn run_sweep(
             message: format!(
                 "sample {} is not in this shard; the folder holds another shard's runs",
                 stray.sample
+            ),
+        });
+    }
+    if let Some(stray) = existing
+        .rows
+        .iter()
+        .find(|r| !labels.contains(&r.controller))
+    {
+        return Err(SimError::Parse {
+            file: runs_path.display().to_string(),
+            message: format!(
+                "controller `{}` (sample {}) is not one of this campaign's ({})",
+                stray.controller,
+                stray.sample,
+                labels.join(", ")
             ),
         });
     }
@@ -247,6 +325,7 @@ pub fn run_sweep(
     let interrupt = opts.interrupt.as_ref();
     let first_error: Mutex<Option<SimError>> = Mutex::new(None);
     let last_log = Mutex::new(Instant::now());
+    let setup_warnings = AtomicU64::new(0);
     pool.install(|| {
         pending.par_iter().for_each(|(s, missing)| {
             if interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
@@ -257,12 +336,16 @@ pub fn run_sweep(
             let plan_start = Instant::now();
             let plan = campaign.sample(*s);
             machinery_ns.fetch_add(ns(plan_start), Ordering::Relaxed);
-            let result = plan.and_then(|plan| simulate_sample(campaign, &plan, missing, interrupt));
-            match result {
-                Ok(rows) => {
-                    for (row, bare) in rows {
-                        bare_ns.fetch_add((bare * 1e9) as u64, Ordering::Relaxed);
-                        let Some(row) = row else { continue };
+            match plan {
+                Ok(plan) => {
+                    for outcome in simulate_sample(campaign, &plan, missing, interrupt) {
+                        bare_ns.fetch_add((outcome.bare_s * 1e9) as u64, Ordering::Relaxed);
+                        if let Some(reason) = &outcome.setup_error
+                            && setup_warnings.fetch_add(1, Ordering::Relaxed) < MAX_SETUP_WARNINGS
+                        {
+                            eprintln!("warning: sample {s}: recorded as setup-failed: {reason}");
+                        }
+                        let Some(row) = outcome.row else { continue };
                         let write_start = Instant::now();
                         let appended = writer
                             .lock()

@@ -18,6 +18,9 @@ pub enum RunStatus {
     Diverged,
     /// The adaptive integrator's step size collapsed.
     IntegratorFailed,
+    /// The sample's simulation could not be set up (e.g. no stable RK4 substep count for the
+    /// drawn plant); no time was simulated.
+    SetupFailed,
 }
 
 impl RunStatus {
@@ -27,6 +30,7 @@ impl RunStatus {
             RunStatus::Completed => "completed",
             RunStatus::Diverged => "diverged",
             RunStatus::IntegratorFailed => "integrator-failed",
+            RunStatus::SetupFailed => "setup-failed",
         }
     }
 
@@ -35,6 +39,7 @@ impl RunStatus {
             RunStatus::Completed,
             RunStatus::Diverged,
             RunStatus::IntegratorFailed,
+            RunStatus::SetupFailed,
         ]
         .into_iter()
         .find(|v| v.name() == s)
@@ -243,13 +248,21 @@ impl RunTable {
             None => return Ok((table, 0)),
             Some(h) if h == table.header() => {}
             Some(h) => {
+                let expected = table.header();
+                let (want, got): (Vec<&str>, Vec<&str>) =
+                    (expected.split(',').collect(), h.split(',').collect());
+                let k = want.iter().zip(&got).take_while(|(a, b)| a == b).count();
                 return Err(bad(
                     1,
                     format!(
                         "the header does not match this campaign's columns (another spec or \
-                         version wrote it): expected `{}…`, found `{}…`",
-                        truncate(&table.header(), 120),
-                        truncate(h, 120)
+                         version wrote it): column {} is `{}`, expected `{}` ({} columns \
+                         found, {} expected)",
+                        k + 1,
+                        got.get(k).copied().unwrap_or("(none)"),
+                        want.get(k).copied().unwrap_or("(none)"),
+                        got.len(),
+                        want.len()
                     ),
                 ));
             }
@@ -299,7 +312,12 @@ impl RunTable {
             let substeps = if cells[m0 + 4].is_empty() {
                 None
             } else {
-                Some(int(m0 + 4, "substeps")? as u32)
+                Some(u32::try_from(int(m0 + 4, "substeps")?).map_err(|_| {
+                    bad(
+                        line_no,
+                        format!("column `substeps`: {:?} is too large", cells[m0 + 4]),
+                    )
+                })?)
             };
             let first_metric = m0 + FIXED_MIDDLE.len();
             let row = RunRow {
@@ -332,16 +350,16 @@ impl RunTable {
     }
 }
 
-fn truncate(s: &str, n: usize) -> String {
-    s.chars().take(n).collect()
-}
-
 /// Appends rows to `runs.csv` as runs finish: one `write` of a whole line, flushed, per row,
 /// so a kill loses at most the line being written (dropped on resume).
 pub struct RunsWriter {
     path: PathBuf,
     file: std::fs::File,
     table: RunTable,
+    /// Length of the file up to its last complete line.
+    good_len: u64,
+    /// Set after a failed write: no further row is appended (it could glue onto a fragment).
+    failed: bool,
 }
 
 impl RunsWriter {
@@ -370,6 +388,8 @@ impl RunsWriter {
                 metrics: table.metrics.clone(),
                 rows: Vec::new(),
             },
+            good_len: keep_bytes,
+            failed: false,
         };
         if keep_bytes == 0 {
             let header = writer.table.header() + "\n";
@@ -379,13 +399,31 @@ impl RunsWriter {
     }
 
     fn write_line(&mut self, line: &str) -> Result<(), SimError> {
-        self.file
+        if self.failed {
+            return Err(SimError::Write {
+                path: self.path.clone(),
+                source: std::io::Error::other("an earlier write to this file failed"),
+            });
+        }
+        match self
+            .file
             .write_all(line.as_bytes())
             .and_then(|()| self.file.flush())
-            .map_err(|source| SimError::Write {
-                path: self.path.clone(),
-                source,
-            })
+        {
+            Ok(()) => {
+                self.good_len += line.len() as u64;
+                Ok(())
+            }
+            Err(source) => {
+                // cut a partial line off, so the file stays a valid log to resume from
+                self.failed = true;
+                let _ = self.file.set_len(self.good_len);
+                Err(SimError::Write {
+                    path: self.path.clone(),
+                    source,
+                })
+            }
+        }
     }
 
     /// Appends one row.

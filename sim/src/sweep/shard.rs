@@ -43,16 +43,20 @@ fn read_shard_dir(dir: &Path) -> Result<ShardDir, SimError> {
             .ok_or_else(|| bad(dir, format!("no `{k}`")))
     };
     let shard = match v.get("shard") {
-        Some(serde_json::Value::Array(a)) if a.len() == 2 => {
-            let i = a[0]
-                .as_u64()
-                .ok_or_else(|| bad(dir, "bad `shard`".into()))?;
-            let n = a[1]
-                .as_u64()
-                .ok_or_else(|| bad(dir, "bad `shard`".into()))?;
-            Some((i, n))
+        None | Some(serde_json::Value::Null) => None,
+        Some(serde_json::Value::Array(a))
+            if a.len() == 2
+                && a[0].as_u64().is_some_and(|i| i >= 1)
+                && a[1].as_u64().is_some_and(|n| Some(n) >= a[0].as_u64()) =>
+        {
+            Some((a[0].as_u64().unwrap_or(1), a[1].as_u64().unwrap_or(1)))
         }
-        _ => None,
+        Some(other) => {
+            return Err(bad(
+                dir,
+                format!("`shard` is {other}; expected null or [I, N] with 1 ≤ I ≤ N"),
+            ));
+        }
     };
     Ok(ShardDir {
         dir: dir.to_path_buf(),
@@ -97,7 +101,15 @@ pub fn merge(
                 .ok_or_else(|| bad(first, format!("unknown robot {name:?}")))?,
         ),
     };
-    let campaign = Campaign::load(&head.spec, robot)?;
+    let campaign = Campaign::load(&head.spec, robot).map_err(|e| {
+        bad(
+            first,
+            format!(
+                "the campaign's spec `{}` (recorded here) cannot be loaded: {e}",
+                head.spec
+            ),
+        )
+    })?;
     let fingerprint = campaign.fingerprint();
     let mut seen_shards = BTreeSet::new();
     let n_of = head.shard.map_or(1, |(_, n)| n);
@@ -140,17 +152,39 @@ pub fn merge(
     for s in &shards {
         let path = s.dir.join("runs.csv");
         let (t, _) = RunTable::read(&path, &params, &campaign.metric_columns)?;
+        let row_error = |message: String| SimError::Parse {
+            file: path.display().to_string(),
+            message,
+        };
+        let (i, n) = s.shard.unwrap_or((1, 1));
+        for row in &t.rows {
+            if row.sample >= campaign.samples() || row.sample % n != i - 1 {
+                return Err(row_error(format!(
+                    "sample {} does not belong to shard {i}/{n} of a campaign of {} samples",
+                    row.sample,
+                    campaign.samples()
+                )));
+            }
+            if !campaign
+                .info
+                .controllers
+                .iter()
+                .any(|c| c.label == row.controller)
+            {
+                return Err(row_error(format!(
+                    "controller `{}` (sample {}) is not one of the campaign's",
+                    row.controller, row.sample
+                )));
+            }
+        }
         let expected = super::runner::shard_samples(campaign.samples(), s.shard).count()
             * campaign.info.controllers.len();
         if t.rows.len() != expected {
-            return Err(bad(
-                &s.dir,
-                format!(
-                    "the shard is incomplete: {} of {expected} runs (rerun its `sim sweep … \
-                     --shard` command to resume it)",
-                    t.rows.len()
-                ),
-            ));
+            return Err(row_error(format!(
+                "the shard is incomplete: {} of {expected} runs (rerun its `sim sweep … \
+                 --shard` command to resume it)",
+                t.rows.len()
+            )));
         }
         for row in t.rows {
             if !keys.insert(row.key()) {
@@ -166,6 +200,7 @@ pub fn merge(
         }
     }
     let expected = campaign.samples() * campaign.info.controllers.len() as u64;
+    let _lock = super::output::DirLock::take(out)?;
     prepare_sweep_dir(&campaign, out, None, force)?;
     let opts = SweepOptions {
         plots,

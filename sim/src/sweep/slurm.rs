@@ -27,8 +27,10 @@ pub struct SlurmOptions {
     pub cpus_per_task: u32,
     /// Submit with `sbatch` after writing.
     pub submit: bool,
-    /// Replace an output folder that holds something else.
+    /// Replace an output folder that holds something else (and remove old shards).
     pub force: bool,
+    /// Draw the merged campaign's figures and report.
+    pub plots: bool,
 }
 
 /// The scripts written.
@@ -124,6 +126,30 @@ pub fn write_slurm(
         path: dir.to_path_buf(),
         source,
     })?;
+    // `#SBATCH` lines are not shell: a space ends the value and `%` is a filename pattern
+    for (key, path) in [("-o", &dir), ("program path", &exe.to_path_buf())] {
+        let text = path.display().to_string();
+        if text
+            .chars()
+            .any(|c| c.is_whitespace() || c.is_control() || "%'\"\\$`".contains(c))
+        {
+            return Err(invalid(
+                key,
+                &text,
+                "a path in a Slurm script may not contain whitespace, control characters, \
+                 quotes, backslashes, `$`, backticks or `%`",
+            ));
+        }
+    }
+    let shards_dir = dir.join("shards");
+    if opts.force && shards_dir.is_dir() {
+        std::fs::remove_dir_all(&shards_dir).map_err(|source| SimError::Write {
+            path: shards_dir.clone(),
+            source,
+        })?;
+    }
+    check_old_shards(campaign, &shards_dir, tasks)?;
+    let _lock = super::output::DirLock::take(&dir)?;
     prepare_sweep_dir(campaign, &dir, None, opts.force)?;
     let slurm = dir.join("slurm");
     let logs = slurm.join("logs");
@@ -165,15 +191,15 @@ pub fn write_slurm(
     );
     let merge = format!(
         "#!/bin/bash\n\
-         # Merges the {tasks} shards of campaign `{name}` into {dir}.\n\
+         # Merges the {tasks} shards of campaign `{name}` into the folder above.\n\
          #SBATCH --job-name=merge-{name}\n\
          #SBATCH --cpus-per-task=1\n\
          #SBATCH --output={logs}/merge_%j.out\n\
          {header}\
          set -euo pipefail\n\
-         exec {exe_q} sweep merge {dir_q}/shards/* -o {dir_q}\n",
-        dir = dir.display(),
+         exec {exe_q} sweep merge {dir_q}/shards/* -o {dir_q}{plots}\n",
         logs = logs.display(),
+        plots = if opts.plots { "" } else { " --no-plots" },
     );
     let submit = format!(
         "#!/bin/bash\n\
@@ -204,6 +230,38 @@ pub fn write_slurm(
         })?;
     }
     Ok(plan)
+}
+
+/// Refuses shard folders left by an earlier `--slurm` of another campaign or split (their
+/// tasks would fail on them and merge would pick them up); `--force` removes them.
+fn check_old_shards(campaign: &Campaign, shards: &Path, tasks: u64) -> Result<(), SimError> {
+    let Ok(entries) = std::fs::read_dir(shards) else {
+        return Ok(());
+    };
+    let fingerprint = campaign.fingerprint();
+    for e in entries.flatten() {
+        let info = e.path().join("campaign.json");
+        let Ok(text) = std::fs::read_to_string(&info) else {
+            continue;
+        };
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+        let same = v.get("fingerprint").and_then(|f| f.as_str()) == Some(fingerprint.as_str())
+            && v.get("shard")
+                .and_then(|s| s.get(1))
+                .and_then(|n| n.as_u64())
+                == Some(tasks);
+        if !same {
+            return Err(SimError::OutputInUse {
+                path: shards.to_path_buf(),
+                reason: format!(
+                    "{} holds a shard of another campaign or of another split than {tasks} \
+                     tasks; pass --force to remove the old shards",
+                    e.path().display()
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Submits `plan` with `sbatch`: returns the array and merge job ids.

@@ -25,6 +25,7 @@
 
 use std::path::{Path, PathBuf};
 
+use rand_distr::{LogNormal, Normal, Uniform};
 use serde::Deserialize;
 use toml::Value;
 
@@ -413,7 +414,7 @@ impl Campaign {
         }
         let path = PathBuf::from(name_or_path);
         if !path.is_file() {
-            return Err(SimError::UnknownScenario {
+            return Err(SimError::UnknownCampaign {
                 name: name_or_path.to_string(),
                 builtins: BUILTIN_CAMPAIGNS
                     .iter()
@@ -743,11 +744,7 @@ impl Campaign {
                 unreachable_axis()
             };
             for v in &values {
-                if let Value::String(s) = v
-                    && s.contains([',', '\n', '\r', '"'])
-                {
-                    return Err(c.err(&format!("{key}.values"), format!("{s:?}"), "a text value may not contain commas, quotes or line breaks (it is a CSV cell)"));
-                }
+                check_cell_text(&c, &format!("{key}.values"), v)?;
             }
             let name = g.name.unwrap_or_else(|| paths.join("+"));
             grid.push(GridAxis {
@@ -792,32 +789,44 @@ impl Campaign {
                             &format!("expected high ≥ low = {low}"),
                         ));
                     }
+                    if low < high && Uniform::new_inclusive(low, high).is_err() {
+                        return Err(c.err(
+                            &format!("{key}.high"),
+                            high,
+                            &format!("the range [{low}, {high}] is not finite"),
+                        ));
+                    }
                     Distribution::Uniform { low, high }
                 }
                 "normal" => {
                     let (mean, std) = (need(r.mean, "mean")?, need(r.std, "std")?);
-                    if std < 0.0 {
+                    if std < 0.0 || Normal::new(mean, std).is_err() {
                         return Err(c.err(
                             &format!("{key}.std"),
                             std,
-                            "expected a standard deviation ≥ 0",
+                            "expected a finite standard deviation ≥ 0",
                         ));
                     }
                     Distribution::Normal { mean, std }
                 }
                 "lognormal" => {
                     let (mu, sigma) = (need(r.mu, "mu")?, need(r.sigma, "sigma")?);
-                    if sigma < 0.0 {
+                    if sigma < 0.0 || LogNormal::new(mu, sigma).is_err() {
                         return Err(c.err(
                             &format!("{key}.sigma"),
                             sigma,
-                            "expected a standard deviation of ln X ≥ 0",
+                            "expected a finite standard deviation of ln X ≥ 0",
                         ));
                     }
                     Distribution::LogNormal { mu, sigma }
                 }
                 "choice" => match r.values {
-                    Some(v) if !v.is_empty() => Distribution::Choice(v),
+                    Some(v) if !v.is_empty() => {
+                        for x in &v {
+                            check_cell_text(&c, &format!("{key}.values"), x)?;
+                        }
+                        Distribution::Choice(v)
+                    }
                     _ => {
                         return Err(c.err(
                             &format!("{key}.values"),
@@ -873,6 +882,27 @@ impl Campaign {
             let elementwise = r.elementwise.unwrap_or(false);
             let name = r.name.unwrap_or_else(|| r.path.clone());
             let (draws, columns) = if elementwise {
+                if let Target::Controller { path, labels } = &target {
+                    let count = |l: &String| {
+                        let one = Target::Controller {
+                            path: path.clone(),
+                            labels: vec![l.clone()],
+                        };
+                        read_target(&base, &one).map_or(0, count_numbers)
+                    };
+                    let counts: Vec<usize> = labels.iter().map(count).collect();
+                    if counts.iter().any(|&n| n != counts[0]) {
+                        return Err(c.err(
+                            &format!("{key}.laws"),
+                            format!("{labels:?}"),
+                            &format!(
+                                "`{}` holds {counts:?} numbers in these controllers; elementwise \
+                                 draws need the same shape in each (restrict `laws`)",
+                                r.path
+                            ),
+                        ));
+                    }
+                }
                 let current = read_target(&base, &target);
                 let n = current.map_or(0, count_numbers);
                 if n == 0 {
@@ -896,8 +926,32 @@ impl Campaign {
             });
         }
 
-        let grid_points: u64 = grid.iter().map(|a| a.values.len() as u64).product();
-        let samples = grid_points.saturating_mul(replicates as u64);
+        // column names: CSV-safe, unique, not a fixed column
+        let mut names: Vec<&str> = vec![
+            "sample",
+            "grid",
+            "replicate",
+            "controller",
+            "law",
+            "status",
+            "stop_time_s",
+            "substeps",
+            "h_rho",
+        ];
+        for (k, a) in grid.iter().enumerate() {
+            check_column(&c, &format!("grid[{}].name", k + 1), &a.name, &mut names)?;
+        }
+        for (k, a) in random.iter().enumerate() {
+            for col in &a.columns {
+                check_column(&c, &format!("random[{}].name", k + 1), col, &mut names)?;
+            }
+        }
+        let samples = grid
+            .iter()
+            .try_fold(replicates as u64, |n, a| {
+                n.checked_mul(a.values.len() as u64)
+            })
+            .unwrap_or(u64::MAX);
         if samples > MAX_SAMPLES {
             return Err(c.err(
                 "samples",
@@ -1009,14 +1063,20 @@ impl Campaign {
     /// A fingerprint of everything that determines the runs (not the shard or thread count):
     /// a resumed or merged output must have the same one.
     pub fn fingerprint(&self) -> String {
+        // What determines the runs: the base tree (with controllers), the axes, the seeds, the
+        // robot and the program (its version and a hash of the sources it was built from).
+        // The description, pairs and bootstrap count only shape the summary.
         let text = format!(
-            "{}\n{:?}\n{:?}\n{:?}\n{}\n{}",
-            toml::to_string(&self.base).unwrap_or_default(),
+            "{:?}\n{:?}\n{:?}\n{} {} {} {:?}\n{} {}",
+            self.base,
             self.grid,
             self.random,
-            self.info,
+            self.info.seed,
+            self.info.replicates,
             self.base_seed,
-            env!("CARGO_PKG_VERSION")
+            self.robot,
+            env!("CARGO_PKG_VERSION"),
+            env!("SIM_SOURCE_HASH"),
         );
         // FNV-1a, 64 bit: stable across platforms and releases of the standard library.
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -1026,6 +1086,44 @@ impl Campaign {
         }
         format!("{h:016x}")
     }
+}
+
+/// A text value that becomes a `runs.csv` cell: no commas, quotes or control characters.
+fn check_cell_text(c: &Check<'_>, key: &str, v: &Value) -> Result<(), SimError> {
+    match v {
+        Value::String(s) if s.contains([',', '"']) || s.chars().any(char::is_control) => Err(c.err(
+            key,
+            format!("{s:?}"),
+            "a text value may not contain commas, quotes or control characters (it is a CSV cell)",
+        )),
+        Value::Array(a) => a.iter().try_for_each(|x| check_cell_text(c, key, x)),
+        _ => Ok(()),
+    }
+}
+
+/// A parameter column name: non-empty, CSV-safe, not another column's name.
+fn check_column<'a>(
+    c: &Check<'_>,
+    key: &str,
+    name: &'a str,
+    names: &mut Vec<&'a str>,
+) -> Result<(), SimError> {
+    if name.is_empty() || name.contains([',', '"']) || name.chars().any(char::is_control) {
+        return Err(c.err(
+            key,
+            format!("{name:?}"),
+            "a column name must be non-empty, without commas, quotes or control characters",
+        ));
+    }
+    if names.contains(&name) {
+        return Err(c.err(
+            key,
+            format!("{name:?}"),
+            "another column has this name; give the axis a distinct `name`",
+        ));
+    }
+    names.push(name);
+    Ok(())
 }
 
 fn unreachable_axis() -> Vec<Value> {

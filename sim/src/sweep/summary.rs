@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use serde::{Serialize, Serializer};
 
 use super::columns::HEADLINE_METRICS;
-use super::runs::{ParamValue, RunStatus, RunTable};
+use super::runs::{ParamValue, RunRow, RunStatus, RunTable};
 use super::stats::{PairedDifference, Stats};
 
 impl Serialize for ParamValue {
@@ -198,12 +198,14 @@ pub fn mix_seed(a: u64, b: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-fn group(info: &CampaignInfo, table: &RunTable, grid: Option<u64>, salt: u64) -> GridGroup {
-    let rows: Vec<_> = table
-        .rows
-        .iter()
-        .filter(|r| grid.is_none_or(|g| r.grid == g))
-        .collect();
+/// The statistics of `rows` (those of grid point `grid`, or all of them for `None`).
+fn group(
+    info: &CampaignInfo,
+    table: &RunTable,
+    rows: &[&RunRow],
+    grid: Option<u64>,
+    salt: u64,
+) -> GridGroup {
     let controllers = info
         .controllers
         .iter()
@@ -294,8 +296,19 @@ pub fn summarise(
     let order: Vec<String> = info.controllers.iter().map(|c| c.label.clone()).collect();
     sorted.sort(&order);
     let g = info.grid_points();
-    let groups = (0..g).map(|i| group(info, &sorted, Some(i), i)).collect();
-    let pooled = (g > 1).then(|| group(info, &sorted, None, u64::MAX));
+    // rows bucketed by grid point once (not one pass over every row per grid point)
+    let mut by_grid: BTreeMap<u64, Vec<&RunRow>> = BTreeMap::new();
+    for r in &sorted.rows {
+        by_grid.entry(r.grid).or_default().push(r);
+    }
+    let groups = (0..g)
+        .map(|i| {
+            let rows = by_grid.get(&i).map_or(&[][..], Vec::as_slice);
+            group(info, &sorted, rows, Some(i), i)
+        })
+        .collect();
+    let all: Vec<&RunRow> = sorted.rows.iter().collect();
+    let pooled = (g > 1).then(|| group(info, &sorted, &all, None, u64::MAX));
     SweepSummary {
         written_by: concat!("sim ", env!("CARGO_PKG_VERSION")).into(),
         campaign: info.clone(),
