@@ -6,6 +6,7 @@
 //! and with [`expr::Sym`] they trace an expression DAG ([`terms`]) that [`emit`] turns into flat,
 //! branch-free Rust.
 
+pub mod base_parameters;
 pub mod crba;
 pub mod diff;
 pub mod emit;
@@ -14,6 +15,7 @@ pub mod kinematics;
 pub mod model;
 pub mod numeric;
 pub mod poly;
+pub mod regressor;
 pub mod rnea;
 pub mod robot;
 pub mod scalar;
