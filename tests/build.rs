@@ -46,7 +46,14 @@ fn main() {
              gravity: {module}::gravity::<f64>, coriolis: {module}::coriolis::<f64>, bias: {module}::bias::<f64>, \
              coriolis_matrix: {module}::coriolis_matrix::<f64>, inverse_dynamics: {module}::inverse_dynamics::<f64>, \
              mass_matrix_and_bias: {module}::mass_matrix_and_bias::<f64>, forward_dynamics: {module}::forward_dynamics::<f64>, \
-             forward_kinematics: {module}::forward_kinematics::<f64>, friction: {module}::friction::<f64> }},"
+             forward_kinematics: {module}::forward_kinematics::<f64>, friction: {module}::friction::<f64>, \
+             nominal_base_parameters: &{module}::NOMINAL_BASE_PARAMETERS, \
+             base_parameters: |pi| {module}::base_parameters::<f64>(pi.try_into().expect(\"P standard parameters\")).to_vec(), \
+             inverse_dynamics_p: |b, q, qd, qdd| {module}::inverse_dynamics_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd, qdd), \
+             mass_matrix_p: |b, q| {module}::mass_matrix_p::<f64>(b.try_into().expect(\"B base parameters\"), q), \
+             bias_p: |b, q, qd| {module}::bias_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd), \
+             mass_matrix_and_bias_p: |b, q, qd| {module}::mass_matrix_and_bias_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd), \
+             forward_dynamics_p: |b, q, qd, tau| {module}::forward_dynamics_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd, tau) }},"
         )
         .expect("string write");
     }

@@ -133,7 +133,8 @@ impl BaseParameters {
         self.independent
             .iter()
             .zip(&self.grouping)
-            .map(|(&i, group)| pi[i] + group.iter().map(|&(d, k)| k * pi[d]).sum::<f64>())
+            // left to right, as the generated `base_parameters` adds them (bit-identical)
+            .map(|(&i, group)| group.iter().fold(pi[i], |acc, &(d, k)| acc + k * pi[d]))
             .collect()
     }
 

@@ -6,12 +6,11 @@
 //! (L = m v_O + ω × h, H_O = h × v_O + I_O ω) is carried inwards, and its moment about each
 //! joint axis j ≤ i is M_ji (Walker and Orin 1982). Armature is added to the diagonal.
 
+use crate::inertials::Inertials;
 use crate::model::Model;
 use crate::rnea::{JointTrig, link_transforms};
 use crate::robot::DOF;
-use crate::scalar::{
-    Mat3, Scalar, Vec3, add3, cross, dot, lift3, lift33, mat_mul, mat_vec, scale3,
-};
+use crate::scalar::{Mat3, Scalar, Vec3, add3, cross, dot, lift3, mat_mul, mat_vec, scale3};
 
 /// Mass, first moment (kg·m) and inertia about the frame origin (kg·m²) of a rigid body.
 #[derive(Clone, Copy)]
@@ -58,12 +57,22 @@ pub fn mass_matrix<T: Scalar>(
     ctx: T::Context,
     trig: &JointTrig<T>,
 ) -> [[T; DOF]; DOF] {
+    mass_matrix_with(model, &Inertials::of(model, ctx), ctx, trig)
+}
+
+/// [`mass_matrix`] with the inertial parameters given as scalars: the parametric form.
+pub fn mass_matrix_with<T: Scalar>(
+    model: &Model,
+    inertials: &Inertials<T>,
+    ctx: T::Context,
+    trig: &JointTrig<T>,
+) -> [[T; DOF]; DOF] {
     let zero = T::constant(ctx, 0.0);
     let (rot, pos) = link_transforms(model, ctx, trig);
     let mut composite: [BodyInertia<T>; DOF] = std::array::from_fn(|i| BodyInertia {
-        mass: T::constant(ctx, model.mass[i]),
-        first_moment: lift3(ctx, model.first_moment[i]),
-        inertia: lift33(ctx, &model.inertia_origin[i]),
+        mass: inertials.mass[i],
+        first_moment: inertials.first_moment[i],
+        inertia: inertials.inertia_origin[i],
     });
     for i in (1..DOF).rev() {
         let child = to_parent(ctx, &composite[i], &rot[i], pos[i]);
@@ -93,7 +102,7 @@ pub fn mass_matrix<T: Scalar>(
             m[j][i] = value;
             m[i][j] = value;
         }
-        m[i][i] = m[i][i] + T::constant(ctx, model.armature[i]);
+        m[i][i] = m[i][i] + inertials.armature[i];
     }
     m
 }

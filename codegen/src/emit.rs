@@ -11,10 +11,11 @@ use std::fmt;
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
+use crate::base_parameters::BaseParameters;
 use crate::expr::{ExprId, Graph, Input, Node};
 use crate::model::Model;
 use crate::robot::{DOF, Robot};
-use crate::terms::{MassMatrixMethod, Selection, Shape, TracedFunction};
+use crate::terms::{MassMatrixMethod, Param, Selection, Shape, TracedFunction};
 
 /// Operation counts of one generated function after dead-code elimination.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -232,6 +233,10 @@ fn input_tokens(input: Input) -> TokenStream {
             let j = Literal::usize_unsuffixed(j as usize);
             quote!(tau[#j])
         }
+        Input::Beta(j) => {
+            let j = Literal::usize_unsuffixed(j as usize);
+            quote!(beta[#j])
+        }
     }
 }
 
@@ -306,7 +311,10 @@ fn emit_function(f: &TracedFunction) -> TokenStream {
     let doc = f.doc;
     let params = f.params.iter().map(|p| {
         let n = Ident::new(p.name(), Span::call_site());
-        quote!(#n: &[T; 6])
+        match p {
+            Param::Beta => quote!(#n: &[T; BASE_PARAMETERS]),
+            _ => quote!(#n: &[T; 6]),
+        }
     });
     quote! {
         #[doc = #doc]
@@ -343,6 +351,54 @@ fn emit_friction(model: &Model) -> TokenStream {
         #[allow(unused_variables)]
         pub fn friction<T: Real>(qd: &[T; 6]) -> [T; 6] {
             [#(#terms),*]
+        }
+    }
+}
+
+/// The base-parameter items: their count and names, the nominal β, the grouping as text, and
+/// `base_parameters(π) -> β` (the grouping as literal linear combinations).
+fn emit_base_parameters(model: &Model, base: &BaseParameters) -> TokenStream {
+    let b = Literal::usize_unsuffixed(base.len());
+    let p = Literal::usize_unsuffixed(base.layout.len());
+    let nominal = base.nominal(model).into_iter().map(float_literal);
+    let names = base.independent.iter().map(|&k| base.layout.name(k));
+    let standard_names = (0..base.layout.len()).map(|k| base.layout.name(k));
+    let grouping = base.describe();
+    let beta = base
+        .independent
+        .iter()
+        .zip(&base.grouping)
+        .map(|(&i, group)| {
+            let il = Literal::usize_unsuffixed(i);
+            let terms = group.iter().map(|&(d, k)| {
+                let dl = Literal::usize_unsuffixed(d);
+                let kl = float_literal(k);
+                quote!(+ T::lit(#kl) * pi[#dl])
+            });
+            quote!(pi[#il] #(#terms)*)
+        });
+    quote! {
+        /// Number of standard parameters π: ten per link (m, m·c, inertia about the link
+        /// origin), then armature, viscous and Coulomb friction per joint when the robot file
+        /// has drive terms.
+        pub const STANDARD_PARAMETERS: usize = #p;
+        /// Names of the standard parameters, in order.
+        pub const STANDARD_PARAMETER_NAMES: [&str; STANDARD_PARAMETERS] = [#(#standard_names),*];
+        /// Number of base (identifiable) parameters β.
+        pub const BASE_PARAMETERS: usize = #b;
+        /// Name of the standard parameter each β starts from.
+        pub const BASE_PARAMETER_NAMES: [&str; BASE_PARAMETERS] = [#(#names),*];
+        /// β of the robot file's own parameters.
+        #[allow(clippy::approx_constant, clippy::excessive_precision)]
+        pub const NOMINAL_BASE_PARAMETERS: [f64; BASE_PARAMETERS] = [#(#nominal),*];
+        /// The grouping, one base parameter per line (β_b = π_i + Σ k·π_d).
+        pub const BASE_PARAMETER_GROUPING: &str = #grouping;
+        /// Base parameters β(π) of standard parameters π (module docs of `codegen::regressor`
+        /// for the order): the grouping with its coefficients folded in.
+        #[inline]
+        #[allow(clippy::approx_constant, clippy::excessive_precision)]
+        pub fn base_parameters<T: Real>(pi: &[T; STANDARD_PARAMETERS]) -> [T; BASE_PARAMETERS] {
+            [#(#beta),*]
         }
     }
 }
@@ -593,6 +649,11 @@ pub fn format_tokens(tokens: TokenStream) -> Result<String, syn::Error> {
     Ok(prettyplease::unparse(&file))
 }
 
+/// Random states the base parameters are found from (see [`crate::base_parameters`]).
+pub const BASE_PARAMETER_STATES: usize = 60;
+/// Their seed.
+pub const BASE_PARAMETER_SEED: u64 = 1;
+
 /// Generates the module for `robot`. `robot_file` names the description in the header
 /// (use a path relative to the workspace for reproducible output) and `robot_toml` is its text.
 pub fn generate_module(
@@ -634,7 +695,7 @@ pub fn generate_module(
         let values = f.graph.evaluate(|input| match input {
             Input::Sin(_) => 0.6,
             Input::Cos(_) => 0.8,
-            Input::Qd(_) | Input::Qdd(_) | Input::Tau(_) => 1.0,
+            Input::Qd(_) | Input::Qdd(_) | Input::Tau(_) | Input::Beta(_) => 1.0,
         });
         if let Some(value) = f
             .outputs
@@ -674,6 +735,17 @@ pub fn generate_module(
         stats.push((f.name, operation_counts(&f.graph, &f.outputs), *m));
     }
     tokens.extend(emit_friction(&model));
+    // The parametric functions over the base parameters.
+    let base = BaseParameters::find(&model, BASE_PARAMETER_STATES, BASE_PARAMETER_SEED);
+    tokens.extend(emit_base_parameters(&model, &base));
+    for f in crate::terms::trace_parametric(&model, &base) {
+        tokens.extend(emit_function(&f));
+        stats.push((
+            f.name,
+            operation_counts(&f.graph, &f.outputs),
+            MassMatrixMethod::CompositeRigidBody,
+        ));
+    }
     let body = format_tokens(tokens).map_err(|source| GenerateError::Syntax {
         origin: robot.origin.clone(),
         source,

@@ -30,6 +30,8 @@ pub enum Input {
     Qdd(u8),
     /// τ_j (N·m).
     Tau(u8),
+    /// β_b, the b-th base parameter (0-based) of the parametric functions.
+    Beta(u8),
 }
 
 /// One node of the DAG.

@@ -11,6 +11,7 @@ pub mod crba;
 pub mod diff;
 pub mod emit;
 pub mod expr;
+pub mod inertials;
 pub mod kinematics;
 pub mod model;
 pub mod numeric;

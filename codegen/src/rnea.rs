@@ -8,11 +8,10 @@
 //! with `h = m·c` the first moment and `I_O` the inertia about the origin. Gravity enters as a
 //! base acceleration −g.
 
+use crate::inertials::Inertials;
 use crate::model::Model;
 use crate::robot::DOF;
-use crate::scalar::{
-    Mat3, Scalar, Vec3, add3, cross, dot, lift3, lift33, mat_t_vec, mat_vec, scale3,
-};
+use crate::scalar::{Mat3, Scalar, Vec3, add3, cross, dot, lift3, mat_t_vec, mat_vec, scale3};
 
 /// Sine and cosine of each joint coordinate q_i (not of q_i + offset_i).
 #[derive(Clone, Copy, Debug)]
@@ -59,6 +58,21 @@ pub fn inverse_dynamics<T: Scalar>(
     qdd: &[T; DOF],
     with_gravity: bool,
 ) -> [T; DOF] {
+    let inertials = Inertials::of(model, ctx);
+    inverse_dynamics_with(model, &inertials, ctx, trig, qd, qdd, with_gravity)
+}
+
+/// [`inverse_dynamics`] with the inertial parameters given as scalars (the kinematics and
+/// gravity from `model`): the parametric form.
+pub fn inverse_dynamics_with<T: Scalar>(
+    model: &Model,
+    inertials: &Inertials<T>,
+    ctx: T::Context,
+    trig: &JointTrig<T>,
+    qd: &[T; DOF],
+    qdd: &[T; DOF],
+    with_gravity: bool,
+) -> [T; DOF] {
     let zero = T::constant(ctx, 0.0);
     let (rot, pos) = link_transforms(model, ctx, trig);
     let mut w: Vec3<T> = [zero; 3];
@@ -85,9 +99,9 @@ pub fn inverse_dynamics<T: Scalar>(
         wd = add3(add3(wd_parent, scale3(qdd[i], u)), cross(w_parent, w_rel));
         let rho = lift3(ctx, model.axis_to_origin[i]);
         acc = add3(acc_axis, add3(cross(wd, rho), cross(w, cross(w, rho))));
-        let m = T::constant(ctx, model.mass[i]);
-        let h = lift3(ctx, model.first_moment[i]);
-        let inertia = lift33(ctx, &model.inertia_origin[i]);
+        let m = inertials.mass[i];
+        let h = inertials.first_moment[i];
+        let inertia = inertials.inertia_origin[i];
         force[i] = add3(scale3(m, acc), add3(cross(wd, h), cross(w, cross(w, h))));
         moment[i] = add3(
             add3(mat_vec(&inertia, wd), cross(w, mat_vec(&inertia, w))),
@@ -107,7 +121,7 @@ pub fn inverse_dynamics<T: Scalar>(
         n = add3(n, moment[i]);
         let u = lift3(ctx, model.axis[i]);
         let rho = lift3(ctx, model.axis_to_origin[i]);
-        tau[i] = dot(u, add3(n, cross(rho, f))) + T::constant(ctx, model.armature[i]) * qdd[i];
+        tau[i] = dot(u, add3(n, cross(rho, f))) + inertials.armature[i] * qdd[i];
     }
     tau
 }

@@ -7,9 +7,11 @@
 //!   C_ij = ½ Σ_k (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k, so that Ṁ − 2C is skew-symmetric;
 //! * forward dynamics q̈ = M⁻¹(τ − h) with an unrolled LDLᵀ solve.
 
+use crate::base_parameters::BaseParameters;
 use crate::crba;
 use crate::diff::Differentiator;
 use crate::expr::{ExprId, Graph, Input, Sym};
+use crate::inertials::Inertials;
 use crate::kinematics;
 use crate::model::Model;
 use crate::rnea::{self, JointTrig};
@@ -28,6 +30,8 @@ pub enum Param {
     Qdd,
     /// Joint torques τ (N·m).
     Tau,
+    /// Base parameters β (`&[T; BASE_PARAMETERS]`).
+    Beta,
 }
 
 impl Param {
@@ -38,6 +42,7 @@ impl Param {
             Param::Qd => "qd",
             Param::Qdd => "qdd",
             Param::Tau => "tau",
+            Param::Beta => "beta",
         }
     }
 }
@@ -172,6 +177,96 @@ fn traced(
         graph,
         outputs,
     })
+}
+
+/// The inertials of the parametric functions: standard parameter `independent[b]` is the input
+/// β_b, every other standard parameter is zero (its effect is carried by the β it is grouped
+/// into), so Newton–Euler over them gives τ = Y_b(q, q̇, q̈)·β.
+fn base_inertials<'g>(graph: &'g Graph, base: &BaseParameters) -> Inertials<Sym<'g>> {
+    let mut pi = vec![Sym::constant(graph, 0.0); base.layout.len()];
+    for (b, &k) in base.independent.iter().enumerate() {
+        pi[k] = graph.sym(graph.var(Input::Beta(b as u8)));
+    }
+    Inertials::from_standard(graph, &pi)
+}
+
+/// Traces the parametric functions (`…_p`, base parameters β as their first argument).
+pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunction> {
+    use Param::*;
+    let all = Selection::All;
+    [
+        traced(
+            all,
+            "inverse_dynamics_p",
+            "Inverse dynamics τ = Y_b(q, q̇, q̈)·β (N·m) for base parameters β, by recursive Newton–Euler over them.",
+            vec![Beta, Q, Qd, Qdd],
+            Shape::Vector,
+            |g| {
+                let inertials = base_inertials(g, base);
+                let qd = inputs(g, Input::Qd);
+                let qdd = inputs(g, Input::Qdd);
+                ids(&rnea::inverse_dynamics_with(model, &inertials, g, &trig(g), &qd, &qdd, true))
+            },
+        ),
+        traced(
+            all,
+            "mass_matrix_p",
+            "Mass matrix M(q) (kg·m²) for base parameters β, composite rigid body.",
+            vec![Beta, Q],
+            Shape::Matrix,
+            |g| {
+                let inertials = base_inertials(g, base);
+                flatten(&crba::mass_matrix_with(model, &inertials, g, &trig(g)))
+            },
+        ),
+        traced(
+            all,
+            "bias_p",
+            "h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m) for base parameters β.",
+            vec![Beta, Q, Qd],
+            Shape::Vector,
+            |g| {
+                let inertials = base_inertials(g, base);
+                let qd = inputs(g, Input::Qd);
+                ids(&rnea::inverse_dynamics_with(model, &inertials, g, &trig(g), &qd, &zeros(g), true))
+            },
+        ),
+        traced(
+            all,
+            "mass_matrix_and_bias_p",
+            "M(q) (kg·m²) and h(q, q̇) (N·m) for base parameters β, from one fused evaluation.",
+            vec![Beta, Q, Qd],
+            Shape::MatrixAndVector,
+            |g| {
+                let inertials = base_inertials(g, base);
+                let t = trig(g);
+                let qd = inputs(g, Input::Qd);
+                let mut out = flatten(&crba::mass_matrix_with(model, &inertials, g, &t));
+                out.extend(ids(&rnea::inverse_dynamics_with(model, &inertials, g, &t, &qd, &zeros(g), true)));
+                out
+            },
+        ),
+        traced(
+            all,
+            "forward_dynamics_p",
+            "Forward dynamics q̈ = M(q)⁻¹(τ − h(q, q̇)) (rad/s²) for base parameters β, unrolled LDLᵀ.",
+            vec![Beta, Q, Qd, Tau],
+            Shape::Vector,
+            |g| {
+                let inertials = base_inertials(g, base);
+                let t = trig(g);
+                let qd = inputs(g, Input::Qd);
+                let tau = inputs(g, Input::Tau);
+                let m = crba::mass_matrix_with(model, &inertials, g, &t);
+                let h = rnea::inverse_dynamics_with(model, &inertials, g, &t, &qd, &zeros(g), true);
+                let rhs: [Sym<'_>; DOF] = std::array::from_fn(|i| tau[i] - h[i]);
+                ids(&solve_spd(g, &m, &rhs))
+            },
+        ),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
 }
 
 /// Traces the selected generated functions of `model`, in emission order.

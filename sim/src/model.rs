@@ -24,7 +24,14 @@ pub enum RigidBodyModel {
     Ur5Paper,
     /// Generated code for `robots/ur5-geared.toml`.
     Ur5Geared,
-    /// Numeric recursive Newton–Euler / CRBA of a modified robot (≈5–10× slower).
+    /// The parametric generated code of `robots/ur5.toml` at base parameters β (a varied plant).
+    Ur5Parametric(Arc<[f64; ur5_dyn_generated::ur5::BASE_PARAMETERS]>),
+    /// The parametric generated code of `robots/ur5-paper.toml` at β.
+    Ur5PaperParametric(Arc<[f64; ur5_dyn_generated::paper::BASE_PARAMETERS]>),
+    /// The parametric generated code of `robots/ur5-geared.toml` at β.
+    Ur5GearedParametric(Arc<[f64; ur5_dyn_generated::geared::BASE_PARAMETERS]>),
+    /// Numeric recursive Newton–Euler / CRBA of a modified robot whose parameters the generated
+    /// code has no place for (≈5–10× slower), e.g. armature on a robot file without any.
     Numeric(Arc<NumericModel>),
 }
 
@@ -200,8 +207,29 @@ impl RobotName {
         Ok(Some(robot))
     }
 
+    /// The parametric generated code at the base parameters of `robot` (which must have this
+    /// robot's kinematics), or `None` when its standard parameters do not fit this module's
+    /// (drive terms on a robot file without any).
+    pub fn parametric(self, robot: &Robot) -> Option<RigidBodyModel> {
+        use ur5_dyn_generated::{geared, paper, ur5};
+        let pi = codegen::regressor::standard_parameters(&codegen::Model::new(robot));
+        Some(match self {
+            RobotName::Ur5 => RigidBodyModel::Ur5Parametric(Arc::new(ur5::base_parameters(
+                pi.as_slice().try_into().ok()?,
+            ))),
+            RobotName::Ur5Paper => RigidBodyModel::Ur5PaperParametric(Arc::new(
+                paper::base_parameters(pi.as_slice().try_into().ok()?),
+            )),
+            RobotName::Ur5Geared => RigidBodyModel::Ur5GearedParametric(Arc::new(
+                geared::base_parameters(pi.as_slice().try_into().ok()?),
+            )),
+        })
+    }
+
     /// The plant model with the scenario's variations: the generated code if there are none,
-    /// else the numeric model of [`RobotName::varied_robot`].
+    /// else the parametric generated code at the varied robot's base parameters (β computed
+    /// once here), else (drive terms the file has no place for) the numeric model of
+    /// [`RobotName::varied_robot`].
     ///
     /// # Errors
     /// [`VariationError`] when the varied robot is not physical.
@@ -213,7 +241,9 @@ impl RobotName {
     ) -> Result<RigidBodyModel, VariationError> {
         Ok(match self.varied_robot(mismatch, payload, armature)? {
             None => self.generated(),
-            Some(robot) => RigidBodyModel::Numeric(Arc::new(NumericModel::new(&robot))),
+            Some(robot) => self
+                .parametric(&robot)
+                .unwrap_or_else(|| RigidBodyModel::Numeric(Arc::new(NumericModel::new(&robot)))),
         })
     }
 }
@@ -236,12 +266,17 @@ fn round_significant(x: f64, digits: i32) -> f64 {
     (x * scale).round() / scale
 }
 
+/// Calls `$f` of the fixed-parameter module, `$fp` (β first) of the parametric one, or the
+/// numeric model's `$f`.
 macro_rules! dispatch {
-    ($self:ident, $f:ident ( $($a:expr),* )) => {
+    ($self:ident, $f:ident / $fp:ident ( $($a:expr),* )) => {
         match $self {
             RigidBodyModel::Ur5 => ur5_dyn_generated::ur5::$f($($a),*),
             RigidBodyModel::Ur5Paper => ur5_dyn_generated::paper::$f($($a),*),
             RigidBodyModel::Ur5Geared => ur5_dyn_generated::geared::$f($($a),*),
+            RigidBodyModel::Ur5Parametric(b) => ur5_dyn_generated::ur5::$fp(b, $($a),*),
+            RigidBodyModel::Ur5PaperParametric(b) => ur5_dyn_generated::paper::$fp(b, $($a),*),
+            RigidBodyModel::Ur5GearedParametric(b) => ur5_dyn_generated::geared::$fp(b, $($a),*),
             RigidBodyModel::Numeric(m) => m.$f($($a),*),
         }
     };
@@ -256,7 +291,7 @@ impl RigidBodyModel {
         qd: &[f64; DOF],
         tau: &[f64; DOF],
     ) -> [f64; DOF] {
-        dispatch!(self, forward_dynamics(q, qd, tau))
+        dispatch!(self, forward_dynamics / forward_dynamics_p(q, qd, tau))
     }
     /// τ = M(q)q̈ + C(q,q̇)q̇ + g(q) (N·m).
     #[inline]
@@ -266,7 +301,7 @@ impl RigidBodyModel {
         qd: &[f64; DOF],
         qdd: &[f64; DOF],
     ) -> [f64; DOF] {
-        dispatch!(self, inverse_dynamics(q, qd, qdd))
+        dispatch!(self, inverse_dynamics / inverse_dynamics_p(q, qd, qdd))
     }
     /// (M(q), h(q,q̇) = C(q,q̇)q̇ + g(q)) (kg·m², N·m).
     #[inline]
@@ -275,27 +310,60 @@ impl RigidBodyModel {
         q: &[f64; DOF],
         qd: &[f64; DOF],
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
-        dispatch!(self, mass_matrix_and_bias(q, qd))
+        dispatch!(self, mass_matrix_and_bias / mass_matrix_and_bias_p(q, qd))
     }
     /// M(q) (kg·m²).
     #[inline]
     pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
-        dispatch!(self, mass_matrix(q))
+        dispatch!(self, mass_matrix / mass_matrix_p(q))
     }
-    /// C(q,q̇)q̇ (N·m).
+    /// h(q, q̇) = C(q,q̇)q̇ + g(q) (N·m).
     #[inline]
-    pub fn coriolis(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> [f64; DOF] {
-        dispatch!(self, coriolis(q, qd))
+    pub fn bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> [f64; DOF] {
+        dispatch!(self, bias / bias_p(q, qd))
     }
-    /// g(q) (N·m).
+    /// g(q) (N·m) = h(q, 0).
     #[inline]
     pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
-        dispatch!(self, gravity(q))
+        match self {
+            RigidBodyModel::Ur5 => ur5_dyn_generated::ur5::gravity(q),
+            RigidBodyModel::Ur5Paper => ur5_dyn_generated::paper::gravity(q),
+            RigidBodyModel::Ur5Geared => ur5_dyn_generated::geared::gravity(q),
+            RigidBodyModel::Numeric(m) => m.gravity(q),
+            parametric => parametric.bias(q, &[0.0; DOF]),
+        }
     }
-    /// Flange rotation (base frame) and position (m).
+    /// C(q,q̇)q̇ (N·m) = h(q, q̇) − g(q) for the parametric code.
+    #[inline]
+    pub fn coriolis(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> [f64; DOF] {
+        match self {
+            RigidBodyModel::Ur5 => ur5_dyn_generated::ur5::coriolis(q, qd),
+            RigidBodyModel::Ur5Paper => ur5_dyn_generated::paper::coriolis(q, qd),
+            RigidBodyModel::Ur5Geared => ur5_dyn_generated::geared::coriolis(q, qd),
+            RigidBodyModel::Numeric(m) => m.coriolis(q, qd),
+            parametric => {
+                let h = parametric.bias(q, qd);
+                let g = parametric.gravity(q);
+                std::array::from_fn(|i| h[i] - g[i])
+            }
+        }
+    }
+    /// Flange rotation (base frame) and position (m): kinematics only, so the parametric
+    /// variants use their module's fixed function.
     #[inline]
     pub fn forward_kinematics(&self, q: &[f64; DOF]) -> Pose {
-        dispatch!(self, forward_kinematics(q))
+        match self {
+            RigidBodyModel::Ur5 | RigidBodyModel::Ur5Parametric(_) => {
+                ur5_dyn_generated::ur5::forward_kinematics(q)
+            }
+            RigidBodyModel::Ur5Paper | RigidBodyModel::Ur5PaperParametric(_) => {
+                ur5_dyn_generated::paper::forward_kinematics(q)
+            }
+            RigidBodyModel::Ur5Geared | RigidBodyModel::Ur5GearedParametric(_) => {
+                ur5_dyn_generated::geared::forward_kinematics(q)
+            }
+            RigidBodyModel::Numeric(m) => m.forward_kinematics(q),
+        }
     }
 }
 

@@ -42,6 +42,20 @@ pub struct GeneratedRobot {
     pub forward_kinematics: fn(&V6) -> Pose,
     /// Friction torque.
     pub friction: fn(&V6) -> V6,
+    /// β of the robot file's parameters.
+    pub nominal_base_parameters: &'static [f64],
+    /// β(π).
+    pub base_parameters: fn(&[f64]) -> Vec<f64>,
+    /// τ(β; q, q̇, q̈).
+    pub inverse_dynamics_p: fn(&[f64], &V6, &V6, &V6) -> V6,
+    /// M(β; q).
+    pub mass_matrix_p: fn(&[f64], &V6) -> M6,
+    /// h(β; q, q̇).
+    pub bias_p: fn(&[f64], &V6, &V6) -> V6,
+    /// (M, h)(β; q, q̇).
+    pub mass_matrix_and_bias_p: fn(&[f64], &V6, &V6) -> (M6, V6),
+    /// q̈(β; q, q̇, τ).
+    pub forward_dynamics_p: fn(&[f64], &V6, &V6, &V6) -> V6,
 }
 
 impl GeneratedRobot {
