@@ -21,6 +21,12 @@
 //! | `forward_dynamics(q, qd, tau)` | q̈ = M⁻¹(τ − h), rad/s² (unrolled LDLᵀ) |
 //! | `forward_kinematics(q)` | flange (R, p) in the base frame, p in m |
 //! | `friction(qd)` | F_v q̇ + F_c tanh(q̇/v_s), N·m (zero for the UR files) |
+//! | `base_parameters(pi)` | base parameters β(π) of standard parameters π (`STANDARD_PARAMETERS` long) |
+//! | `inverse_dynamics_p(beta, q, qd, qdd)`, `mass_matrix_p(beta, q)`, `bias_p(beta, q, qd)`, `mass_matrix_and_bias_p(beta, q, qd)`, `forward_dynamics_p(beta, q, qd, tau)` | the same dynamics for base parameters β (`BASE_PARAMETERS` long) given at run time: a perturbed plant without regenerating code |
+//!
+//! `NOMINAL_BASE_PARAMETERS` is β of the robot file, `BASE_PARAMETER_GROUPING` the grouping as
+//! text and `STANDARD_PARAMETER_NAMES`/`BASE_PARAMETER_NAMES` name the entries (see
+//! `codegen::regressor` and `codegen::base_parameters`).
 //!
 //! The module [`paper`] has the same items for `robots/ur5-paper.toml`, the fitted parameter set
 //! that reproduces the study's g(0) = [0, −51.4896, −14.6133, 0, 0, 0] N·m. The crate root
