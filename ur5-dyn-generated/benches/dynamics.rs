@@ -2,7 +2,9 @@
 //!
 //! "generated" is the flat code of this crate; "recursive" is `codegen::NumericModel`, the
 //! optimised numeric Newton–Euler / composite-rigid-body reference on fixed-size arrays.
-//! Run: `cargo bench -p ur5-dyn-generated --bench dynamics`.
+//! The `parametric_*` groups compare the parametric functions (base parameters β at run time)
+//! with the fixed ones. Run: `cargo bench -p ur5-dyn-generated --bench dynamics` (add
+//! `-- parametric` for those groups only).
 
 use std::hint::black_box;
 
@@ -36,6 +38,34 @@ fn states() -> Vec<State> {
         .collect()
 }
 
+/// Two implementations of one function, `labels.0` and `labels.1`, in one criterion group.
+fn bench_two<R>(
+    c: &mut Criterion,
+    name: &str,
+    labels: (&str, &str),
+    states: &[State],
+    first: impl Fn(&State) -> R,
+    second: impl Fn(&State) -> R,
+) {
+    let mut group = c.benchmark_group(name);
+    let mut i = 0usize;
+    group.bench_function(labels.0, |b| {
+        b.iter(|| {
+            i = (i + 1) % STATES;
+            black_box(first(black_box(&states[i])))
+        })
+    });
+    let mut i = 0usize;
+    group.bench_function(labels.1, |b| {
+        b.iter(|| {
+            i = (i + 1) % STATES;
+            black_box(second(black_box(&states[i])))
+        })
+    });
+    group.finish();
+}
+
+/// Generated versus recursive.
 fn bench_pair<R>(
     c: &mut Criterion,
     name: &str,
@@ -43,22 +73,65 @@ fn bench_pair<R>(
     generated: impl Fn(&State) -> R,
     recursive: impl Fn(&State) -> R,
 ) {
-    let mut group = c.benchmark_group(name);
-    let mut i = 0usize;
-    group.bench_function("generated", |b| {
-        b.iter(|| {
-            i = (i + 1) % STATES;
-            black_box(generated(black_box(&states[i])))
-        })
+    bench_two(
+        c,
+        name,
+        ("generated", "recursive"),
+        states,
+        generated,
+        recursive,
+    );
+}
+
+/// Parametric (base parameters β at run time, here the nominal β) versus fixed generated code:
+/// groups `parametric_NAME`, functions `fixed` and `parametric`.
+fn parametric(c: &mut Criterion) {
+    let s = states();
+    let b = &ur5::NOMINAL_BASE_PARAMETERS;
+    let pair = |c: &mut Criterion,
+                name: &str,
+                f: &dyn Fn(&State) -> [f64; 6],
+                p: &dyn Fn(&State) -> [f64; 6]| {
+        bench_two(
+            c,
+            &format!("parametric_{name}"),
+            ("fixed", "parametric"),
+            &s,
+            f,
+            p,
+        )
+    };
+    pair(
+        c,
+        "inverse_dynamics",
+        &|x| ur5::inverse_dynamics(&x.q, &x.qd, &x.qdd),
+        &|x| ur5::inverse_dynamics_p(black_box(b), &x.q, &x.qd, &x.qdd),
+    );
+    pair(c, "bias", &|x| ur5::bias(&x.q, &x.qd), &|x| {
+        ur5::bias_p(black_box(b), &x.q, &x.qd)
     });
-    let mut i = 0usize;
-    group.bench_function("recursive", |b| {
-        b.iter(|| {
-            i = (i + 1) % STATES;
-            black_box(recursive(black_box(&states[i])))
-        })
-    });
-    group.finish();
+    pair(
+        c,
+        "forward_dynamics",
+        &|x| ur5::forward_dynamics(&x.q, &x.qd, &x.tau),
+        &|x| ur5::forward_dynamics_p(black_box(b), &x.q, &x.qd, &x.tau),
+    );
+    bench_two(
+        c,
+        "parametric_mass_matrix",
+        ("fixed", "parametric"),
+        &s,
+        |x| ur5::mass_matrix(&x.q),
+        |x| ur5::mass_matrix_p(black_box(b), &x.q),
+    );
+    bench_two(
+        c,
+        "parametric_mass_matrix_and_bias",
+        ("fixed", "parametric"),
+        &s,
+        |x| ur5::mass_matrix_and_bias(&x.q, &x.qd),
+        |x| ur5::mass_matrix_and_bias_p(black_box(b), &x.q, &x.qd),
+    );
 }
 
 fn dynamics(c: &mut Criterion) {
@@ -128,6 +201,6 @@ fn dynamics(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
-    targets = dynamics
+    targets = dynamics, parametric
 }
 criterion_main!(benches);
