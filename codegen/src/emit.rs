@@ -64,8 +64,11 @@ impl Plan {
         let n = nodes.len();
         let mut reachable = vec![false; n];
         let mut uses = vec![0usize; n];
+        // an output is a use too: a node that is an output and also feeds another output (or
+        // appears twice, as M's symmetric entries do) is bound once and named, not printed twice
         for o in outputs {
             reachable[o.0 as usize] = true;
+            uses[o.0 as usize] += 1;
         }
         for i in (0..n).rev() {
             if !reachable[i] {
