@@ -77,6 +77,47 @@ pub fn shard_samples(total: u64, shard: Option<(u64, u64)>) -> impl Iterator<Ite
     (0..total).filter(move |s| s % n == i - 1)
 }
 
+/// Checks that every row of `table` (read from `path`) belongs to shard `shard` of `campaign`
+/// (a sample of the campaign with s mod n = i − 1) and names one of its controllers, so a
+/// resumed or merged folder never mixes in another shard's or campaign's runs.
+///
+/// # Errors
+/// [`SimError::Parse`] naming the file, the sample and the controller.
+pub fn check_rows(
+    table: &RunTable,
+    campaign: &Campaign,
+    shard: Option<(u64, u64)>,
+    path: &Path,
+) -> Result<(), SimError> {
+    let (i, n) = shard.unwrap_or((1, 1));
+    let total = campaign.samples();
+    let bad = |message: String| SimError::Parse {
+        file: path.display().to_string(),
+        message,
+    };
+    for row in &table.rows {
+        if row.sample >= total || row.sample % n != i - 1 {
+            return Err(bad(format!(
+                "sample {} does not belong to shard {i}/{n} of a campaign of {total} samples \
+                 (the folder holds another shard's or campaign's runs)",
+                row.sample
+            )));
+        }
+        if !campaign
+            .info
+            .controllers
+            .iter()
+            .any(|c| c.label == row.controller)
+        {
+            return Err(bad(format!(
+                "controller `{}` (sample {}) is not one of the campaign's",
+                row.controller, row.sample
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// A run's row from its result.
 fn row_of(
     plan: &SamplePlan,
@@ -270,35 +311,7 @@ pub fn run_sweep(
     } else {
         (empty.clone(), 0)
     };
-    let sample_set: BTreeSet<u64> = samples.iter().copied().collect();
-    if let Some(stray) = existing
-        .rows
-        .iter()
-        .find(|r| !sample_set.contains(&r.sample))
-    {
-        return Err(SimError::Parse {
-            file: runs_path.display().to_string(),
-            message: format!(
-                "sample {} is not in this shard; the folder holds another shard's runs",
-                stray.sample
-            ),
-        });
-    }
-    if let Some(stray) = existing
-        .rows
-        .iter()
-        .find(|r| !labels.contains(&r.controller))
-    {
-        return Err(SimError::Parse {
-            file: runs_path.display().to_string(),
-            message: format!(
-                "controller `{}` (sample {}) is not one of this campaign's ({})",
-                stray.controller,
-                stray.sample,
-                labels.join(", ")
-            ),
-        });
-    }
+    check_rows(&existing, campaign, opts.shard, &runs_path)?;
     let done: BTreeSet<(u64, String)> = existing.rows.iter().map(RunRow::key).collect();
     let pending: Vec<(u64, Vec<String>)> = samples
         .iter()

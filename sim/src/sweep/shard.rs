@@ -156,27 +156,7 @@ pub fn merge(
             file: path.display().to_string(),
             message,
         };
-        let (i, n) = s.shard.unwrap_or((1, 1));
-        for row in &t.rows {
-            if row.sample >= campaign.samples() || row.sample % n != i - 1 {
-                return Err(row_error(format!(
-                    "sample {} does not belong to shard {i}/{n} of a campaign of {} samples",
-                    row.sample,
-                    campaign.samples()
-                )));
-            }
-            if !campaign
-                .info
-                .controllers
-                .iter()
-                .any(|c| c.label == row.controller)
-            {
-                return Err(row_error(format!(
-                    "controller `{}` (sample {}) is not one of the campaign's",
-                    row.controller, row.sample
-                )));
-            }
-        }
+        super::runner::check_rows(&t, &campaign, s.shard, &path)?;
         let expected = super::runner::shard_samples(campaign.samples(), s.shard).count()
             * campaign.info.controllers.len();
         if t.rows.len() != expected {

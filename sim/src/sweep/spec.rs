@@ -32,7 +32,7 @@ use toml::Value;
 use super::runs::ParamValue;
 use super::stats::DEFAULT_BOOTSTRAP_RESAMPLES;
 use super::summary::{CampaignInfo, ControllerInfo, GridAxisInfo, RandomAxisInfo};
-use super::toml_path::{ApplyMode, KeyPath, as_number, count_numbers, number_suffixes};
+use super::toml_path::{ApplyMode, KeyPath, count_numbers, number_suffixes};
 use crate::SimError;
 use crate::config::{BUILTIN_SCENARIOS, RobotName, Scenario, path_component_problem};
 
@@ -684,18 +684,6 @@ impl Campaign {
                 .iter()
                 .map(|p| target_of(&format!("{key}.path"), p, g.laws.clone()))
                 .collect::<Result<Vec<_>, _>>()?;
-            let given = [
-                g.values.is_some(),
-                g.linspace.is_some(),
-                g.logspace.is_some(),
-            ];
-            if given.iter().filter(|&&b| b).count() != 1 {
-                return Err(c.err(
-                    &key,
-                    paths.join(", "),
-                    "expected exactly one of `values`, `linspace`, `logspace`",
-                ));
-            }
             let count = |n: i64, what: &str| -> Result<usize, SimError> {
                 if (1..=MAX_AXIS_VALUES).contains(&n) {
                     Ok(n as usize)
@@ -703,45 +691,54 @@ impl Campaign {
                     Err(c.err(&format!("{key}.{what}"), n, &format!("the count must be 1 to {MAX_AXIS_VALUES} (an empty range has no grid points)")))
                 }
             };
-            let values: Vec<Value> = if let Some(v) = g.values {
-                if v.is_empty() {
-                    return Err(c.err(
-                        &format!("{key}.values"),
-                        "[]",
-                        "an empty list has no grid points",
-                    ));
+            let values: Vec<Value> = match (g.values, g.linspace, g.logspace) {
+                (Some(v), None, None) => {
+                    if v.is_empty() {
+                        return Err(c.err(
+                            &format!("{key}.values"),
+                            "[]",
+                            "an empty list has no grid points",
+                        ));
+                    }
+                    v
                 }
-                v
-            } else if let Some((a, b, n)) = g.linspace {
-                let n = count(n, "linspace")?;
-                if !(a.is_finite() && b.is_finite()) {
-                    return Err(c.err(
-                        &format!("{key}.linspace"),
-                        format!("[{a}, {b}, {n}]"),
-                        "expected finite ends",
-                    ));
+                (None, Some((a, b, n)), None) => {
+                    let n = count(n, "linspace")?;
+                    if !(a.is_finite() && b.is_finite()) {
+                        return Err(c.err(
+                            &format!("{key}.linspace"),
+                            format!("[{a}, {b}, {n}]"),
+                            "expected finite ends",
+                        ));
+                    }
+                    linspace(a, b, n).into_iter().map(Value::Float).collect()
                 }
-                linspace(a, b, n).into_iter().map(Value::Float).collect()
-            } else if let Some((a, b, n)) = g.logspace {
-                let n = count(n, "logspace")?;
-                if !(a.is_finite() && b.is_finite() && a > 0.0 && b > 0.0) {
-                    return Err(c.err(&format!("{key}.logspace"), format!("[{a}, {b}, {n}]"), "expected finite ends > 0 (the values run from the first to the last geometrically)"));
-                }
-                linspace(a.ln(), b.ln(), n)
-                    .into_iter()
-                    .enumerate()
-                    .map(|(i, x)| {
-                        Value::Float(if i == 0 {
-                            a
-                        } else if i == n - 1 {
-                            b
-                        } else {
-                            x.exp()
+                (None, None, Some((a, b, n))) => {
+                    let n = count(n, "logspace")?;
+                    if !(a.is_finite() && b.is_finite() && a > 0.0 && b > 0.0) {
+                        return Err(c.err(&format!("{key}.logspace"), format!("[{a}, {b}, {n}]"), "expected finite ends > 0 (the values run from the first to the last geometrically)"));
+                    }
+                    linspace(a.ln(), b.ln(), n)
+                        .into_iter()
+                        .enumerate()
+                        .map(|(i, x)| {
+                            Value::Float(if i == 0 {
+                                a
+                            } else if i == n - 1 {
+                                b
+                            } else {
+                                x.exp()
+                            })
                         })
-                    })
-                    .collect()
-            } else {
-                unreachable_axis()
+                        .collect()
+                }
+                _ => {
+                    return Err(c.err(
+                        &key,
+                        paths.join(", "),
+                        "expected exactly one of `values`, `linspace`, `logspace`",
+                    ));
+                }
             };
             for v in &values {
                 check_cell_text(&c, &format!("{key}.values"), v)?;
@@ -1035,7 +1032,6 @@ impl Campaign {
             pairs,
             bootstrap: bootstrap as usize,
         };
-        let _ = as_number;
         Ok(Campaign {
             origin: origin.to_string(),
             source,
@@ -1124,10 +1120,6 @@ fn check_column<'a>(
     }
     names.push(name);
     Ok(())
-}
-
-fn unreachable_axis() -> Vec<Value> {
-    Vec::new()
 }
 
 /// The text of a target path as the spec wrote it.
