@@ -53,7 +53,9 @@ fn main() {
              mass_matrix_p: |b, q| {module}::mass_matrix_p::<f64>(b.try_into().expect(\"B base parameters\"), q), \
              bias_p: |b, q, qd| {module}::bias_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd), \
              mass_matrix_and_bias_p: |b, q, qd| {module}::mass_matrix_and_bias_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd), \
-             forward_dynamics_p: |b, q, qd, tau| {module}::forward_dynamics_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd, tau) }},"
+             forward_dynamics_p: |b, q, qd, tau| {module}::forward_dynamics_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd, tau), \
+             regressor: |q, qd, qdd| {module}::regressor::<f64>(q, qd, qdd).iter().map(|r| r.to_vec()).collect(), \
+             base_regressor: |q, qd, qdd| {module}::base_regressor::<f64>(q, qd, qdd).iter().map(|r| r.to_vec()).collect() }},"
         )
         .expect("string write");
     }

@@ -66,11 +66,27 @@ pub fn stacked_regressor(model: &Model, states: usize, seed: u64) -> DMatrix<f64
     y
 }
 
+/// No basis exists: the regressor of a robot whose numbers overflow f64 (or whose squares do,
+/// in the rank test) is not a finite matrix.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("the regressor is not representable in f64 (entry {value}): the robot's numbers overflow")]
+pub struct NonFiniteRegressor {
+    /// The first non-finite entry, or the largest entry when its square overflows.
+    pub value: f64,
+}
+
 impl BaseParameters {
     /// Finds the base parameters of `model` from Y stacked over `states` random states.
-    pub fn find(model: &Model, states: usize, seed: u64) -> BaseParameters {
+    pub fn find(
+        model: &Model,
+        states: usize,
+        seed: u64,
+    ) -> Result<BaseParameters, NonFiniteRegressor> {
         let layout = ParameterLayout::of(model);
         let y = stacked_regressor(model, states, seed);
+        if let Some(&value) = y.iter().find(|v| !v.is_finite()) {
+            return Err(NonFiniteRegressor { value });
+        }
         let p = y.ncols();
         let scale: Vec<f64> = (0..p).map(|k| y.column(k).amax()).collect();
         let biggest = scale.iter().copied().fold(0.0, f64::max);
@@ -92,6 +108,10 @@ impl BaseParameters {
                 independent = trial;
             }
         }
+        if independent.is_empty() {
+            // every column norm overflowed (or Y is zero): no rank decision is possible
+            return Err(NonFiniteRegressor { value: biggest });
+        }
         let dependent: Vec<usize> = (0..p)
             .filter(|k| !independent.contains(k) && !unidentifiable.contains(k))
             .collect();
@@ -110,12 +130,12 @@ impl BaseParameters {
                 }
             }
         }
-        BaseParameters {
+        Ok(BaseParameters {
             layout,
             independent,
             grouping,
             unidentifiable,
-        }
+        })
     }
 
     /// Number of base parameters B.

@@ -240,6 +240,10 @@ fn input_tokens(input: Input) -> TokenStream {
             let j = Literal::usize_unsuffixed(j as usize);
             quote!(beta[#j])
         }
+        Input::CoulombTanh(j) => {
+            let j = Literal::usize_unsuffixed(j as usize);
+            quote!((qd[#j] * T::lit(1.0 / COULOMB_VELOCITY_SCALE)).tanh())
+        }
     }
 }
 
@@ -300,6 +304,12 @@ fn emit_function(f: &TracedFunction) -> TokenStream {
                 quote!(([[T; 6]; 6], [T; 6])),
                 quote!(([#(#rows),*], [#(#v),*])),
             )
+        }
+        Shape::Rows(width) => {
+            let n = out.len() / DOF;
+            let rows = out.chunks(n).map(|r| quote!([#(#r),*]));
+            let w = Ident::new(width.constant(), Span::call_site());
+            (quote!([[T; #w]; 6]), quote!([#(#rows),*]))
         }
         Shape::Pose => {
             let rows = out[..9].chunks(3).map(|r| quote!([#(#r),*]));
@@ -419,6 +429,7 @@ fn emit_constants(robot: &Robot, robot_toml: &str) -> TokenStream {
         None => quote!(None),
     });
     let gravity = robot.gravity.iter().map(|&g| float_literal(g));
+    let vs = float_literal(robot.coulomb_velocity_scale);
     quote! {
         /// Name of the robot this module was generated from.
         pub const NAME: &str = #name;
@@ -435,6 +446,9 @@ fn emit_constants(robot: &Robot, robot_toml: &str) -> TokenStream {
         pub const POSITION_LIMIT: [Option<[f64; 2]>; 6] = [#(#position),*];
         /// Gravitational acceleration in the base frame (m/s²).
         pub const GRAVITY: [f64; 3] = [#(#gravity),*];
+        /// Coulomb friction smoothing velocity v_s (rad/s): τ_c = F_c·tanh(q̇ / v_s).
+        #[allow(clippy::approx_constant)]
+        pub const COULOMB_VELOCITY_SCALE: f64 = #vs;
     }
 }
 
@@ -671,13 +685,23 @@ pub fn generate_module(
         value,
     };
     let model = Model::new(robot);
+    let base = BaseParameters::find(&model, BASE_PARAMETER_STATES, BASE_PARAMETER_SEED)
+        .map_err(|e| overflow("base_parameters", e.value))?;
     // Trace with both M(q) expansions and keep, per function that contains M, the one with fewer
     // operations (the fused functions can share more with the column form than M alone does).
-    let mut functions =
-        crate::terms::trace_all(&model, MassMatrixMethod::CompositeRigidBody, Selection::All);
+    let mut functions = crate::terms::trace_all(
+        &model,
+        &base,
+        MassMatrixMethod::CompositeRigidBody,
+        Selection::All,
+    );
     let mut methods = vec![MassMatrixMethod::CompositeRigidBody; functions.len()];
-    let by_columns =
-        crate::terms::trace_all(&model, MassMatrixMethod::Columns, Selection::WithMassMatrix);
+    let by_columns = crate::terms::trace_all(
+        &model,
+        &base,
+        MassMatrixMethod::Columns,
+        Selection::WithMassMatrix,
+    );
     let cost = |f: &TracedFunction| operation_counts(&f.graph, &f.outputs).total();
     for candidate in by_columns {
         let k = functions
@@ -699,6 +723,7 @@ pub fn generate_module(
             Input::Sin(_) => 0.6,
             Input::Cos(_) => 0.8,
             Input::Qd(_) | Input::Qdd(_) | Input::Tau(_) | Input::Beta(_) => 1.0,
+            Input::CoulombTanh(_) => 0.5,
         });
         if let Some(value) = f
             .outputs
@@ -739,9 +764,11 @@ pub fn generate_module(
     }
     tokens.extend(emit_friction(&model));
     // The parametric functions over the base parameters.
-    let base = BaseParameters::find(&model, BASE_PARAMETER_STATES, BASE_PARAMETER_SEED);
     tokens.extend(emit_base_parameters(&model, &base));
-    for f in crate::terms::trace_parametric(&model, &base) {
+    for f in crate::terms::trace_parametric(&model, &base)
+        .into_iter()
+        .chain(crate::terms::trace_regressors(&model, &base))
+    {
         tokens.extend(emit_function(&f));
         stats.push((
             f.name,

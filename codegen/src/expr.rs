@@ -32,6 +32,9 @@ pub enum Input {
     Tau(u8),
     /// β_b, the b-th base parameter (0-based) of the parametric functions.
     Beta(u8),
+    /// tanh(q̇_j / v_s), the Coulomb friction column of the regressor (v_s the robot file's
+    /// `coulomb-velocity-scale`, emitted as `COULOMB_VELOCITY_SCALE`).
+    CoulombTanh(u8),
 }
 
 /// One node of the DAG.

@@ -3,14 +3,15 @@
 //! Data flow: a robot file (`robots/*.toml`) is validated into a [`Robot`]; [`Model`] holds its
 //! precomputed constants; the algorithms ([`rnea`], [`crba`], [`kinematics`], [`solve`]) are
 //! written once over [`Scalar`], so with `f64` they are the numeric reference ([`NumericModel`])
-//! and with [`expr::Sym`] they trace an expression DAG ([`terms`]) that [`emit`] turns into flat,
-//! branch-free Rust.
+//! and with [`expr::Sym`] they trace an expression DAG ([`terms`]); [`factor`] collects like terms
+//! and pulls shared multipliers out of its sums, and [`emit`] turns it into flat, branch-free Rust.
 
 pub mod base_parameters;
 pub mod crba;
 pub mod diff;
 pub mod emit;
 pub mod expr;
+pub mod factor;
 pub mod inertials;
 pub mod kinematics;
 pub mod model;

@@ -74,7 +74,7 @@ pub fn inverse_dynamics_with<T: Scalar>(
     with_gravity: bool,
 ) -> [T; DOF] {
     let zero = T::constant(ctx, 0.0);
-    let (rot, pos) = link_transforms(model, ctx, trig);
+    let (rot, _) = link_transforms(model, ctx, trig);
     let mut w: Vec3<T> = [zero; 3];
     let mut wd: Vec3<T> = [zero; 3];
     let g = model.gravity;
@@ -98,11 +98,13 @@ pub fn inverse_dynamics_with<T: Scalar>(
         w = add3(w_parent, w_rel);
         wd = add3(add3(wd_parent, scale3(qdd[i], u)), cross(w_parent, w_rel));
         let rho = lift3(ctx, model.axis_to_origin[i]);
-        acc = add3(acc_axis, add3(cross(wd, rho), cross(w, cross(w, rho))));
+        // U·v = ω̇ × v + ω × (ω × v), U formed once per link and shared by ρ and h
+        let u_mat = angular_acceleration_operator(w, wd);
+        acc = add3(acc_axis, mat_vec(&u_mat, rho));
         let m = inertials.mass[i];
         let h = inertials.first_moment[i];
         let inertia = inertials.inertia_origin[i];
-        force[i] = add3(scale3(m, acc), add3(cross(wd, h), cross(w, cross(w, h))));
+        force[i] = add3(scale3(m, acc), mat_vec(&u_mat, h));
         moment[i] = add3(
             add3(mat_vec(&inertia, wd), cross(w, mat_vec(&inertia, w))),
             cross(h, acc),
@@ -113,15 +115,31 @@ pub fn inverse_dynamics_with<T: Scalar>(
     let mut n: Vec3<T> = [zero; 3];
     for i in (0..DOF).rev() {
         if i + 1 < DOF {
+            // n is already the moment about the axis point of joint i+1 (see below)
             let f_child = mat_vec(&rot[i + 1], f);
-            n = add3(mat_vec(&rot[i + 1], n), cross(pos[i + 1], f_child));
+            let x = lift3(ctx, model.axis_point_parent[i + 1]);
+            n = add3(mat_vec(&rot[i + 1], n), cross(x, f_child));
             f = f_child;
         }
         f = add3(f, force[i]);
         n = add3(n, moment[i]);
-        let u = lift3(ctx, model.axis[i]);
+        // moment about the joint-axis point: n + ρ × f (ρ constant in frame i)
         let rho = lift3(ctx, model.axis_to_origin[i]);
-        tau[i] = dot(u, add3(n, cross(rho, f))) + inertials.armature[i] * qdd[i];
+        n = add3(n, cross(rho, f));
+        let u = lift3(ctx, model.axis[i]);
+        tau[i] = dot(u, n) + inertials.armature[i] * qdd[i];
     }
     tau
+}
+
+/// U = [ω̇]× + [ω]×[ω]×, so that U·v = ω̇ × v + ω × (ω × v) for any v; [ω]×[ω]× = ωωᵀ − |ω|²·1.
+pub fn angular_acceleration_operator<T: Scalar>(w: Vec3<T>, wd: Vec3<T>) -> Mat3<T> {
+    let [x, y, z] = w;
+    let (xx, yy, zz) = (x * x, y * y, z * z);
+    let (xy, xz, yz) = (x * y, x * z, y * z);
+    [
+        [-(yy + zz), xy - wd[2], xz + wd[1]],
+        [xy + wd[2], -(xx + zz), yz - wd[0]],
+        [xz - wd[1], yz + wd[0], -(xx + yy)],
+    ]
 }

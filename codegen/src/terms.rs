@@ -14,6 +14,7 @@ use crate::expr::{ExprId, Graph, Input, Sym};
 use crate::inertials::Inertials;
 use crate::kinematics;
 use crate::model::Model;
+use crate::regressor::{self, ParameterLayout};
 use crate::rnea::{self, JointTrig};
 use crate::robot::DOF;
 use crate::scalar::Scalar;
@@ -58,6 +59,27 @@ pub enum Shape {
     MatrixAndVector,
     /// `([[T; 3]; 3], [T; 3])` (9 + 3 outputs).
     Pose,
+    /// `[[T; N]; 6]` (6·N outputs, row-major): a regressor, N parameters wide.
+    Rows(RowWidth),
+}
+
+/// The width of a regressor's rows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RowWidth {
+    /// P, the standard parameters.
+    Standard,
+    /// B, the base parameters.
+    Base,
+}
+
+impl RowWidth {
+    /// The name of the generated constant that holds the width.
+    pub fn constant(self) -> &'static str {
+        match self {
+            RowWidth::Standard => "STANDARD_PARAMETERS",
+            RowWidth::Base => "BASE_PARAMETERS",
+        }
+    }
 }
 
 /// How M(q) was expanded.
@@ -103,19 +125,23 @@ fn zeros(graph: &Graph) -> [Sym<'_>; DOF] {
 
 fn mass_matrix_sym<'g>(
     model: &Model,
+    inertials: &Inertials<Sym<'g>>,
     graph: &'g Graph,
     trig: &JointTrig<Sym<'g>>,
     method: MassMatrixMethod,
 ) -> [[Sym<'g>; DOF]; DOF] {
     match method {
-        MassMatrixMethod::CompositeRigidBody => crba::mass_matrix(model, graph, trig),
+        MassMatrixMethod::CompositeRigidBody => {
+            crba::mass_matrix_with(model, inertials, graph, trig)
+        }
         MassMatrixMethod::Columns => {
             let zero = zeros(graph);
             let mut m = [[Sym::constant(graph, 0.0); DOF]; DOF];
             for j in 0..DOF {
                 let mut unit = zero;
                 unit[j] = Sym::constant(graph, 1.0);
-                let column = rnea::inverse_dynamics(model, graph, trig, &zero, &unit, false);
+                let column =
+                    rnea::inverse_dynamics_with(model, inertials, graph, trig, &zero, &unit, false);
                 for i in 0..DOF {
                     m[i][j] = column[i];
                 }
@@ -167,8 +193,14 @@ fn traced(
     if selection == Selection::WithMassMatrix && !USES_MASS_MATRIX.contains(&name) {
         return None;
     }
-    let graph = Graph::new();
-    let outputs = build(&graph);
+    let traced = Graph::new();
+    let outputs = build(&traced);
+    // a graph with an overflow is kept as traced, so generation reports it
+    let (graph, outputs) = if traced.overflow().is_some() {
+        (traced, outputs)
+    } else {
+        crate::factor::factor_sums(&traced, &outputs)
+    };
     Some(TracedFunction {
         name,
         doc,
@@ -179,15 +211,48 @@ fn traced(
     })
 }
 
-/// The inertials of the parametric functions: standard parameter `independent[b]` is the input
-/// β_b, every other standard parameter is zero (its effect is carried by the β it is grouped
-/// into), so Newton–Euler over them gives τ = Y_b(q, q̇, q̈)·β.
-fn base_inertials<'g>(graph: &'g Graph, base: &BaseParameters) -> Inertials<Sym<'g>> {
+/// The inertials over the base parameters: standard parameter `independent[b]` is β_b, every
+/// other standard parameter is zero (its effect is carried by the β it is grouped into), so
+/// Newton–Euler over them gives τ = Y_b(q, q̇, q̈)·β. With `beta = None` each β_b is the runtime
+/// input (the parametric functions); with `Some(values)` the numbers are folded in (the fixed
+/// functions, which so drop every product with a parameter that grouping made zero).
+fn grouped_inertials<'g>(
+    graph: &'g Graph,
+    base: &BaseParameters,
+    beta: Option<&[f64]>,
+) -> Inertials<Sym<'g>> {
     let mut pi = vec![Sym::constant(graph, 0.0); base.layout.len()];
     for (b, &k) in base.independent.iter().enumerate() {
-        pi[k] = graph.sym(graph.var(Input::Beta(b as u8)));
+        pi[k] = match beta {
+            Some(values) => Sym::constant(graph, values[b]),
+            None => graph.sym(graph.var(Input::Beta(b as u8))),
+        };
     }
     Inertials::from_standard(graph, &pi)
+}
+
+/// |β_b| at or below this fraction of max |β| is rounding of a combination that is exactly zero
+/// (Ixx − Iyy of a symmetric link, say) and is folded as 0.
+pub const FOLDED_ZERO: f64 = 1e-14;
+
+/// The nominal base parameters as the fixed functions fold them in (rounding-level values
+/// snapped to 0, see [`FOLDED_ZERO`]).
+pub fn folded_base_parameters(model: &Model, base: &BaseParameters) -> Vec<f64> {
+    let beta = base.nominal(model);
+    let biggest = beta.iter().fold(0.0_f64, |m, b| m.max(b.abs()));
+    beta.iter()
+        .map(|&b| {
+            if b.abs() <= FOLDED_ZERO * biggest {
+                0.0
+            } else {
+                b
+            }
+        })
+        .collect()
+}
+
+fn base_inertials<'g>(graph: &'g Graph, base: &BaseParameters) -> Inertials<Sym<'g>> {
+    grouped_inertials(graph, base, None)
 }
 
 /// Traces the parametric functions (`…_p`, base parameters β as their first argument).
@@ -269,13 +334,77 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
     .collect()
 }
 
+/// The P columns of the regressor as traced expressions: the link columns by Newton–Euler,
+/// then per joint (when the layout has drive terms) q̈_i, q̇_i and tanh(q̇_i/v_s) on row i.
+fn regressor_columns<'g>(model: &Model, g: &'g Graph) -> Vec<[Sym<'g>; DOF]> {
+    let qd = inputs(g, Input::Qd);
+    let qdd = inputs(g, Input::Qdd);
+    let mut columns = regressor::link_regressor_columns(model, g, &trig(g), &qd, &qdd);
+    if ParameterLayout::of(model).drive {
+        let zero = Sym::constant(g, 0.0);
+        for i in 0..DOF {
+            let on_row = |v: Sym<'g>| {
+                let mut c = [zero; DOF];
+                c[i] = v;
+                c
+            };
+            columns.push(on_row(qdd[i]));
+            columns.push(on_row(qd[i]));
+            columns.push(on_row(g.sym(g.var(Input::CoulombTanh(i as u8)))));
+        }
+    }
+    columns
+}
+
+/// Row-major outputs of the regressor restricted to `columns` (Y[i][k] at i·N + k).
+fn rows_of(columns: &[[Sym<'_>; DOF]], keep: &[usize]) -> Vec<ExprId> {
+    (0..DOF)
+        .flat_map(|i| keep.iter().map(move |&k| columns[k][i].id))
+        .collect()
+}
+
+/// Traces `regressor` (Y, P columns) and `base_regressor` (Y_b, the B independent columns).
+pub fn trace_regressors(model: &Model, base: &BaseParameters) -> Vec<TracedFunction> {
+    use Param::*;
+    let all = Selection::All;
+    let p = base.layout.len();
+    [
+        traced(
+            all,
+            "regressor",
+            "Regressor Y(q, q̇, q̈) (N·m per unit parameter): τ + τ_friction = Y·π for the standard \
+             parameters π (`STANDARD_PARAMETER_NAMES`); structurally zero entries are the literal 0.",
+            vec![Q, Qd, Qdd],
+            Shape::Rows(RowWidth::Standard),
+            |g| rows_of(&regressor_columns(model, g), &(0..p).collect::<Vec<_>>()),
+        ),
+        traced(
+            all,
+            "base_regressor",
+            "Base regressor Y_b(q, q̇, q̈) (N·m per unit parameter): τ + τ_friction = Y_b·β for the \
+             base parameters β = `base_parameters(π)`; the columns of Y named by `BASE_PARAMETER_NAMES`.",
+            vec![Q, Qd, Qdd],
+            Shape::Rows(RowWidth::Base),
+            |g| rows_of(&regressor_columns(model, g), &base.independent),
+        ),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
+}
+
 /// Traces the selected generated functions of `model`, in emission order.
+///
+/// The inertial parameters enter as the nominal base parameters of `base`, folded in.
 pub fn trace_all(
     model: &Model,
+    base: &BaseParameters,
     method: MassMatrixMethod,
     selection: Selection,
 ) -> Vec<TracedFunction> {
     use Param::*;
+    let beta = folded_base_parameters(model, base);
+    let beta = Some(beta.as_slice());
     [
         traced(
             selection,
@@ -283,7 +412,7 @@ pub fn trace_all(
             "Joint-space mass matrix M(q) (kg·m², symmetric positive definite), armature included.",
             vec![Q],
             Shape::Matrix,
-            |g| flatten(&mass_matrix_sym(model, g, &trig(g), method)),
+            |g| flatten(&mass_matrix_sym(model, &grouped_inertials(g, base, beta), g, &trig(g), method)),
         ),
         traced(
             selection,
@@ -292,9 +421,7 @@ pub fn trace_all(
             vec![Q],
             Shape::Vector,
             |g| {
-                ids(&rnea::inverse_dynamics(
-                    model,
-                    g,
+                ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g,
                     &trig(g),
                     &zeros(g),
                     &zeros(g),
@@ -310,9 +437,7 @@ pub fn trace_all(
             Shape::Vector,
             |g| {
                 let qd = inputs(g, Input::Qd);
-                ids(&rnea::inverse_dynamics(
-                    model,
-                    g,
+                ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g,
                     &trig(g),
                     &qd,
                     &zeros(g),
@@ -328,9 +453,7 @@ pub fn trace_all(
             Shape::Vector,
             |g| {
                 let qd = inputs(g, Input::Qd);
-                ids(&rnea::inverse_dynamics(
-                    model,
-                    g,
+                ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g,
                     &trig(g),
                     &qd,
                     &zeros(g),
@@ -346,7 +469,7 @@ pub fn trace_all(
             vec![Q, Qd],
             Shape::Matrix,
             |g| {
-                let m = mass_matrix_sym(model, g, &trig(g), method);
+                let m = mass_matrix_sym(model, &grouped_inertials(g, base, beta), g, &trig(g), method);
                 let qd = inputs(g, Input::Qd);
                 // dm[k][i][j] = ∂M_ij/∂q_k
                 let dm: Vec<[[Sym<'_>; DOF]; DOF]> = (0..DOF)
@@ -379,7 +502,7 @@ pub fn trace_all(
             |g| {
                 let qd = inputs(g, Input::Qd);
                 let qdd = inputs(g, Input::Qdd);
-                ids(&rnea::inverse_dynamics(model, g, &trig(g), &qd, &qdd, true))
+                ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g, &trig(g), &qd, &qdd, true))
             },
         ),
         traced(
@@ -391,10 +514,8 @@ pub fn trace_all(
             |g| {
                 let t = trig(g);
                 let qd = inputs(g, Input::Qd);
-                let mut out = flatten(&mass_matrix_sym(model, g, &t, method));
-                out.extend(ids(&rnea::inverse_dynamics(
-                    model,
-                    g,
+                let mut out = flatten(&mass_matrix_sym(model, &grouped_inertials(g, base, beta), g, &t, method));
+                out.extend(ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g,
                     &t,
                     &qd,
                     &zeros(g),
@@ -413,8 +534,8 @@ pub fn trace_all(
                 let t = trig(g);
                 let qd = inputs(g, Input::Qd);
                 let tau = inputs(g, Input::Tau);
-                let m = mass_matrix_sym(model, g, &t, method);
-                let h = rnea::inverse_dynamics(model, g, &t, &qd, &zeros(g), true);
+                let m = mass_matrix_sym(model, &grouped_inertials(g, base, beta), g, &t, method);
+                let h = rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g, &t, &qd, &zeros(g), true);
                 let rhs: [Sym<'_>; DOF] = std::array::from_fn(|i| tau[i] - h[i]);
                 ids(&solve_spd(g, &m, &rhs))
             },

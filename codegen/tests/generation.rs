@@ -102,22 +102,36 @@ fn sin_cos_are_computed_once_per_joint_and_unused_joints_are_dropped() {
         !body.contains("sin_q[0]") && !body.contains("cos_q[0]"),
         "gravity must not use q1"
     );
+    // joint j's sin/cos appear exactly when g depends on q_j (numeric reference, q_j swept)
+    let robot = Robot::from_toml_str(UR5, "robots/ur5.toml").expect("valid robot");
+    let numeric = codegen::NumericModel::new(&robot);
+    let base = [0.3, -1.1, 0.7, 0.4, -0.9, 1.3];
+    let mut used = 0;
     for j in 1..6 {
+        let depends = (0..8).any(|k| {
+            let mut q = base;
+            q[j] += 0.7 * k as f64;
+            let (a, b) = (numeric.gravity(&base), numeric.gravity(&q));
+            (0..6).any(|i| (a[i] - b[i]).abs() > 1e-9)
+        });
+        used += usize::from(depends);
         assert_eq!(
             body.matches(&format!("let s{} = sin_q[{j}];", j + 1))
                 .count(),
-            1,
-            "joint {}",
+            usize::from(depends),
+            "joint {}: g depends on it: {depends}",
             j + 1
         );
     }
+    // the UR5's wrist-3 centre of mass lies on its axis, so g ignores q6 as well as q1
+    assert_eq!(used, 4);
     let stats = module
         .stats
         .functions
         .iter()
         .find(|(n, _, _)| *n == "gravity")
         .expect("stats");
-    assert_eq!(stats.1.sincos, 5);
+    assert_eq!(stats.1.sincos, used);
 }
 
 #[test]

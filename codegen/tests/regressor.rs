@@ -79,8 +79,8 @@ fn the_regressor_times_the_standard_parameters_is_the_inverse_dynamics() {
 fn base_parameters_reproduce_the_dynamics_have_full_rank_and_do_not_depend_on_the_states() {
     for (name, robot) in robots() {
         let model = robot.model();
-        let base = BaseParameters::find(model, 60, 1);
-        let again = BaseParameters::find(model, 90, 12345);
+        let base = BaseParameters::find(model, 60, 1).expect("finite");
+        let again = BaseParameters::find(model, 90, 12345).expect("finite");
         assert_eq!(base.independent, again.independent, "{name}: base set");
         for (g1, g2) in base.grouping.iter().zip(&again.grouping) {
             assert_eq!(g1.len(), g2.len(), "{name}: grouping structure");

@@ -56,6 +56,10 @@ pub struct GeneratedRobot {
     pub mass_matrix_and_bias_p: fn(&[f64], &V6, &V6) -> (M6, V6),
     /// q̈(β; q, q̇, τ).
     pub forward_dynamics_p: fn(&[f64], &V6, &V6, &V6) -> V6,
+    /// Y(q, q̇, q̈) as its rows (6 × P).
+    pub regressor: fn(&V6, &V6, &V6) -> Vec<Vec<f64>>,
+    /// Y_b(q, q̇, q̈) as its rows (6 × B).
+    pub base_regressor: fn(&V6, &V6, &V6) -> Vec<Vec<f64>>,
 }
 
 impl GeneratedRobot {

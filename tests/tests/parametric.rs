@@ -1,5 +1,6 @@
 //! The parametric generated functions (base parameters β as a runtime argument), every robot
-//! file: at the nominal β they equal the fixed-parameter functions (1e-13 relative), and a
+//! file: at the nominal β they equal the fixed-parameter functions (τ, M, h to 1e-13 relative;
+//! q̈ to 1e-12, as the solve amplifies the two codes' different rounding by cond M), and a
 //! perturbed plant (link masses and inertias scaled, a payload) through `…_p` with β(π') equals
 //! the numeric model of the perturbed robot (1e-12 relative), at 1000 random states each.
 
@@ -7,6 +8,7 @@ use codegen::regressor::standard_parameters;
 use tests::{ROBOTS, TestRng, relative_error};
 
 const STATES: usize = 1000;
+
 
 #[test]
 fn parametric_at_the_nominal_base_parameters_equals_the_fixed_functions() {
@@ -20,7 +22,7 @@ fn parametric_at_the_nominal_base_parameters_equals_the_fixed_functions() {
             r.file
         );
         let mut rng = TestRng::new(0xBE7A);
-        let mut worst = 0.0f64;
+        let (mut worst, mut worst_qdd) = (0.0f64, 0.0f64);
         for _ in 0..STATES {
             let q = rng.vector(std::f64::consts::PI);
             let qd = rng.vector(2.0);
@@ -37,15 +39,16 @@ fn parametric_at_the_nominal_base_parameters_equals_the_fixed_functions() {
                 relative_error(&(r.bias_p)(beta, &q, &qd), &h),
                 relative_error(mp.as_flattened(), m.as_flattened()),
                 relative_error(&hp, &h),
-                relative_error(
-                    &(r.forward_dynamics_p)(beta, &q, &qd, &tau),
-                    &(r.forward_dynamics)(&q, &qd, &tau),
-                ),
             ] {
                 worst = worst.max(e);
             }
+            worst_qdd = worst_qdd.max(relative_error(
+                &(r.forward_dynamics_p)(beta, &q, &qd, &tau),
+                &(r.forward_dynamics)(&q, &qd, &tau),
+            ));
         }
         assert!(worst < 1e-13, "{}: parametric vs fixed {worst:e}", r.file);
+        assert!(worst_qdd < 1e-12, "{}: q̈ parametric vs fixed {worst_qdd:e}", r.file);
     }
 }
 

@@ -1,0 +1,238 @@
+//! Sum factoring: rewrites a traced DAG so that every sum collects its like terms and pulls
+//! shared multipliers out (greedy Horner), e.g. `c2·k₁·x − c2·k₂·y` → `c2·(k₁·x − k₂·y)` and
+//! `k₁·x − k₂·x` → `(k₁ − k₂)·x`.
+//!
+//! A sum is flattened through the sums, negations and products that are used once (a node
+//! used more than once stays one shared term, so sharing is never undone) into signed terms
+//! `coefficient · Π factors`. Terms with equal factors are merged by adding their coefficients.
+//! Then, recursively, the factor that appears in the most terms (at least two) is pulled out of
+//! those terms; when no factor is shared, terms with an equal |coefficient| ≠ 1 share that
+//! coefficient. Each pull over k terms saves k − 1 multiplications. The rewrite changes the
+//! order of floating-point operations, not the value: results differ from the unfactored
+//! graph by rounding only.
+
+use std::collections::{BTreeMap, HashMap};
+
+use crate::expr::{ExprId, Graph, Node};
+
+/// One term of a flattened sum: coefficient · Π factors (factors are ids in the new graph,
+/// sorted, repeats allowed).
+#[derive(Clone, Debug)]
+struct Term {
+    coefficient: f64,
+    factors: Vec<ExprId>,
+}
+
+struct Rewriter<'a> {
+    source: &'a Graph,
+    target: Graph,
+    uses: Vec<u32>,
+    done: HashMap<ExprId, ExprId>,
+}
+
+/// Rewrites the DAG of `outputs` in `source` into a new graph; returns it with the outputs'
+/// ids in it (same order).
+pub fn factor_sums(source: &Graph, outputs: &[ExprId]) -> (Graph, Vec<ExprId>) {
+    let nodes = source.nodes();
+    let mut uses = vec![0u32; nodes.len()];
+    let mut reachable = vec![false; nodes.len()];
+    for o in outputs {
+        reachable[o.0 as usize] = true;
+        uses[o.0 as usize] += 1;
+    }
+    for k in (0..nodes.len()).rev() {
+        if !reachable[k] {
+            continue;
+        }
+        for c in children(&nodes[k]) {
+            reachable[c.0 as usize] = true;
+            uses[c.0 as usize] += 1;
+        }
+    }
+    let mut rewriter = Rewriter {
+        source,
+        target: Graph::new(),
+        uses,
+        done: HashMap::new(),
+    };
+    let new_outputs = outputs.iter().map(|&o| rewriter.rebuild(o)).collect();
+    (rewriter.target, new_outputs)
+}
+
+fn children(node: &Node) -> Vec<ExprId> {
+    match *node {
+        Node::Const(_) | Node::Var(_) => vec![],
+        Node::Add(a, b) | Node::Mul(a, b) => vec![a, b],
+        Node::Neg(a) | Node::Recip(a) => vec![a],
+    }
+}
+
+impl Rewriter<'_> {
+    /// The node `id` of the source graph, rebuilt in the target graph.
+    fn rebuild(&mut self, id: ExprId) -> ExprId {
+        if let Some(&done) = self.done.get(&id) {
+            return done;
+        }
+        let built = match self.source.node(id) {
+            Node::Const(bits) => self.target.constant(f64::from_bits(bits)),
+            Node::Var(input) => self.target.var(input),
+            Node::Recip(a) => {
+                let a = self.rebuild(a);
+                self.target.add(Node::Recip(a))
+            }
+            Node::Add(..) | Node::Neg(_) | Node::Mul(..) => {
+                let mut terms = Vec::new();
+                self.collect_sum(id, 1.0, true, &mut terms);
+                let terms = merge_like_terms(terms);
+                self.build_sum(terms)
+            }
+        };
+        self.done.insert(id, built);
+        built
+    }
+
+    /// True if `id` may be dissolved into its parent (used once, and not the node being built).
+    fn dissolves(&self, id: ExprId, root: bool) -> bool {
+        root || self.uses[id.0 as usize] == 1
+    }
+
+    /// Appends the terms of `sign · id` to `terms`.
+    fn collect_sum(&mut self, id: ExprId, sign: f64, root: bool, terms: &mut Vec<Term>) {
+        match self.source.node(id) {
+            Node::Add(a, b) if self.dissolves(id, root) => {
+                self.collect_sum(a, sign, false, terms);
+                self.collect_sum(b, sign, false, terms);
+            }
+            Node::Neg(a) if self.dissolves(id, root) => self.collect_sum(a, -sign, false, terms),
+            _ => {
+                let mut term = Term {
+                    coefficient: sign,
+                    factors: Vec::new(),
+                };
+                self.collect_product(id, root, &mut term);
+                term.factors.sort();
+                terms.push(term);
+            }
+        }
+    }
+
+    /// Multiplies the factors of `id` into `term`.
+    fn collect_product(&mut self, id: ExprId, root: bool, term: &mut Term) {
+        match self.source.node(id) {
+            Node::Const(bits) => term.coefficient *= f64::from_bits(bits),
+            Node::Mul(a, b) if self.dissolves(id, root) => {
+                self.collect_product(a, false, term);
+                self.collect_product(b, false, term);
+            }
+            Node::Neg(a) if self.dissolves(id, root) => {
+                term.coefficient = -term.coefficient;
+                self.collect_product(a, false, term);
+            }
+            _ => {
+                let factor = self.rebuild(id);
+                // the rebuilt factor may itself have become a constant or a negation
+                match self.target.node(factor) {
+                    Node::Const(bits) => term.coefficient *= f64::from_bits(bits),
+                    Node::Neg(x) => {
+                        term.coefficient = -term.coefficient;
+                        term.factors.push(x);
+                    }
+                    _ => term.factors.push(factor),
+                }
+            }
+        }
+    }
+
+    /// The target node of Σ terms, shared multipliers pulled out.
+    fn build_sum(&mut self, terms: Vec<Term>) -> ExprId {
+        match terms.len() {
+            0 => return self.target.constant(0.0),
+            1 => return self.build_term(&terms[0]),
+            _ => {}
+        }
+        // the factor present in most terms (counted once per term); ties: smallest id
+        let mut counts: BTreeMap<ExprId, usize> = BTreeMap::new();
+        for t in &terms {
+            let mut seen = t.factors.clone();
+            seen.dedup();
+            for f in seen {
+                *counts.entry(f).or_default() += 1;
+            }
+        }
+        let best = counts
+            .iter()
+            .max_by(|(fa, ca), (fb, cb)| ca.cmp(cb).then(fb.cmp(fa)))
+            .map(|(&f, &c)| (f, c));
+        if let Some((factor, count)) = best.filter(|&(_, c)| c >= 2) {
+            debug_assert!(count >= 2);
+            let (mut with, without): (Vec<Term>, Vec<Term>) =
+                terms.into_iter().partition(|t| t.factors.contains(&factor));
+            for t in &mut with {
+                let at = t.factors.iter().position(|&f| f == factor).unwrap_or(0);
+                t.factors.remove(at);
+            }
+            let inner = self.build_sum(merge_like_terms(with));
+            let pulled = self.target.add(Node::Mul(factor, inner));
+            let rest = self.build_sum(without);
+            return self.target.add(Node::Add(pulled, rest));
+        }
+        // no shared factor: share an equal |coefficient| ≠ 1
+        let mut by_coefficient: BTreeMap<u64, usize> = BTreeMap::new();
+        for t in &terms {
+            let k = t.coefficient.abs();
+            if k != 1.0 {
+                *by_coefficient.entry(k.to_bits()).or_default() += 1;
+            }
+        }
+        if let Some((&bits, _)) = by_coefficient
+            .iter()
+            .filter(|(_, c)| **c >= 2)
+            .max_by(|(ba, ca), (bb, cb)| ca.cmp(cb).then(bb.cmp(ba)))
+        {
+            let k = f64::from_bits(bits);
+            let (mut with, without): (Vec<Term>, Vec<Term>) = terms
+                .into_iter()
+                .partition(|t| t.coefficient.abs().to_bits() == bits);
+            for t in &mut with {
+                t.coefficient = t.coefficient.signum();
+            }
+            let inner = self.build_sum(with);
+            let scale = self.target.constant(k);
+            let pulled = self.target.add(Node::Mul(scale, inner));
+            let rest = self.build_sum(without);
+            return self.target.add(Node::Add(pulled, rest));
+        }
+        let mut acc = self.build_term(&terms[0]);
+        for t in &terms[1..] {
+            let next = self.build_term(t);
+            acc = self.target.add(Node::Add(acc, next));
+        }
+        acc
+    }
+
+    fn build_term(&mut self, term: &Term) -> ExprId {
+        let mut acc = self.target.constant(term.coefficient);
+        for &f in &term.factors {
+            acc = self.target.add(Node::Mul(acc, f));
+        }
+        acc
+    }
+}
+
+/// Merges terms with equal factors by adding their coefficients; drops zero sums. Keeps the
+/// first occurrence's position, so the result is deterministic.
+fn merge_like_terms(terms: Vec<Term>) -> Vec<Term> {
+    let mut index: HashMap<Vec<ExprId>, usize> = HashMap::new();
+    let mut merged: Vec<Term> = Vec::new();
+    for t in terms {
+        match index.get(&t.factors) {
+            Some(&k) => merged[k].coefficient += t.coefficient,
+            None => {
+                index.insert(t.factors.clone(), merged.len());
+                merged.push(t);
+            }
+        }
+    }
+    merged.retain(|t| t.coefficient != 0.0);
+    merged
+}
