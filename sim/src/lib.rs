@@ -15,6 +15,7 @@ pub mod config;
 pub mod dynamics_io;
 mod error;
 pub mod experiment;
+pub mod identify;
 pub mod integrate;
 pub mod metrics;
 pub mod model;

@@ -177,6 +177,36 @@ enum Command {
     /// `sim sweep SPEC -o DIR` runs (or resumes) a campaign; `sim sweep merge DIR… -o OUT`
     /// merges shard outputs. SPEC is a built-in campaign (see `sim list`) or a spec file.
     Sweep(SweepArgs),
+    /// Identify the base parameters β from recorded q (and q̇), τ by weighted least squares.
+    ///
+    /// DATA are CSV files with columns t_s, q_i_rad, tau_i_Nm and optionally qd_i_rad_s (or t,
+    /// qi, taui, qdi), i = 1…6, uniformly sampled: the simulator's own timeseries.csv works.
+    /// q, q̇ (or q̇ from q) and τ go through one Hann low-pass over --window; q̇ and q̈ are
+    /// central differences of the filtered signal. Writes DIR/parameters.csv, identification.json, report.md.
+    Identify {
+        /// Recordings (several are stacked).
+        #[arg(required = true)]
+        data: Vec<PathBuf>,
+        /// Robot whose base regressor is fitted.
+        #[arg(long, value_enum, default_value = "ur5")]
+        robot: RobotArg,
+        /// Output directory.
+        #[arg(short, long, default_value = "results/identify")]
+        output: PathBuf,
+        /// Smoothing window length (s).
+        #[arg(long, default_value_t = 0.03, value_parser = positive_finite)]
+        window: f64,
+        /// Use every N-th filtered sample [default: one window length].
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        stride: usize,
+        /// Trailing fraction of each recording held out for validation.
+        #[arg(long, default_value_t = 0.25)]
+        validation_fraction: f64,
+        /// τ_k was held over [t_k, t_k + Δt) (zero-order hold, as the simulator writes it),
+        /// not sampled at t_k: shift it half a period.
+        #[arg(long)]
+        held_torque: bool,
+    },
     /// List robots, controllers, built-in scenarios and campaigns.
     List,
 }
@@ -643,6 +673,39 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             Ok(())
         }
         Command::Sweep(args) => sweep(args),
+        Command::Identify {
+            data,
+            robot,
+            output,
+            window,
+            stride,
+            validation_fraction,
+            held_torque,
+        } => {
+            let input = |e: sim::identify::IdentifyError| Failure {
+                code: 2,
+                error: e.into(),
+            };
+            let recordings = data
+                .iter()
+                .map(|p| sim::identify::data::Recording::read(p))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(input)?;
+            let options = sim::identify::IdentifyOptions {
+                window,
+                stride,
+                validation_fraction,
+                held_torque,
+            };
+            let id = sim::identify::identify(robot.into(), &recordings, &options).map_err(input)?;
+            sim::identify::report::write_identification(&output, &id)?;
+            out!("{}", sim::identify::report::summary(&id))?;
+            outln!(
+                "wrote {}/{{parameters.csv, identification.json, report.md}}",
+                output.display()
+            )?;
+            Ok(())
+        }
         Command::Dynamics { robot, file } => {
             let stdout = std::io::stdout().lock();
             match file {

@@ -207,6 +207,74 @@ impl RobotName {
         Ok(Some(robot))
     }
 
+    /// Number of base parameters B of the generated module.
+    pub fn base_parameter_count(self) -> usize {
+        self.base_parameter_names().len()
+    }
+
+    /// Name of the standard parameter each base parameter β_b starts from (`Ixx3`, `m2`, …).
+    pub fn base_parameter_names(self) -> &'static [&'static str] {
+        match self {
+            RobotName::Ur5 => &ur5_dyn_generated::ur5::BASE_PARAMETER_NAMES,
+            RobotName::Ur5Paper => &ur5_dyn_generated::paper::BASE_PARAMETER_NAMES,
+            RobotName::Ur5Geared => &ur5_dyn_generated::geared::BASE_PARAMETER_NAMES,
+        }
+    }
+
+    /// β of the robot file's own parameters.
+    pub fn nominal_base_parameters(self) -> &'static [f64] {
+        match self {
+            RobotName::Ur5 => &ur5_dyn_generated::ur5::NOMINAL_BASE_PARAMETERS,
+            RobotName::Ur5Paper => &ur5_dyn_generated::paper::NOMINAL_BASE_PARAMETERS,
+            RobotName::Ur5Geared => &ur5_dyn_generated::geared::NOMINAL_BASE_PARAMETERS,
+        }
+    }
+
+    /// The grouping β_b = π_i + Σ k·π_d as text, one base parameter per line.
+    pub fn base_parameter_grouping(self) -> &'static str {
+        match self {
+            RobotName::Ur5 => ur5_dyn_generated::ur5::BASE_PARAMETER_GROUPING,
+            RobotName::Ur5Paper => ur5_dyn_generated::paper::BASE_PARAMETER_GROUPING,
+            RobotName::Ur5Geared => ur5_dyn_generated::geared::BASE_PARAMETER_GROUPING,
+        }
+    }
+
+    /// β(π) for standard parameters π of this robot's layout, `None` if `pi` has the wrong
+    /// length.
+    pub fn base_parameters_of(self, pi: &[f64]) -> Option<Vec<f64>> {
+        use ur5_dyn_generated::{geared, paper, ur5};
+        Some(match self {
+            RobotName::Ur5 => ur5::base_parameters(pi.try_into().ok()?).to_vec(),
+            RobotName::Ur5Paper => paper::base_parameters(pi.try_into().ok()?).to_vec(),
+            RobotName::Ur5Geared => geared::base_parameters(pi.try_into().ok()?).to_vec(),
+        })
+    }
+
+    /// The generated base regressor Y_b(q, q̇, q̈) (N·m per unit parameter, 6 × B) written
+    /// row-major into `out[..6·B]`: τ + τ_friction = Y_b·β.
+    ///
+    /// # Panics
+    /// If `out` is shorter than 6·B (a programming error, not user input).
+    pub fn base_regressor_into(
+        self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        qdd: &[f64; DOF],
+        out: &mut [f64],
+    ) {
+        use ur5_dyn_generated::{geared, paper, ur5};
+        fn copy<const B: usize>(rows: [[f64; B]; DOF], out: &mut [f64]) {
+            for (i, row) in rows.iter().enumerate() {
+                out[i * B..(i + 1) * B].copy_from_slice(row);
+            }
+        }
+        match self {
+            RobotName::Ur5 => copy(ur5::base_regressor(q, qd, qdd), out),
+            RobotName::Ur5Paper => copy(paper::base_regressor(q, qd, qdd), out),
+            RobotName::Ur5Geared => copy(geared::base_regressor(q, qd, qdd), out),
+        }
+    }
+
     /// The parametric generated code at the base parameters of `robot` (which must have this
     /// robot's kinematics), or `None` when its standard parameters do not fit this module's
     /// (drive terms on a robot file without any).

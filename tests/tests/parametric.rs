@@ -9,7 +9,6 @@ use tests::{ROBOTS, TestRng, relative_error};
 
 const STATES: usize = 1000;
 
-
 #[test]
 fn parametric_at_the_nominal_base_parameters_equals_the_fixed_functions() {
     for r in ROBOTS {
@@ -48,7 +47,11 @@ fn parametric_at_the_nominal_base_parameters_equals_the_fixed_functions() {
             ));
         }
         assert!(worst < 1e-13, "{}: parametric vs fixed {worst:e}", r.file);
-        assert!(worst_qdd < 1e-12, "{}: q̈ parametric vs fixed {worst_qdd:e}", r.file);
+        assert!(
+            worst_qdd < 1e-12,
+            "{}: q̈ parametric vs fixed {worst_qdd:e}",
+            r.file
+        );
     }
 }
 

@@ -41,7 +41,11 @@ fn generated_regressor_equals_the_numeric_one_and_reproduces_the_torque() {
             worst_torque = worst_torque.max(relative_error(&times(&y, &pi), &expected));
         }
         assert!(worst_entry < 1e-12, "{}: Y entries {worst_entry:e}", r.file);
-        assert!(worst_torque < 1e-12, "{}: Y·π vs τ {worst_torque:e}", r.file);
+        assert!(
+            worst_torque < 1e-12,
+            "{}: Y·π vs τ {worst_torque:e}",
+            r.file
+        );
     }
 }
 

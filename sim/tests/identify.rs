@@ -1,0 +1,215 @@
+//! `sim identify` on data the simulator generates from a known perturbed plant (the UR5 with
+//! the `payload` scenario's unmodelled 2 kg), with sensor noise added: every base parameter is
+//! recovered within 4 of its stated standard deviations, the identified model predicts the
+//! held-out torque to below the torque noise level while the robot file's β is off by the
+//! payload, and malformed recordings fail with exit 2 and a message naming file, line and value.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use sim::config::{RobotName, Scenario};
+use sim::identify::data::Recording;
+
+const SIGMA_Q: f64 = 2e-6; // rad, encoder noise
+const SIGMA_TAU: f64 = 0.05; // N·m, torque noise
+
+fn sim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sim"))
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// Standard normal draws (SplitMix64 + Box–Muller), reproducible.
+struct Normal(u64);
+
+impl Normal {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn next(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// Runs the `payload` scenario under computed torque and writes its q and τ with noise added
+/// (positions only: the velocities must come from the differentiation).
+fn noisy_recording(out: &Path) -> PathBuf {
+    let run = out.join("run");
+    let status = sim()
+        .args([
+            "run",
+            "payload",
+            "--law",
+            "computed-torque",
+            "--no-plots",
+            "--force",
+            "-o",
+        ])
+        .arg(&run)
+        .status()
+        .expect("sim runs");
+    assert!(status.success());
+    let clean = Recording::read(&run.join("timeseries.csv")).expect("the simulator's CSV reads");
+    let mut rng = Normal(7);
+    let mut text = String::from("t");
+    for i in 1..=6 {
+        text.push_str(&format!(",q{i}"));
+    }
+    for i in 1..=6 {
+        text.push_str(&format!(",tau{i}"));
+    }
+    text.push('\n');
+    for k in 0..clean.len() {
+        text.push_str(&format!("{}", clean.t0 + k as f64 * clean.dt));
+        for i in 0..6 {
+            text.push_str(&format!(",{}", clean.q[k][i] + SIGMA_Q * rng.next()));
+        }
+        for i in 0..6 {
+            text.push_str(&format!(",{}", clean.tau[k][i] + SIGMA_TAU * rng.next()));
+        }
+        text.push('\n');
+    }
+    let path = out.join("noisy.csv");
+    std::fs::write(&path, text).expect("write noisy data");
+    path
+}
+
+#[test]
+fn identification_recovers_the_perturbed_plant_within_its_confidence() {
+    let out = dir("identify-payload");
+    let data = noisy_recording(&out);
+    let result = out.join("id");
+    let o = sim()
+        .args([
+            "identify",
+            "--robot",
+            "ur5",
+            "--held-torque",
+            "--window",
+            "0.03",
+            "-o",
+        ])
+        .arg(&result)
+        .arg(&data)
+        .output()
+        .expect("sim identify runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(result.join("identification.json")).expect("json written"),
+    )
+    .expect("valid json");
+    // the true β: the robot file plus the scenario's payload, through the generated grouping
+    let scenario = Scenario::load_for("payload", None).expect("built-in");
+    let plant = RobotName::Ur5
+        .varied_robot(None, scenario.payload.as_ref(), None)
+        .expect("valid")
+        .expect("varied");
+    let pi = codegen::regressor::standard_parameters(&codegen::Model::new(&plant));
+    let truth = RobotName::Ur5
+        .base_parameters_of(&pi)
+        .expect("P parameters");
+    let params = json["base_parameters"].as_array().expect("array");
+    assert_eq!(params.len(), truth.len());
+    let mut worst = 0.0f64;
+    for (b, p) in params.iter().enumerate() {
+        let (estimate, std) = (p["estimate"].as_f64().unwrap(), p["std"].as_f64().unwrap());
+        assert!(std > 0.0 && std.is_finite(), "β{}: std {std}", b + 1);
+        worst = worst.max((estimate - truth[b]).abs() / std);
+    }
+    assert!(worst < 4.0, "worst |β̂ − β|/σ = {worst}");
+    // the best-excited parameters are known to better than 0.1 %
+    let rel: Vec<f64> = params
+        .iter()
+        .map(|p| p["relative_std_percent"].as_f64().unwrap_or(f64::INFINITY))
+        .collect();
+    assert!(rel.iter().any(|&r| r < 0.1), "some β within 0.1 %: {rel:?}");
+    let v = &json["validation"];
+    for (i, rms) in v["joint_rms_Nm"].as_array().unwrap().iter().enumerate() {
+        let rms = rms.as_f64().unwrap();
+        assert!(rms < SIGMA_TAU, "joint {}: validation RMS {rms} N·m", i + 1);
+    }
+    let (identified, nominal) = (
+        v["relative_error"].as_f64().unwrap(),
+        v["nominal_relative_error"].as_f64().unwrap(),
+    );
+    assert!(
+        identified < 0.02 && nominal > 10.0 * identified,
+        "validation: identified {identified}, robot file {nominal}"
+    );
+    for f in ["parameters.csv", "report.md"] {
+        assert!(result.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn malformed_recordings_are_named_errors_with_exit_2() {
+    let out = dir("identify-errors");
+    let header = "t,q1,q2,q3,q4,q5,q6,tau1,tau2,tau3,tau4,tau5,tau6\n";
+    let row = |t: f64| format!("{t},0,0,0,0,0,0,1,1,1,1,1,1\n");
+    let cases = [
+        (
+            "no-tau",
+            "t,q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0,0\n".to_string(),
+            vec!["line 1", "tau_i_Nm"],
+        ),
+        (
+            "nan",
+            format!("{header}{}0.001,0,NaN,0,0,0,0,1,1,1,1,1,1\n", row(0.0)),
+            vec!["line 3", "`q2`", "NaN"],
+        ),
+        (
+            "text",
+            format!("{header}{}0.001,0,0,0,0,0,0,1,x1,1,1,1,1\n", row(0.0)),
+            vec!["line 3", "`tau2`", "\"x1\""],
+        ),
+        (
+            "backwards",
+            format!("{header}{}{}", row(0.0), row(-0.001)),
+            vec!["line 3", "does not increase"],
+        ),
+        (
+            "uneven",
+            format!("{header}{}{}{}", row(0.0), row(0.001), row(0.005)),
+            vec!["line 4", "uniformly sampled"],
+        ),
+        (
+            "short",
+            format!(
+                "{header}{}",
+                (0..20).map(|k| row(k as f64 * 1e-3)).collect::<String>()
+            ),
+            vec!["equations", "base parameters"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let path = out.join(format!("{name}.csv"));
+        std::fs::write(&path, text).expect("write case");
+        let o = sim()
+            .args(["identify", "-o"])
+            .arg(out.join(format!("{name}-out")))
+            .arg(&path)
+            .output()
+            .expect("sim runs");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        assert!(
+            stderr.contains(&format!("{name}.csv")),
+            "{name}: names the file: {stderr}"
+        );
+        for n in needles {
+            assert!(stderr.contains(n), "{name}: expected {n:?} in {stderr}");
+        }
+    }
+}
