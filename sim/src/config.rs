@@ -148,6 +148,8 @@ pub struct ScenarioFile {
     pub timing: Option<TimingFile>,
     /// Plant variations.
     pub plant: Option<PlantFile>,
+    /// The controllers' model of the arm (default: the robot file).
+    pub model: Option<ModelFile>,
     /// Sensor noise.
     pub sensor: Option<SensorFile>,
     /// Metric settings.
@@ -252,6 +254,20 @@ pub struct PlantFile {
     /// External disturbance torque.
     pub disturbance: Option<DisturbanceFile>,
     /// Rotor inertia (armature) of the plant's joints, replacing the robot file's (kg·m²).
+    pub armature: Option<[f64; DOF]>,
+}
+
+/// `[model]`: what the controllers believe the arm is (M̂, ĥ, ĝ, the feedforward, d̄): the robot
+/// file varied like the plant (`payload`, `mismatch`, `armature`, same keys as `[plant]`). The
+/// belief and the plant are then two base-parameter vectors of the same generated code.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct ModelFile {
+    /// A payload the controllers know of.
+    pub payload: Option<PayloadFile>,
+    /// Link scaling and perturbation of the controllers' model.
+    pub mismatch: Option<MismatchFile>,
+    /// Rotor inertia the controllers' model has (kg·m²).
     pub armature: Option<[f64; DOF]>,
 }
 
@@ -592,6 +608,8 @@ pub struct Scenario {
     pub mismatch: Option<Mismatch>,
     /// Plant rotor inertia replacing the robot file's (kg·m²).
     pub armature: Option<[f64; DOF]>,
+    /// The controllers' model (`[model]`); no variation = the robot file.
+    pub belief: Belief,
     /// Disturbance.
     pub disturbance: Option<DisturbanceSpec>,
     /// Sensor.
@@ -610,6 +628,17 @@ pub struct Scenario {
     pub zoom_start: f64,
     /// Zoom window length (s).
     pub zoom_length: f64,
+}
+
+/// The variations of the robot file the controllers' model has (`[model]`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Belief {
+    /// Payload.
+    pub payload: Option<Payload>,
+    /// Mismatch.
+    pub mismatch: Option<Mismatch>,
+    /// Rotor inertia (kg·m²).
+    pub armature: Option<[f64; DOF]>,
 }
 
 /// Longest scenario `name` or `[[compare.run]]` `label` (characters).
@@ -702,6 +731,68 @@ impl Checker<'_> {
             Err(self.err(key, v, "expected finite numbers > 0"))
         }
     }
+}
+
+/// Validates `[SECTION.payload]`, `[SECTION.mismatch]` and `SECTION.armature` (`section` is
+/// `plant` or `model`), and that the robot varied by them is still physical.
+#[allow(clippy::type_complexity)]
+fn variations(
+    c: &Checker<'_>,
+    robot: RobotName,
+    section: &str,
+    payload: Option<PayloadFile>,
+    mismatch: Option<MismatchFile>,
+    armature: Option<[f64; DOF]>,
+    origin: &str,
+) -> Result<(Option<Payload>, Option<Mismatch>, Option<[f64; DOF]>), SimError> {
+    let key = |k: &str| format!("{section}.{k}");
+    let payload = match payload {
+        None => None,
+        Some(pl) => Some(Payload {
+            mass: c.nonnegative(&key("payload.mass"), pl.mass)?,
+            com: c.finite(&key("payload.com"), pl.com)?,
+        }),
+    };
+    let mismatch = match mismatch {
+        None => None,
+        Some(m) => {
+            let mass_scale = c.positive_all(&key("mismatch.mass-scale"), m.mass_scale)?;
+            let inertia_scale = c.positive_all(
+                &key("mismatch.inertia-scale"),
+                m.inertia_scale.unwrap_or(mass_scale),
+            )?;
+            let rows = |k: &str, v: Option<[[f64; 3]; DOF]>, default: f64| {
+                let v = v.unwrap_or([[default; 3]; DOF]);
+                if v.iter().flatten().all(|x| x.is_finite()) {
+                    Ok(v)
+                } else {
+                    Err(c.err(&key(k), v, "expected finite numbers"))
+                }
+            };
+            Some(Mismatch {
+                mass_scale,
+                inertia_scale,
+                com_shift: rows("mismatch.com-shift", m.com_shift, 0.0)?,
+                inertia_axis_scale: rows("mismatch.inertia-axis-scale", m.inertia_axis_scale, 1.0)?,
+                inertia_rotation: rows("mismatch.inertia-rotation", m.inertia_rotation, 0.0)?,
+            })
+        }
+    };
+    let armature = match armature {
+        None => None,
+        Some(a) => Some(c.nonnegative_all(&key("armature"), a)?),
+    };
+    // the varied robot must itself be valid (e.g. mass-scale 1e308 gives an infinite mass)
+    if let Err(e) =
+        robot.varied_robot_in(section, mismatch.as_ref(), payload.as_ref(), armature.as_ref())
+    {
+        return Err(SimError::Robot {
+            file: origin.to_string(),
+            key: e.key,
+            message: e.message,
+        });
+    }
+    Ok((payload, mismatch, armature))
 }
 
 fn controller_from_table(
@@ -1211,58 +1302,16 @@ impl Scenario {
                 )?,
             }),
         };
-        let payload = match p.payload {
-            None => None,
-            Some(pl) => Some(Payload {
-                mass: c.nonnegative("plant.payload.mass", pl.mass)?,
-                com: c.finite("plant.payload.com", pl.com)?,
-            }),
+        let (payload, mismatch, armature) =
+            variations(&c, robot, "plant", p.payload, p.mismatch, p.armature, origin)?;
+        let m = raw.model.unwrap_or_default();
+        let (belief_payload, belief_mismatch, belief_armature) =
+            variations(&c, robot, "model", m.payload, m.mismatch, m.armature, origin)?;
+        let belief = Belief {
+            payload: belief_payload,
+            mismatch: belief_mismatch,
+            armature: belief_armature,
         };
-        let mismatch = match p.mismatch {
-            None => None,
-            Some(m) => {
-                let mass_scale = c.positive_all("plant.mismatch.mass-scale", m.mass_scale)?;
-                let inertia_scale = c.positive_all(
-                    "plant.mismatch.inertia-scale",
-                    m.inertia_scale.unwrap_or(mass_scale),
-                )?;
-                let rows = |key: &str, v: Option<[[f64; 3]; DOF]>, default: f64| {
-                    let v = v.unwrap_or([[default; 3]; DOF]);
-                    if v.iter().flatten().all(|x| x.is_finite()) {
-                        Ok(v)
-                    } else {
-                        Err(c.err(key, v, "expected finite numbers"))
-                    }
-                };
-                Some(Mismatch {
-                    mass_scale,
-                    inertia_scale,
-                    com_shift: rows("plant.mismatch.com-shift", m.com_shift, 0.0)?,
-                    inertia_axis_scale: rows(
-                        "plant.mismatch.inertia-axis-scale",
-                        m.inertia_axis_scale,
-                        1.0,
-                    )?,
-                    inertia_rotation: rows(
-                        "plant.mismatch.inertia-rotation",
-                        m.inertia_rotation,
-                        0.0,
-                    )?,
-                })
-            }
-        };
-        let armature = match p.armature {
-            None => None,
-            Some(a) => Some(c.nonnegative_all("plant.armature", a)?),
-        };
-        // the varied robot must itself be valid (e.g. mass-scale 1e308 gives an infinite mass)
-        if let Err(e) = robot.varied_robot(mismatch.as_ref(), payload.as_ref(), armature.as_ref()) {
-            return Err(SimError::Robot {
-                file: origin.to_string(),
-                key: e.key,
-                message: e.message,
-            });
-        }
         let disturbance = match p.disturbance {
             None => None,
             Some(DisturbanceFile::Step { torque, start_time }) => Some(DisturbanceSpec::Step {
@@ -1409,6 +1458,7 @@ impl Scenario {
             payload,
             mismatch,
             armature,
+            belief,
             disturbance,
             sensor,
             window_start,

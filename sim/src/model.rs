@@ -158,6 +158,20 @@ impl RobotName {
         payload: Option<&Payload>,
         armature: Option<&[f64; DOF]>,
     ) -> Result<Option<Robot>, VariationError> {
+        self.varied_robot_in("plant", mismatch, payload, armature)
+    }
+
+    /// [`RobotName::varied_robot`] with the error keys under `section` (`plant` or `model`).
+    ///
+    /// # Errors
+    /// [`VariationError`] naming `SECTION.KEY`.
+    pub fn varied_robot_in(
+        self,
+        section: &str,
+        mismatch: Option<&Mismatch>,
+        payload: Option<&Payload>,
+        armature: Option<&[f64; DOF]>,
+    ) -> Result<Option<Robot>, VariationError> {
         if mismatch.is_none() && payload.is_none() && armature.is_none() {
             return Ok(None);
         }
@@ -174,7 +188,7 @@ impl RobotName {
             robot = robot
                 .with_link_scaling(&m.mass_scale, &m.inertia_scale)
                 .map_err(|e| VariationError {
-                    key: key_of("plant.mismatch", &e),
+                    key: key_of(&format!("{section}.mismatch"), &e),
                     message: e.to_string(),
                 })?;
             if !m.is_scaling_only() {
@@ -185,14 +199,14 @@ impl RobotName {
                         &m.inertia_rotation,
                     )
                     .map_err(|e| VariationError {
-                        key: key_of("plant.mismatch", &e),
+                        key: key_of(&format!("{section}.mismatch"), &e),
                         message: e.to_string(),
                     })?;
             }
         }
         if let Some(a) = armature {
             robot = robot.with_armature(a).map_err(|e| VariationError {
-                key: "plant.armature".into(),
+                key: format!("{section}.armature"),
                 message: e.to_string(),
             })?;
         }
@@ -200,7 +214,7 @@ impl RobotName {
             robot = robot
                 .with_payload(p.mass, p.com)
                 .map_err(|e| VariationError {
-                    key: key_of("plant.payload", &e),
+                    key: key_of(&format!("{section}.payload"), &e),
                     message: e.to_string(),
                 })?;
         }
@@ -307,7 +321,22 @@ impl RobotName {
         payload: Option<&Payload>,
         armature: Option<&[f64; DOF]>,
     ) -> Result<RigidBodyModel, VariationError> {
-        Ok(match self.varied_robot(mismatch, payload, armature)? {
+        self.plant_model_in("plant", mismatch, payload, armature)
+    }
+
+    /// [`RobotName::plant_model`] for the scenario section `section` (`plant`, or `model` for
+    /// the controllers' belief), which names the keys in errors.
+    ///
+    /// # Errors
+    /// [`VariationError`] when the varied robot is not physical.
+    pub fn plant_model_in(
+        self,
+        section: &str,
+        mismatch: Option<&Mismatch>,
+        payload: Option<&Payload>,
+        armature: Option<&[f64; DOF]>,
+    ) -> Result<RigidBodyModel, VariationError> {
+        Ok(match self.varied_robot_in(section, mismatch, payload, armature)? {
             None => self.generated(),
             Some(robot) => self
                 .parametric(&robot)

@@ -286,7 +286,21 @@ impl Simulation {
                 key: e.key,
                 message: e.message,
             })?;
-        let nominal = robot.generated();
+        // the controllers' belief: the same generated code at its own β when `[model]` varies
+        // the robot file
+        let belief = &scenario.belief;
+        let nominal = robot
+            .plant_model_in(
+                "model",
+                belief.mismatch.as_ref(),
+                belief.payload.as_ref(),
+                belief.armature.as_ref(),
+            )
+            .map_err(|e| SimError::Robot {
+                file: scenario.origin.clone(),
+                key: e.key,
+                message: e.message,
+            })?;
         let spec = &scenario.trajectory;
         let trajectory = match spec.kind {
             TrajectoryKind::Quintic => {
