@@ -783,9 +783,12 @@ fn variations(
         Some(a) => Some(c.nonnegative_all(&key("armature"), a)?),
     };
     // the varied robot must itself be valid (e.g. mass-scale 1e308 gives an infinite mass)
-    if let Err(e) =
-        robot.varied_robot_in(section, mismatch.as_ref(), payload.as_ref(), armature.as_ref())
-    {
+    if let Err(e) = robot.varied_robot_in(
+        section,
+        mismatch.as_ref(),
+        payload.as_ref(),
+        armature.as_ref(),
+    ) {
         return Err(SimError::Robot {
             file: origin.to_string(),
             key: e.key,
@@ -1302,11 +1305,13 @@ impl Scenario {
                 )?,
             }),
         };
-        let (payload, mismatch, armature) =
-            variations(&c, robot, "plant", p.payload, p.mismatch, p.armature, origin)?;
+        let (payload, mismatch, armature) = variations(
+            &c, robot, "plant", p.payload, p.mismatch, p.armature, origin,
+        )?;
         let m = raw.model.unwrap_or_default();
-        let (belief_payload, belief_mismatch, belief_armature) =
-            variations(&c, robot, "model", m.payload, m.mismatch, m.armature, origin)?;
+        let (belief_payload, belief_mismatch, belief_armature) = variations(
+            &c, robot, "model", m.payload, m.mismatch, m.armature, origin,
+        )?;
         let belief = Belief {
             payload: belief_payload,
             mismatch: belief_mismatch,

@@ -206,6 +206,10 @@ enum Command {
         /// not sampled at t_k: shift it half a period.
         #[arg(long)]
         held_torque: bool,
+        /// Also find a physically consistent parameter set (every link's pseudo-inertia ⪰ 0,
+        /// drive terms ≥ 0) whose β matches the estimate, by projected least squares.
+        #[arg(long)]
+        physical: bool,
     },
     /// List robots, controllers, built-in scenarios and campaigns.
     List,
@@ -681,6 +685,7 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             stride,
             validation_fraction,
             held_torque,
+            physical,
         } => {
             let input = |e: sim::identify::IdentifyError| Failure {
                 code: 2,
@@ -696,6 +701,7 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                 stride,
                 validation_fraction,
                 held_torque,
+                physical,
             };
             let id = sim::identify::identify(robot.into(), &recordings, &options).map_err(input)?;
             sim::identify::report::write_identification(&output, &id)?;

@@ -336,12 +336,14 @@ impl RobotName {
         payload: Option<&Payload>,
         armature: Option<&[f64; DOF]>,
     ) -> Result<RigidBodyModel, VariationError> {
-        Ok(match self.varied_robot_in(section, mismatch, payload, armature)? {
-            None => self.generated(),
-            Some(robot) => self
-                .parametric(&robot)
-                .unwrap_or_else(|| RigidBodyModel::Numeric(Arc::new(NumericModel::new(&robot)))),
-        })
+        Ok(
+            match self.varied_robot_in(section, mismatch, payload, armature)? {
+                None => self.generated(),
+                Some(robot) => self.parametric(&robot).unwrap_or_else(|| {
+                    RigidBodyModel::Numeric(Arc::new(NumericModel::new(&robot)))
+                }),
+            },
+        )
     }
 }
 

@@ -13,7 +13,9 @@ fn worst_error(text: &str) -> f64 {
     let sc = Scenario::from_toml_str(text, "belief.toml", "belief", None)
         .unwrap_or_else(|e| panic!("{e}"));
     let sim = Simulation::new(&sc).expect("sets up");
-    let r = sim.run(&sc.controller, &mut NoSink, &mut |_| {}).expect("runs");
+    let r = sim
+        .run(&sc.controller, &mut NoSink, &mut |_| {})
+        .expect("runs");
     assert!(r.stop.is_none(), "ran to the end");
     r.metrics
         .max_error
@@ -23,7 +25,9 @@ fn worst_error(text: &str) -> f64 {
 }
 
 fn scenario(plant: bool, model: bool) -> String {
-    let mut text = String::from("duration = 3.0\n[controller]\nlaw = \"computed-torque\"\npreset = \"paper\"\n");
+    let mut text = String::from(
+        "duration = 3.0\n[controller]\nlaw = \"computed-torque\"\npreset = \"paper\"\n",
+    );
     if plant {
         text.push_str(&PAYLOAD.replace("[payload]", "[plant.payload]"));
     }
@@ -46,24 +50,36 @@ fn a_controller_that_knows_the_payload_tracks_as_if_there_were_none() {
         "payload model on payload plant {informed:e} rad vs nominal on nominal {exact:e}"
     );
     assert!(unaware > 10.0 * informed, "unaware: {unaware:e} rad");
-    assert!(imagined > 10.0 * exact, "imagined payload: {imagined:e} rad");
+    assert!(
+        imagined > 10.0 * exact,
+        "imagined payload: {imagined:e} rad"
+    );
 }
 
 #[test]
 fn bad_model_values_are_named_under_model() {
     for (text, key) in [
-        ("[model.payload]\nmass = -1.0\ncom = [0.0, 0.0, 0.0]\n", "model.payload.mass"),
+        (
+            "[model.payload]\nmass = -1.0\ncom = [0.0, 0.0, 0.0]\n",
+            "model.payload.mass",
+        ),
         (
             "[model.mismatch]\nmass-scale = [1.0, 1.0, 0.0, 1.0, 1.0, 1.0]\n",
             "model.mismatch.mass-scale",
         ),
-        ("[model]\narmature = [0.1, 0.1, 0.1, 0.1, 0.1, -0.1]\n", "model.armature"),
+        (
+            "[model]\narmature = [0.1, 0.1, 0.1, 0.1, 0.1, -0.1]\n",
+            "model.armature",
+        ),
         ("[model]\nfriction = 1\n", "friction"),
     ] {
         let err = Scenario::from_toml_str(text, "belief.toml", "belief", None)
             .err()
             .unwrap_or_else(|| panic!("{text} must be refused"))
             .to_string();
-        assert!(err.contains("belief.toml") && err.contains(key), "{key}: {err}");
+        assert!(
+            err.contains("belief.toml") && err.contains(key),
+            "{key}: {err}"
+        );
     }
 }

@@ -96,6 +96,7 @@ fn identification_recovers_the_perturbed_plant_within_its_confidence() {
             "--robot",
             "ur5",
             "--held-torque",
+            "--physical",
             "--window",
             "0.03",
             "-o",
@@ -146,6 +147,30 @@ fn identification_recovers_the_perturbed_plant_within_its_confidence() {
     assert!(
         identified < 0.02 && nominal > 10.0 * identified,
         "validation: identified {identified}, robot file {nominal}"
+    );
+    // the consistent set is physical and fits β̂ at least as well as the (physical) truth does
+    let physical = &json["physical"];
+    for e in physical["pseudo_inertia_min_eigenvalue"]
+        .as_array()
+        .unwrap()
+    {
+        assert!(
+            e.as_f64().unwrap() > -1e-12,
+            "pseudo-inertia eigenvalue {e}"
+        );
+    }
+    let truth_residual = params
+        .iter()
+        .enumerate()
+        .map(|(b, p)| {
+            ((p["estimate"].as_f64().unwrap() - truth[b]) / p["std"].as_f64().unwrap()).powi(2)
+        })
+        .sum::<f64>()
+        .sqrt();
+    let residual = physical["weighted_residual"].as_f64().unwrap();
+    assert!(
+        residual <= 1.01 * truth_residual + 0.01,
+        "consistent set {residual} vs the truth's {truth_residual}"
     );
     for f in ["parameters.csv", "report.md"] {
         assert!(result.join(f).is_file(), "{f}");
@@ -212,4 +237,47 @@ fn malformed_recordings_are_named_errors_with_exit_2() {
             assert!(stderr.contains(n), "{name}: expected {n:?} in {stderr}");
         }
     }
+}
+
+#[test]
+fn an_unphysical_estimate_is_projected_onto_physical_parameters() {
+    use sim::identify::consistent::{consistent_parameters, grouping_matrix};
+    let robot = RobotName::Ur5.robot().expect("compiled in");
+    let model = codegen::Model::new(&robot);
+    let base = codegen::base_parameters::BaseParameters::find(&model, 60, 1).expect("finite");
+    let pi0 = codegen::regressor::standard_parameters(&model);
+    let k = grouping_matrix(&base);
+    let mut beta: Vec<f64> = (&k * nalgebra::DVector::from_column_slice(&pi0))
+        .iter()
+        .copied()
+        .collect();
+    // β2 starts from m2: a large negative value has no mass distribution behind it
+    let b = base
+        .independent
+        .iter()
+        .position(|&i| i == 10)
+        .expect("m2 is a base parameter");
+    beta[b] = -5.0;
+    let std = vec![1e-3; beta.len()];
+    let set = consistent_parameters(&k, &beta, &std, &pi0);
+    for e in set.min_eigenvalue {
+        assert!(e > -1e-12, "eigenvalue {e}");
+    }
+    assert!(
+        set.pi.iter().step_by(10).all(|&m| m >= -1e-12),
+        "masses {:?}",
+        set.pi
+    );
+    assert!(
+        set.worst_deviation > 10.0,
+        "cannot match a negative mass: {}",
+        set.worst_deviation
+    );
+    // and a physical estimate (the file's own β) is matched to well within its σ
+    let exact: Vec<f64> = (&k * nalgebra::DVector::from_column_slice(&pi0))
+        .iter()
+        .copied()
+        .collect();
+    let set = consistent_parameters(&k, &exact, &std, &pi0);
+    assert!(set.worst_deviation < 0.01, "{}", set.worst_deviation);
 }

@@ -3,9 +3,11 @@
 //! Data flow: CSV recordings ([`data`]) → one low-pass on q (or q̇) and τ, derivatives as
 //! central differences of the filtered signal ([`differentiate`]) → each recording split into an
 //! estimation part and a trailing validation part → weighted least squares over the
-//! generated base regressor Y_b ([`estimate`]) → the estimate with standard deviations and the
-//! validation error, next to the robot file's own β ([`report`]).
+//! generated base regressor Y_b ([`estimate`]) → optionally a physically consistent π whose β
+//! matches ([`consistent`]) → the estimate with standard deviations and the validation error,
+//! next to the robot file's own β ([`report`]).
 
+pub mod consistent;
 pub mod data;
 pub mod differentiate;
 pub mod estimate;
@@ -73,6 +75,8 @@ pub struct IdentifyOptions {
     /// simulator's `timeseries.csv`), not a sample at t_k: it is then moved to the sample
     /// instants as ½(τ_{k−1} + τ_k), removing the half-period lag of the hold.
     pub held_torque: bool,
+    /// Also find a physically consistent π whose β matches the estimate ([`consistent`]).
+    pub physical: bool,
 }
 
 impl Default for IdentifyOptions {
@@ -82,6 +86,7 @@ impl Default for IdentifyOptions {
             stride: 0,
             validation_fraction: 0.25,
             held_torque: false,
+            physical: false,
         }
     }
 }
@@ -109,6 +114,8 @@ pub struct Identification {
     pub nominal_validation: Prediction,
     /// Validation samples used.
     pub validation_samples: usize,
+    /// The physically consistent set, if asked for, with its β's validation.
+    pub physical: Option<(consistent::Consistent, Prediction)>,
 }
 
 /// Torques held over [t_k, t_k + Δt) moved to the instants t_k: ½(τ_{k−1} + τ_k) (the first
@@ -201,6 +208,35 @@ pub fn identify(
         .map_err(|source| IdentifyError::Estimate { origin, source })?;
     let validation_prediction = predict(robot, &estimate.beta, &validation);
     let nominal_validation = predict(robot, robot.nominal_base_parameters(), &validation);
+    let physical = if options.physical {
+        let file = robot.robot().map_err(|message| IdentifyError::Option {
+            option: "--robot",
+            value: robot.name().into(),
+            reason: message,
+        })?;
+        let model = codegen::Model::new(&file);
+        let base = codegen::base_parameters::BaseParameters::find(
+            &model,
+            codegen::emit::BASE_PARAMETER_STATES,
+            codegen::emit::BASE_PARAMETER_SEED,
+        )
+        .map_err(|e| IdentifyError::Option {
+            option: "--robot",
+            value: robot.name().into(),
+            reason: e.to_string(),
+        })?;
+        let pi0 = codegen::regressor::standard_parameters(&model);
+        let set = consistent::consistent_parameters(
+            &consistent::grouping_matrix(&base),
+            &estimate.beta,
+            &estimate.std,
+            &pi0,
+        );
+        let prediction = predict(robot, &set.beta, &validation);
+        Some((set, prediction))
+    } else {
+        None
+    };
     Ok(Identification {
         robot,
         recordings: recordings.iter().map(|r| r.origin.clone()).collect(),
@@ -212,5 +248,6 @@ pub fn identify(
         validation: validation_prediction,
         nominal_validation,
         validation_samples: validation.len(),
+        physical,
     })
 }

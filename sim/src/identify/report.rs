@@ -74,10 +74,31 @@ pub fn write_identification(dir: &Path, id: &Identification) -> Result<(), SimEr
             "nominal_joint_rms_Nm": id.nominal_validation.joint_rms,
         },
         "grouping": id.robot.base_parameter_grouping(),
+        "physical": id.physical.as_ref().map(|(set, prediction)| serde_json::json!({
+            "standard_parameter_names": standard_names(id),
+            "standard_parameters": set.pi,
+            "base_parameters": set.beta,
+            "worst_deviation_sigma": set.worst_deviation,
+            "weighted_residual": set.weighted_residual,
+            "pseudo_inertia_min_eigenvalue": set.min_eigenvalue,
+            "validation_relative_error": prediction.relative_error,
+            "validation_joint_rms_Nm": prediction.joint_rms,
+        })),
     });
     let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
     write(&dir.join("identification.json"), &text)?;
     write(&dir.join("report.md"), &markdown(id))
+}
+
+fn standard_names(id: &Identification) -> Vec<String> {
+    let n = id.physical.as_ref().map_or(0, |(set, _)| set.pi.len());
+    let links = DOF * codegen::regressor::LINK_PARAMETERS;
+    (0..n)
+        .map(|k| {
+            let layout = codegen::regressor::ParameterLayout { drive: n > links };
+            layout.name(k)
+        })
+        .collect()
 }
 
 /// The human-readable summary (also what the binary prints, without the parameter table).
@@ -116,6 +137,18 @@ pub fn summary(id: &Identification) -> String {
         joints(&id.validation.joint_rms)
     )
     .expect("write");
+    if let Some((set, prediction)) = &id.physical {
+        writeln!(
+            s,
+            "physically consistent set: β within {:.2} σ of the estimate (weighted residual {:.2}), \
+             smallest pseudo-inertia eigenvalue {:.3e} kg·m²; validation relative error {:.4}",
+            set.worst_deviation,
+            set.weighted_residual,
+            set.min_eigenvalue.iter().copied().fold(f64::INFINITY, f64::min),
+            prediction.relative_error
+        )
+        .expect("write");
+    }
     s
 }
 
