@@ -4,6 +4,12 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+/// A registry closure evaluating `function` of `module` over lane type `lanes` (three 6-vector
+/// arguments, one state per lane).
+fn lane3(module: &str, function: &str, lanes: &str) -> String {
+    format!("|a, b, c| unpack({module}::{function}::<wide::{lanes}>(&pack(a), &pack(b), &pack(c)))")
+}
+
 fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("set by cargo"));
     let robots_dir = manifest.parent().expect("workspace").join("robots");
@@ -55,7 +61,21 @@ fn main() {
              mass_matrix_and_bias_p: |b, q, qd| {module}::mass_matrix_and_bias_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd), \
              forward_dynamics_p: |b, q, qd, tau| {module}::forward_dynamics_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd, tau), \
              regressor: |q, qd, qdd| {module}::regressor::<f64>(q, qd, qdd).iter().map(|r| r.to_vec()).collect(), \
-             base_regressor: |q, qd, qdd| {module}::base_regressor::<f64>(q, qd, qdd).iter().map(|r| r.to_vec()).collect() }},"
+             base_regressor: |q, qd, qdd| {module}::base_regressor::<f64>(q, qd, qdd).iter().map(|r| r.to_vec()).collect(), \
+             forward_dynamics_lanes: [{fd4}, {fd8}], inverse_dynamics_lanes: [{id4}, {id8}], gravity_lanes: [{g4}, {g8}], \
+             mass_matrix_and_bias_lanes: [{mh4}, {mh8}], \
+             inverse_dynamics_f32: |q, qd, qdd| {module}::inverse_dynamics::<f32>(&q.map(|v| v as f32), &qd.map(|v| v as f32), &qdd.map(|v| v as f32)), \
+             inverse_dynamics_f32_lanes: [{idf8}, {idf16}] }},",
+            fd4 = lane3(&module, "forward_dynamics", "f64x4"),
+            fd8 = lane3(&module, "forward_dynamics", "f64x8"),
+            id4 = lane3(&module, "inverse_dynamics", "f64x4"),
+            id8 = lane3(&module, "inverse_dynamics", "f64x8"),
+            idf8 = lane3(&module, "inverse_dynamics", "f32x8"),
+            idf16 = lane3(&module, "inverse_dynamics", "f32x16"),
+            g4 = format!("|q| unpack({module}::gravity::<wide::f64x4>(&pack(q)))"),
+            g8 = format!("|q| unpack({module}::gravity::<wide::f64x8>(&pack(q)))"),
+            mh4 = format!("|q, qd| unpack_matrix_and_vector({module}::mass_matrix_and_bias::<wide::f64x4>(&pack(q), &pack(qd)))"),
+            mh8 = format!("|q, qd| unpack_matrix_and_vector({module}::mass_matrix_and_bias::<wide::f64x8>(&pack(q), &pack(qd)))"),
         )
         .expect("string write");
     }
@@ -63,7 +83,7 @@ fn main() {
     std::fs::write(out_dir.join("models.rs"), modules + &registry).expect("write registry");
     std::fs::write(
         out_dir.join("real.rs"),
-        codegen::generate_runtime().expect("runtime parses"),
+        codegen::emit::generate_runtime_with_lanes().expect("runtime parses"),
     )
     .expect("write runtime");
 }

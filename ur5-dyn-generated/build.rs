@@ -37,7 +37,7 @@ fn main() {
         "robots/ur5-geared.toml",
         "ur5_geared.rs",
     );
-    let runtime = codegen::generate_runtime().expect("runtime tokens parse");
+    let runtime = codegen::emit::generate_runtime_with_lanes().expect("runtime tokens parse");
     std::fs::write(out_dir.join("real.rs"), runtime).expect("cannot write real.rs");
     println!("cargo:rerun-if-changed=build.rs");
 }

@@ -446,7 +446,13 @@ fn dynamics_reads_json_lines_and_names_the_bad_line() {
     let g: Vec<f64> = serde_json::from_value(lines[0]["gravity"].clone()).unwrap();
     let tau: Vec<f64> = serde_json::from_value(lines[0]["tau"].clone()).unwrap();
     assert!(g[1] < -40.0 && g[2] < -10.0 && g[0].abs() < 1e-9, "{g:?}");
-    assert_eq!(g, tau);
+    // two generated functions (g alone and the full τ), equal to rounding
+    assert!(
+        g.iter()
+            .zip(&tau)
+            .all(|(a, b)| (a - b).abs() <= 1e-12 * (1.0 + b.abs())),
+        "g {g:?} vs τ {tau:?}"
+    );
     let m: Vec<Vec<f64>> = serde_json::from_value(lines[0]["M"].clone()).unwrap();
     assert!((0..6).all(|i| (0..6).all(|j| (m[i][j] - m[j][i]).abs() < 1e-12)));
 

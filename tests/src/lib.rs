@@ -60,6 +60,75 @@ pub struct GeneratedRobot {
     pub regressor: fn(&V6, &V6, &V6) -> Vec<Vec<f64>>,
     /// Y_b(q, q̇, q̈) as its rows (6 × B).
     pub base_regressor: fn(&V6, &V6, &V6) -> Vec<Vec<f64>>,
+    /// Lane versions, one state per lane: forward dynamics over f64×4 and f64×8.
+    pub forward_dynamics_lanes: [fn(&[V6], &[V6], &[V6]) -> Vec<V6>; 2],
+    /// τ over f64×4, f64×8.
+    pub inverse_dynamics_lanes: [fn(&[V6], &[V6], &[V6]) -> Vec<V6>; 2],
+    /// g over f64×4, f64×8.
+    pub gravity_lanes: [fn(&[V6]) -> Vec<V6>; 2],
+    /// (M, h) over f64×4, f64×8.
+    pub mass_matrix_and_bias_lanes: [fn(&[V6], &[V6]) -> Vec<(M6, V6)>; 2],
+    /// τ in f32 (scalar) and over f32×8, f32×16 (states given in f64, rounded to f32).
+    pub inverse_dynamics_f32: fn(&V6, &V6, &V6) -> [f32; 6],
+    /// τ over f32×8 and f32×16.
+    pub inverse_dynamics_f32_lanes: [fn(&[V6], &[V6], &[V6]) -> Vec<[f32; 6]>; 2],
+}
+
+/// A SIMD lane type of the `wide` crate holding N states (one per lane).
+pub trait Lanes: Copy {
+    /// The scalar of one lane.
+    type Scalar: Copy;
+    /// Number of lanes.
+    const N: usize;
+    /// Lanes from N values (f64, rounded for f32 lanes).
+    fn from_values(v: &[f64]) -> Self;
+    /// The N values.
+    fn values(self) -> Vec<Self::Scalar>;
+}
+
+macro_rules! lanes_impl {
+    ($t:ty, $s:ty, $n:literal) => {
+        impl Lanes for $t {
+            type Scalar = $s;
+            const N: usize = $n;
+            #[allow(clippy::cast_possible_truncation)]
+            fn from_values(v: &[f64]) -> Self {
+                <$t>::new(std::array::from_fn(|i| v[i] as $s))
+            }
+            fn values(self) -> Vec<$s> {
+                self.to_array().to_vec()
+            }
+        }
+    };
+}
+lanes_impl!(wide::f64x4, f64, 4);
+lanes_impl!(wide::f64x8, f64, 8);
+lanes_impl!(wide::f32x8, f32, 8);
+lanes_impl!(wide::f32x16, f32, 16);
+
+/// States (N of them) packed into lanes: component j of every state in element j.
+pub fn pack<L: Lanes>(states: &[V6]) -> [L; 6] {
+    std::array::from_fn(|j| L::from_values(&states.iter().map(|s| s[j]).collect::<Vec<_>>()))
+}
+
+/// Lanes unpacked into one 6-vector per state.
+pub fn unpack<L: Lanes>(v: [L; 6]) -> Vec<[L::Scalar; 6]> {
+    let columns: Vec<Vec<L::Scalar>> = v.iter().map(|l| l.values()).collect();
+    (0..L::N)
+        .map(|k| std::array::from_fn(|j| columns[j][k]))
+        .collect()
+}
+
+/// A lane matrix and vector unpacked per state.
+pub fn unpack_matrix_and_vector<L: Lanes<Scalar = f64>>(
+    (m, v): ([[L; 6]; 6], [L; 6]),
+) -> Vec<(M6, V6)> {
+    let rows: Vec<Vec<V6>> = m.into_iter().map(unpack).collect();
+    unpack(v)
+        .into_iter()
+        .enumerate()
+        .map(|(k, h)| (std::array::from_fn(|i| rows[i][k]), h))
+        .collect()
 }
 
 impl GeneratedRobot {

@@ -3,13 +3,16 @@
 //! "generated" is the flat code of this crate; "recursive" is `codegen::NumericModel`, the
 //! optimised numeric Newton–Euler / composite-rigid-body reference on fixed-size arrays.
 //! The `parametric_*` groups compare the parametric functions (base parameters β at run time)
-//! with the fixed ones. Run: `cargo bench -p ur5-dyn-generated --bench dynamics` (add
-//! `-- parametric` for those groups only).
+//! with the fixed ones. The `lanes_*` groups evaluate 8 states per iteration as 8 scalar calls,
+//! 2 calls over `wide::f64x4` and 1 over `wide::f64x8` (states packed into lanes beforehand),
+//! so the time per iteration divided by 8 is the time per state. Run: `cargo bench -p
+//! ur5-dyn-generated --bench dynamics` (add `-- parametric` or `-- lanes` for those groups only).
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ur5_dyn_generated::ur5;
+use wide::{f64x4, f64x8};
 
 const STATES: usize = 1024;
 
@@ -198,9 +201,121 @@ fn dynamics(c: &mut Criterion) {
     );
 }
 
+/// 8 consecutive states packed into lanes: (q, q̇, q̈, τ) for 2 × f64x4 and 1 × f64x8.
+struct Packed {
+    x4: Vec<[[f64x4; 6]; 4]>,
+    x8: Vec<[[f64x8; 6]; 4]>,
+}
+
+fn packed(states: &[State]) -> Packed {
+    let field = |s: &State, f: usize| match f {
+        0 => s.q,
+        1 => s.qd,
+        2 => s.qdd,
+        _ => s.tau,
+    };
+    let x4 = states
+        .chunks(4)
+        .map(|c| {
+            std::array::from_fn(|f| {
+                std::array::from_fn(|j| f64x4::new(std::array::from_fn(|k| field(&c[k], f)[j])))
+            })
+        })
+        .collect();
+    let x8 = states
+        .chunks(8)
+        .map(|c| {
+            std::array::from_fn(|f| {
+                std::array::from_fn(|j| f64x8::new(std::array::from_fn(|k| field(&c[k], f)[j])))
+            })
+        })
+        .collect();
+    Packed { x4, x8 }
+}
+
+/// One function over 8 states: scalar ×8, f64x4 ×2, f64x8 ×1.
+fn bench_lanes<R1, R4, R8>(
+    c: &mut Criterion,
+    name: &str,
+    s: &[State],
+    p: &Packed,
+    scalar: impl Fn(&State) -> R1,
+    x4: impl Fn(&[[f64x4; 6]; 4]) -> R4,
+    x8: impl Fn(&[[f64x8; 6]; 4]) -> R8,
+) {
+    let mut group = c.benchmark_group(format!("lanes_{name}"));
+    group.throughput(Throughput::Elements(8));
+    let mut i = 0usize;
+    group.bench_function("scalar", |b| {
+        b.iter(|| {
+            i = (i + 8) % STATES;
+            for k in 0..8 {
+                black_box(scalar(black_box(&s[i + k])));
+            }
+        })
+    });
+    let mut i = 0usize;
+    group.bench_function("f64x4", |b| {
+        b.iter(|| {
+            i = (i + 2) % p.x4.len();
+            black_box(x4(black_box(&p.x4[i])));
+            black_box(x4(black_box(&p.x4[i + 1])));
+        })
+    });
+    let mut i = 0usize;
+    group.bench_function("f64x8", |b| {
+        b.iter(|| {
+            i = (i + 1) % p.x8.len();
+            black_box(x8(black_box(&p.x8[i])));
+        })
+    });
+    group.finish();
+}
+
+fn lanes(c: &mut Criterion) {
+    let s = states();
+    let p = packed(&s);
+    bench_lanes(
+        c,
+        "forward_dynamics",
+        &s,
+        &p,
+        |x| ur5::forward_dynamics(&x.q, &x.qd, &x.tau),
+        |x| ur5::forward_dynamics(&x[0], &x[1], &x[3]),
+        |x| ur5::forward_dynamics(&x[0], &x[1], &x[3]),
+    );
+    bench_lanes(
+        c,
+        "mass_matrix_and_bias",
+        &s,
+        &p,
+        |x| ur5::mass_matrix_and_bias(&x.q, &x.qd),
+        |x| ur5::mass_matrix_and_bias(&x[0], &x[1]),
+        |x| ur5::mass_matrix_and_bias(&x[0], &x[1]),
+    );
+    bench_lanes(
+        c,
+        "inverse_dynamics",
+        &s,
+        &p,
+        |x| ur5::inverse_dynamics(&x.q, &x.qd, &x.qdd),
+        |x| ur5::inverse_dynamics(&x[0], &x[1], &x[2]),
+        |x| ur5::inverse_dynamics(&x[0], &x[1], &x[2]),
+    );
+    bench_lanes(
+        c,
+        "gravity",
+        &s,
+        &p,
+        |x| ur5::gravity(&x.q),
+        |x| ur5::gravity(&x[0]),
+        |x| ur5::gravity(&x[0]),
+    );
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
-    targets = dynamics, parametric
+    targets = dynamics, parametric, lanes
 }
 criterion_main!(benches);
