@@ -46,6 +46,20 @@ fn main() {
             "/// Generated from `{label}`.\n#[allow(missing_docs)]\npub mod {module} {{ include!(concat!(env!(\"OUT_DIR\"), \"/{module}.rs\")); }}"
         )
         .expect("string write");
+        let fd4 = lane3(&module, "forward_dynamics", "f64x4");
+        let fd8 = lane3(&module, "forward_dynamics", "f64x8");
+        let id4 = lane3(&module, "inverse_dynamics", "f64x4");
+        let id8 = lane3(&module, "inverse_dynamics", "f64x8");
+        let idf8 = lane3(&module, "inverse_dynamics", "f32x8");
+        let idf16 = lane3(&module, "inverse_dynamics", "f32x16");
+        let g4 = format!("|q| unpack({module}::gravity::<wide::f64x4>(&pack(q)))");
+        let g8 = format!("|q| unpack({module}::gravity::<wide::f64x8>(&pack(q)))");
+        let mh4 = format!(
+            "|q, qd| unpack_matrix_and_vector({module}::mass_matrix_and_bias::<wide::f64x4>(&pack(q), &pack(qd)))"
+        );
+        let mh8 = format!(
+            "|q, qd| unpack_matrix_and_vector({module}::mass_matrix_and_bias::<wide::f64x8>(&pack(q), &pack(qd)))"
+        );
         writeln!(
             registry,
             "    GeneratedRobot {{ file: {label:?}, toml: {module}::ROBOT_TOML, mass_matrix: {module}::mass_matrix::<f64>, \
@@ -65,17 +79,7 @@ fn main() {
              forward_dynamics_lanes: [{fd4}, {fd8}], inverse_dynamics_lanes: [{id4}, {id8}], gravity_lanes: [{g4}, {g8}], \
              mass_matrix_and_bias_lanes: [{mh4}, {mh8}], \
              inverse_dynamics_f32: |q, qd, qdd| {module}::inverse_dynamics::<f32>(&q.map(|v| v as f32), &qd.map(|v| v as f32), &qdd.map(|v| v as f32)), \
-             inverse_dynamics_f32_lanes: [{idf8}, {idf16}] }},",
-            fd4 = lane3(&module, "forward_dynamics", "f64x4"),
-            fd8 = lane3(&module, "forward_dynamics", "f64x8"),
-            id4 = lane3(&module, "inverse_dynamics", "f64x4"),
-            id8 = lane3(&module, "inverse_dynamics", "f64x8"),
-            idf8 = lane3(&module, "inverse_dynamics", "f32x8"),
-            idf16 = lane3(&module, "inverse_dynamics", "f32x16"),
-            g4 = format!("|q| unpack({module}::gravity::<wide::f64x4>(&pack(q)))"),
-            g8 = format!("|q| unpack({module}::gravity::<wide::f64x8>(&pack(q)))"),
-            mh4 = format!("|q, qd| unpack_matrix_and_vector({module}::mass_matrix_and_bias::<wide::f64x4>(&pack(q), &pack(qd)))"),
-            mh8 = format!("|q, qd| unpack_matrix_and_vector({module}::mass_matrix_and_bias::<wide::f64x8>(&pack(q), &pack(qd)))"),
+             inverse_dynamics_f32_lanes: [{idf8}, {idf16}] }},"
         )
         .expect("string write");
     }

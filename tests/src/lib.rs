@@ -14,6 +14,14 @@ pub type V6 = [f64; 6];
 pub type M6 = [[f64; 6]; 6];
 /// A pose: rotation (rows) and position (m).
 pub type Pose = ([[f64; 3]; 3], [f64; 3]);
+/// A function of three 6-vectors evaluated over lanes: one state per lane, per-state results.
+pub type LaneFn3 = fn(&[V6], &[V6], &[V6]) -> Vec<V6>;
+/// The same in f32.
+pub type LaneFn3F32 = fn(&[V6], &[V6], &[V6]) -> Vec<[f32; 6]>;
+/// A function of q over lanes.
+pub type LaneFn1 = fn(&[V6]) -> Vec<V6>;
+/// (M, h) over lanes.
+pub type LaneMatrixAndBias = fn(&[V6], &[V6]) -> Vec<(M6, V6)>;
 
 /// The generated functions of one robot file, instantiated for `f64`.
 #[derive(Clone, Copy)]
@@ -61,17 +69,17 @@ pub struct GeneratedRobot {
     /// Y_b(q, q̇, q̈) as its rows (6 × B).
     pub base_regressor: fn(&V6, &V6, &V6) -> Vec<Vec<f64>>,
     /// Lane versions, one state per lane: forward dynamics over f64×4 and f64×8.
-    pub forward_dynamics_lanes: [fn(&[V6], &[V6], &[V6]) -> Vec<V6>; 2],
+    pub forward_dynamics_lanes: [LaneFn3; 2],
     /// τ over f64×4, f64×8.
-    pub inverse_dynamics_lanes: [fn(&[V6], &[V6], &[V6]) -> Vec<V6>; 2],
+    pub inverse_dynamics_lanes: [LaneFn3; 2],
     /// g over f64×4, f64×8.
-    pub gravity_lanes: [fn(&[V6]) -> Vec<V6>; 2],
+    pub gravity_lanes: [LaneFn1; 2],
     /// (M, h) over f64×4, f64×8.
-    pub mass_matrix_and_bias_lanes: [fn(&[V6], &[V6]) -> Vec<(M6, V6)>; 2],
-    /// τ in f32 (scalar) and over f32×8, f32×16 (states given in f64, rounded to f32).
+    pub mass_matrix_and_bias_lanes: [LaneMatrixAndBias; 2],
+    /// τ in f32 (states given in f64, rounded to f32).
     pub inverse_dynamics_f32: fn(&V6, &V6, &V6) -> [f32; 6],
     /// τ over f32×8 and f32×16.
-    pub inverse_dynamics_f32_lanes: [fn(&[V6], &[V6], &[V6]) -> Vec<[f32; 6]>; 2],
+    pub inverse_dynamics_f32_lanes: [LaneFn3F32; 2],
 }
 
 /// A SIMD lane type of the `wide` crate holding N states (one per lane).
