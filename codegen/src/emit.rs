@@ -52,6 +52,14 @@ impl fmt::Display for OperationCounts {
 }
 
 /// Reachability, use counts and the let-binding decision for one function.
+/// A negation emitted for free (see [`Plan::free_negation`]).
+enum FreeNegation {
+    /// −(k·x) = (−k)·x.
+    Scale(f64, ExprId),
+    /// −(p − q) = q − p: (q, p).
+    Swap(ExprId, ExprId),
+}
+
 struct Plan {
     nodes: Vec<Node>,
     reachable: Vec<bool>,
@@ -95,6 +103,31 @@ impl Plan {
         !self.bound[id.0 as usize] && pred(&self.nodes[id.0 as usize])
     }
 
+    /// How −a is emitted without a negation when `a` is unshared: `k·x` as `(−k)·x`, `p − q`
+    /// (a sum with a negated term) as `q − p`; `None` when a real negation is needed.
+    fn free_negation(&self, a: ExprId) -> Option<FreeNegation> {
+        if self.bound[a.0 as usize] {
+            return None;
+        }
+        let unbound_neg = |x: ExprId| match self.nodes[x.0 as usize] {
+            Node::Neg(y) if !self.bound[x.0 as usize] => Some(y),
+            _ => None,
+        };
+        match self.nodes[a.0 as usize] {
+            Node::Mul(a, b) => match (self.nodes[a.0 as usize], self.nodes[b.0 as usize]) {
+                (Node::Const(bits), _) => Some(FreeNegation::Scale(-f64::from_bits(bits), b)),
+                (_, Node::Const(bits)) => Some(FreeNegation::Scale(-f64::from_bits(bits), a)),
+                _ => None,
+            },
+            Node::Add(p, q) => match (unbound_neg(p), unbound_neg(q)) {
+                (_, Some(y)) => Some(FreeNegation::Swap(y, p)),
+                (Some(x), _) => Some(FreeNegation::Swap(x, q)),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
     fn counts(&self, outputs: &[ExprId]) -> OperationCounts {
         let mut c = OperationCounts::default();
         let mut joints = [false; DOF];
@@ -114,7 +147,14 @@ impl Plan {
                 Node::Recip(_) => c.div += 1,
                 // an unshared negation under a sum becomes a subtraction and costs nothing;
                 // canonical products and reciprocals never have a negated operand
-                Node::Neg(_) if self.bound[i] || outputs.contains(&ExprId(i as u32)) => c.neg += 1,
+                // a bound or output negation of a constant multiple or of a difference is
+                // emitted without one (`free_negation`)
+                Node::Neg(a)
+                    if (self.bound[i] || outputs.contains(&ExprId(i as u32)))
+                        && self.free_negation(a).is_none() =>
+                {
+                    c.neg += 1
+                }
                 Node::Neg(_) | Node::Const(_) | Node::Var(_) => {}
             }
         }
@@ -202,10 +242,22 @@ impl Renderer<'_> {
                 let r = self.wrap(b, Prec::Unary);
                 (quote!(#l * #r), Prec::Product)
             }
-            Node::Neg(a) => {
-                let x = self.wrap(a, Prec::Unary);
-                (quote!(-#x), Prec::Unary)
-            }
+            Node::Neg(a) => match self.plan.free_negation(a) {
+                Some(FreeNegation::Scale(k, x)) => {
+                    let lit = float_literal(k);
+                    let r = self.wrap(x, Prec::Unary);
+                    (quote!(T::lit(#lit) * #r), Prec::Product)
+                }
+                Some(FreeNegation::Swap(q, p)) => {
+                    let l = self.wrap(q, Prec::Sum);
+                    let r = self.wrap(p, Prec::Product);
+                    (quote!(#l - #r), Prec::Sum)
+                }
+                None => {
+                    let x = self.wrap(a, Prec::Unary);
+                    (quote!(-#x), Prec::Unary)
+                }
+            },
             Node::Recip(a) => {
                 let x = self.wrap(a, Prec::Unary);
                 (quote!(T::lit(1.0) / #x), Prec::Product)
