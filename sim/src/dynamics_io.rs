@@ -1,8 +1,14 @@
 //! `sim dynamics`: evaluate the generated dynamics on states read as JSON lines.
 //!
-//! Input, one object per line (blank lines skipped): `{"q":[6],"qd":[6],"qdd":[6]}` (rad,
-//! rad/s, rad/s²). Output, one line each: `{"M":[[6]x6],"coriolis":[6],"gravity":[6],"tau":[6]}`
-//! with M(q) (kg·m²), C(q,q̇)q̇, g(q) and τ = M q̈ + C q̇ + g (N·m), from the generated code.
+//! One object per line (blank lines skipped), by [`DynamicsMode`]:
+//!
+//! | mode | input | output |
+//! | --- | --- | --- |
+//! | `inverse` (default) | `{"q":[6],"qd":[6],"qdd":[6]}` (rad, rad/s, rad/s²) | `{"M":[[6]x6],"coriolis":[6],"gravity":[6],"tau":[6]}`: M(q) (kg·m²), C(q,q̇)q̇, g(q), τ = M q̈ + C q̇ + g (N·m) |
+//! | `forward` | `{"q":[6],"qd":[6],"tau":[6]}` (τ in N·m) | `{"qdd":[6]}`: q̈ = M⁻¹(τ − C q̇ − g) (rad/s²), rigid body only (no friction) |
+//! | `kinematics` | `{"q":[6]}` | `{"R":[[3]x3],"p":[3]}`: the flange orientation (rows) and position (m) in the base frame |
+//!
+//! Every value comes from the generated code; a field the mode does not read is an error.
 //!
 //! Input limits, each violation an error naming the line: a line holds at most
 //! [`MAX_LINE_BYTES`] (64 KiB) and is UTF-8; every number is finite; each position lies within
@@ -28,8 +34,61 @@ pub const CONTINUOUS_JOINT_BOUND: f64 = 100.0;
 #[serde(deny_unknown_fields)]
 struct StateLine {
     q: [f64; DOF],
-    qd: [f64; DOF],
+    qd: Option<[f64; DOF]>,
+    qdd: Option<[f64; DOF]>,
+    tau: Option<[f64; DOF]>,
+}
+
+/// What `sim dynamics` evaluates (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DynamicsMode {
+    /// M, C q̇, g and τ from q, q̇, q̈.
+    #[default]
+    Inverse,
+    /// q̈ from q, q̇, τ.
+    Forward,
+    /// The flange pose from q.
+    Kinematics,
+}
+
+impl DynamicsMode {
+    /// The mode's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            DynamicsMode::Inverse => "inverse",
+            DynamicsMode::Forward => "forward",
+            DynamicsMode::Kinematics => "kinematics",
+        }
+    }
+
+    /// The input fields (besides `q`): which of qd, qdd, tau.
+    fn fields(self) -> [bool; 3] {
+        match self {
+            DynamicsMode::Inverse => [true, true, false],
+            DynamicsMode::Forward => [true, false, true],
+            DynamicsMode::Kinematics => [false, false, false],
+        }
+    }
+
+    fn expected(self) -> &'static str {
+        match self {
+            DynamicsMode::Inverse => r#"{"q":[6 numbers],"qd":[6 numbers],"qdd":[6 numbers]}"#,
+            DynamicsMode::Forward => r#"{"q":[6 numbers],"qd":[6 numbers],"tau":[6 numbers]}"#,
+            DynamicsMode::Kinematics => r#"{"q":[6 numbers]}"#,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct ForwardLine {
     qdd: [f64; DOF],
+}
+
+#[derive(Serialize)]
+struct KinematicsLine {
+    #[serde(rename = "R")]
+    r: [[f64; 3]; 3],
+    p: [f64; 3],
 }
 
 #[derive(Serialize)]
@@ -51,6 +110,7 @@ struct DynamicsLine {
 /// reports a broken pipe.
 pub fn dynamics_json_lines(
     robot: RobotName,
+    mode: DynamicsMode,
     mut input: impl BufRead,
     origin: &str,
     mut output: impl Write,
@@ -100,12 +160,34 @@ pub fn dynamics_json_lines(
         if line.trim().is_empty() {
             continue;
         }
-        let s: StateLine = serde_json::from_str(line).map_err(|e| {
-            bad(format!(
-                "{e}; expected {{\"q\":[6 numbers],\"qd\":[6 numbers],\"qdd\":[6 numbers]}}"
-            ))
-        })?;
-        for (name, v) in [("q", &s.q), ("qd", &s.qd), ("qdd", &s.qdd)] {
+        let s: StateLine = serde_json::from_str(line)
+            .map_err(|e| bad(format!("{e}; expected {}", mode.expected())))?;
+        let given = [
+            ("qd", s.qd.as_ref()),
+            ("qdd", s.qdd.as_ref()),
+            ("tau", s.tau.as_ref()),
+        ];
+        for ((name, value), wanted) in given.iter().zip(mode.fields()) {
+            match (value, wanted) {
+                (None, true) => {
+                    return Err(bad(format!(
+                        "missing field `{name}`; --mode {} expects {}",
+                        mode.name(),
+                        mode.expected()
+                    )));
+                }
+                (Some(_), false) => {
+                    return Err(bad(format!(
+                        "field `{name}` is not an input of --mode {}; expected {}",
+                        mode.name(),
+                        mode.expected()
+                    )));
+                }
+                _ => {}
+            }
+        }
+        for (name, v) in std::iter::once(("q", Some(&s.q))).chain(given) {
+            let Some(v) = v else { continue };
             if let Some(j) = v.iter().position(|x| !x.is_finite()) {
                 return Err(bad(format!("`{name}[{j}]` = {} is not finite", v[j])));
             }
@@ -124,27 +206,57 @@ pub fn dynamics_json_lines(
                 )));
             }
         }
-        let out = DynamicsLine {
-            m: model.mass_matrix(&s.q),
-            coriolis: model.coriolis(&s.q, &s.qd),
-            gravity: model.gravity(&s.q),
-            tau: model.inverse_dynamics(&s.q, &s.qd, &s.qdd),
+        let zero = [0.0; DOF];
+        let (qd, qdd, tau) = (
+            s.qd.unwrap_or(zero),
+            s.qdd.unwrap_or(zero),
+            s.tau.unwrap_or(zero),
+        );
+        let not_finite = |name: &str, v: f64| {
+            bad(format!(
+                "the dynamics at this state are not finite (`{name}` has {v}): \
+                 velocities, accelerations or torques too large"
+            ))
         };
-        let fields = [
-            ("M", out.m.as_flattened()),
-            ("coriolis", &out.coriolis[..]),
-            ("gravity", &out.gravity[..]),
-            ("tau", &out.tau[..]),
-        ];
-        for (name, values) in fields {
-            if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-                return Err(bad(format!(
-                    "the dynamics at this state are not finite (`{name}` has {v}): \
-                     velocities or accelerations too large"
-                )));
+        let check = |fields: &[(&str, &[f64])]| -> Result<(), SimError> {
+            for (name, values) in fields {
+                if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                    return Err(not_finite(name, *v));
+                }
             }
-        }
-        serde_json::to_writer(&mut output, &out).map_err(|e| out_err(std::io::Error::other(e)))?;
+            Ok(())
+        };
+        let written = match mode {
+            DynamicsMode::Inverse => {
+                let out = DynamicsLine {
+                    m: model.mass_matrix(&s.q),
+                    coriolis: model.coriolis(&s.q, &qd),
+                    gravity: model.gravity(&s.q),
+                    tau: model.inverse_dynamics(&s.q, &qd, &qdd),
+                };
+                check(&[
+                    ("M", out.m.as_flattened()),
+                    ("coriolis", &out.coriolis[..]),
+                    ("gravity", &out.gravity[..]),
+                    ("tau", &out.tau[..]),
+                ])?;
+                serde_json::to_writer(&mut output, &out)
+            }
+            DynamicsMode::Forward => {
+                let out = ForwardLine {
+                    qdd: model.forward_dynamics(&s.q, &qd, &tau),
+                };
+                check(&[("qdd", &out.qdd[..])])?;
+                serde_json::to_writer(&mut output, &out)
+            }
+            DynamicsMode::Kinematics => {
+                let (r, p) = model.forward_kinematics(&s.q);
+                let out = KinematicsLine { r, p };
+                check(&[("R", out.r.as_flattened()), ("p", &out.p[..])])?;
+                serde_json::to_writer(&mut output, &out)
+            }
+        };
+        written.map_err(|e| out_err(std::io::Error::other(e)))?;
         output.write_all(b"\n").map_err(out_err)?;
         n += 1;
     }

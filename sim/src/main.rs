@@ -85,6 +85,24 @@ enum RobotArg {
     Ur5Geared,
 }
 
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ModeArg {
+    Inverse,
+    Forward,
+    Kinematics,
+}
+
+impl From<ModeArg> for sim::dynamics_io::DynamicsMode {
+    fn from(m: ModeArg) -> Self {
+        use sim::dynamics_io::DynamicsMode;
+        match m {
+            ModeArg::Inverse => DynamicsMode::Inverse,
+            ModeArg::Forward => DynamicsMode::Forward,
+            ModeArg::Kinematics => DynamicsMode::Kinematics,
+        }
+    }
+}
+
 impl From<RobotArg> for RobotName {
     fn from(r: RobotArg) -> RobotName {
         match r {
@@ -161,13 +179,19 @@ enum Command {
         #[arg(long, value_enum)]
         preset: Option<PresetArg>,
     },
-    /// Evaluate the generated dynamics on JSON-lines states {"q":[6],"qd":[6],"qdd":[6]}.
+    /// Evaluate the generated dynamics on JSON-lines states, one output line per state.
     ///
-    /// Prints one line {"M":[[6]x6],"coriolis":[6],"gravity":[6],"tau":[6]} per state.
+    /// --mode inverse (default): {"q":[6],"qd":[6],"qdd":[6]} → {"M":[[6]x6],"coriolis":[6],
+    /// "gravity":[6],"tau":[6]}; --mode forward: {"q":[6],"qd":[6],"tau":[6]} → {"qdd":[6]}
+    /// (rigid body, no friction); --mode kinematics: {"q":[6]} → {"R":[[3]x3],"p":[3]} (the
+    /// flange pose in the base frame, m).
     Dynamics {
         /// Which generated model.
         #[arg(long, value_enum, default_value = "ur5")]
         robot: RobotArg,
+        /// What to evaluate.
+        #[arg(long, value_enum, default_value = "inverse")]
+        mode: ModeArg,
         /// Input file (default: standard input).
         file: Option<PathBuf>,
     },
@@ -712,12 +736,18 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             )?;
             Ok(())
         }
-        Command::Dynamics { robot, file } => {
+        Command::Dynamics { robot, mode, file } => {
             let stdout = std::io::stdout().lock();
             match file {
                 None => {
                     let stdin = std::io::stdin().lock();
-                    sim::dynamics_io::dynamics_json_lines(robot.into(), stdin, "<stdin>", stdout)?;
+                    sim::dynamics_io::dynamics_json_lines(
+                        robot.into(),
+                        mode.into(),
+                        stdin,
+                        "<stdin>",
+                        stdout,
+                    )?;
                 }
                 Some(path) => {
                     let f = std::fs::File::open(&path).map_err(|source| SimError::Read {
@@ -727,6 +757,7 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                     let origin = path.display().to_string();
                     sim::dynamics_io::dynamics_json_lines(
                         robot.into(),
+                        mode.into(),
                         BufReader::new(f),
                         &origin,
                         stdout,

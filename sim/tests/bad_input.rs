@@ -471,9 +471,15 @@ fn dynamics_reads_json_lines_and_names_the_bad_line() {
 
 fn dynamics_lib(input: &[u8]) -> Result<String, String> {
     let mut out = Vec::new();
-    sim::dynamics_io::dynamics_json_lines(RobotName::Ur5, input, "states.jsonl", &mut out)
-        .map(|_| String::from_utf8(out).expect("utf-8 output"))
-        .map_err(|e| e.to_string())
+    sim::dynamics_io::dynamics_json_lines(
+        RobotName::Ur5,
+        Default::default(),
+        input,
+        "states.jsonl",
+        &mut out,
+    )
+    .map(|_| String::from_utf8(out).expect("utf-8 output"))
+    .map_err(|e| e.to_string())
 }
 
 const GOOD: &str = r#"{"q":[0,0,0,0,0,0],"qd":[0,0,0,0,0,0],"qdd":[0,0,0,0,0,0]}"#;
@@ -483,6 +489,7 @@ fn dynamics_dev_zero_is_a_line_too_long_error_not_an_abort() {
     // an endless line without a newline: the reader stops after 64 KiB + 1 byte
     let err = sim::dynamics_io::dynamics_json_lines(
         RobotName::Ur5,
+        Default::default(),
         std::io::BufReader::new(std::io::repeat(0)),
         "zeros",
         std::io::sink(),
@@ -714,4 +721,101 @@ fn scenario_name_dot_dot_cannot_write_outside_results() {
             .join("summary.json")
             .exists()
     );
+}
+
+fn dynamics_mode(mode: sim::dynamics_io::DynamicsMode, input: &str) -> Result<String, String> {
+    let mut out = Vec::new();
+    sim::dynamics_io::dynamics_json_lines(
+        RobotName::Ur5,
+        mode,
+        input.as_bytes(),
+        "modes.jsonl",
+        &mut out,
+    )
+    .map(|_| String::from_utf8(out).expect("utf-8 output"))
+    .map_err(|e| e.to_string())
+}
+
+#[test]
+fn dynamics_forward_and_kinematics_modes_round_trip_and_name_bad_fields() {
+    use sim::dynamics_io::DynamicsMode::{Forward, Inverse, Kinematics};
+    let (q, qd, tau) = (
+        [0.1, -1.2, 0.8, 0.0, 0.5, 0.0],
+        [0.3, 0.0, -0.2, 0.1, 0.0, 0.0],
+        [0.0, 60.0, 20.0, 0.0, 0.0, 0.0],
+    );
+    let line = |fields: &[(&str, [f64; 6])]| {
+        let mut m = serde_json::Map::new();
+        for (k, v) in fields {
+            m.insert((*k).into(), serde_json::json!(v));
+        }
+        serde_json::Value::Object(m).to_string() + "\n"
+    };
+    // forward, then inverse of the result, gives the torque back
+    let out = dynamics_mode(Forward, &line(&[("q", q), ("qd", qd), ("tau", tau)])).unwrap();
+    let qdd: [f64; 6] = serde_json::from_value(
+        serde_json::from_str::<serde_json::Value>(&out).unwrap()["qdd"].clone(),
+    )
+    .unwrap();
+    let back = dynamics_mode(Inverse, &line(&[("q", q), ("qd", qd), ("qdd", qdd)])).unwrap();
+    let back: [f64; 6] = serde_json::from_value(
+        serde_json::from_str::<serde_json::Value>(&back).unwrap()["tau"].clone(),
+    )
+    .unwrap();
+    for j in 0..6 {
+        assert!(
+            (back[j] - tau[j]).abs() < 1e-9,
+            "joint {j}: {} vs {}",
+            back[j],
+            tau[j]
+        );
+    }
+    // kinematics at q = 0 against the DH closed form of the robot file's numbers: the arm
+    // stretched along −x: p = (−(a₂ + a₃), −(d₄ + d₆), d₁ − d₅)
+    let robot = RobotName::Ur5.robot().unwrap();
+    let (a, d): (Vec<f64>, Vec<f64>) = robot.joints.iter().map(|j| (j.a, j.d)).unzip();
+    let out = dynamics_mode(Kinematics, &line(&[("q", [0.0; 6])])).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let p: [f64; 3] = serde_json::from_value(v["p"].clone()).unwrap();
+    let expected = [a[1] + a[2], -(d[3] + d[5]), d[0] - d[4]];
+    for k in 0..3 {
+        assert!(
+            (p[k] - expected[k]).abs() < 1e-12,
+            "p {p:?} vs {expected:?}"
+        );
+    }
+    let r: [[f64; 3]; 3] = serde_json::from_value(v["R"].clone()).unwrap();
+    let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
+        - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+        + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+    assert!((det - 1.0).abs() < 1e-12, "R is a rotation: det {det}");
+    // fields the mode does not read, or misses, are named with the line
+    for (mode, text, needle) in [
+        (
+            Forward,
+            line(&[("q", q), ("qd", qd)]),
+            "missing field `tau`",
+        ),
+        (
+            Forward,
+            line(&[("q", q), ("qd", qd), ("qdd", qd)]),
+            "`qdd` is not an input of --mode forward",
+        ),
+        (
+            Kinematics,
+            line(&[("q", q), ("qd", qd)]),
+            "`qd` is not an input of --mode kinematics",
+        ),
+        (
+            Inverse,
+            line(&[("q", q), ("qd", qd), ("qdd", qd), ("tau", tau)]),
+            "`tau` is not an input",
+        ),
+    ] {
+        let err = dynamics_mode(mode, &text).unwrap_err();
+        assert!(
+            err.starts_with("modes.jsonl:1: ") && err.contains(needle),
+            "{err}"
+        );
+    }
 }

@@ -63,6 +63,7 @@ proptest! {
         let mut out = Vec::new();
         let result = sim::dynamics_io::dynamics_json_lines(
             RobotName::Ur5,
+            Default::default(),
             &bytes[..],
             "garbled.jsonl",
             &mut out,
