@@ -894,7 +894,7 @@ pub fn emit_lane_runtime() -> TokenStream {
                     }
                     #[inline(always)]
                     fn sin_cos6(x: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
-                        let both: [(Self, Self); 6] = core::array::from_fn(|i| x[i].sin_cos());
+                        let both: [(Self, Self); 6] = core::array::from_fn(|i| <Self as Real>::sin_cos(x[i]));
                         (core::array::from_fn(|i| both[i].0), core::array::from_fn(|i| both[i].1))
                     }
                     #[inline(always)]
@@ -927,7 +927,7 @@ pub fn emit_lane_runtime() -> TokenStream {
                     }
                     #[inline(always)]
                     fn sin_cos6(x: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
-                        let both: [(Self, Self); 6] = core::array::from_fn(|i| x[i].sin_cos());
+                        let both: [(Self, Self); 6] = core::array::from_fn(|i| <Self as Real>::sin_cos(x[i]));
                         (core::array::from_fn(|i| both[i].0), core::array::from_fn(|i| both[i].1))
                     }
                     #[inline(always)]

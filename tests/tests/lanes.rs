@@ -1,10 +1,11 @@
 //! The generated functions over SIMD lanes (`wide::f64x4`, `f64x8`; `f32x8`, `f32x16`), every
 //! robot file, 1024 random states each: every lane equals the scalar evaluation of its state
-//! (the same operations in the same order; sin/cos by the same polynomial written lane-wise)
-//! to 1e-14 relative in f64 (1e-5 in f32, a few of its ulps), and the worst difference found
-//! is printed.
+//! bit for bit — stricter than the 1e-14 relative the lanes are specified to. The lanes run
+//! the scalar code's own operations in the same order, none fused, with sin/cos by the same
+//! polynomial written lane-wise (the `wide` crate's own sin/cos uses fused multiply-adds and
+//! differs from the scalar by an ulp; the runtime must not call it).
 
-use tests::{M6, ROBOTS, TestRng, V6, relative_error};
+use tests::{M6, ROBOTS, TestRng, V6};
 
 const BATCHES: usize = 128; // × 8 states
 
@@ -16,7 +17,6 @@ fn states(rng: &mut TestRng, n: usize, scale: f64) -> Vec<V6> {
 fn every_f64_lane_equals_the_scalar_result_bit_for_bit() {
     for r in ROBOTS {
         let mut rng = TestRng::new(0x1A7E);
-        let mut worst = (0.0f64, "");
         for _ in 0..BATCHES {
             for (width, lane) in [(4usize, 0usize), (8, 1)] {
                 // angles over several turns exercise every quadrant of the lane sin/cos
@@ -45,25 +45,17 @@ fn every_f64_lane_equals_the_scalar_result_bit_for_bit() {
                         (&mh[k].1, &h, "bias"),
                     ];
                     for (lanes, scalar, what) in pairs {
-                        let e = relative_error(lanes, scalar);
-                        if e > worst.0 {
-                            worst = (e, what);
-                        }
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(
+                            bits(lanes),
+                            bits(scalar),
+                            "{}: {what}, lane {k} of {width}",
+                            r.file
+                        );
                     }
                 }
             }
         }
-        eprintln!(
-            "{}: worst lane vs scalar {:e} ({})",
-            r.file, worst.0, worst.1
-        );
-        assert!(
-            worst.0 < 1e-14,
-            "{}: {} lanes vs scalar {:e}",
-            r.file,
-            worst.1,
-            worst.0
-        );
     }
 }
 
@@ -71,7 +63,6 @@ fn every_f64_lane_equals_the_scalar_result_bit_for_bit() {
 fn every_f32_lane_equals_the_f32_scalar_result() {
     for r in ROBOTS {
         let mut rng = TestRng::new(0xF32);
-        let mut worst = 0.0f64;
         for _ in 0..BATCHES / 2 {
             for (width, lane) in [(8usize, 0usize), (16, 1)] {
                 let q = states(&mut rng, width, 3.0);
@@ -80,14 +71,14 @@ fn every_f32_lane_equals_the_f32_scalar_result() {
                 let id = (r.inverse_dynamics_f32_lanes[lane])(&q, &qd, &qdd);
                 for k in 0..width {
                     let scalar = (r.inverse_dynamics_f32)(&q[k], &qd[k], &qdd[k]);
-                    let a: Vec<f64> = id[k].iter().map(|&v| f64::from(v)).collect();
-                    let b: Vec<f64> = scalar.iter().map(|&v| f64::from(v)).collect();
-                    worst = worst.max(relative_error(&a, &b));
+                    assert_eq!(
+                        id[k].map(f32::to_bits),
+                        scalar.map(f32::to_bits),
+                        "{}: lane {k} of {width}",
+                        r.file
+                    );
                 }
             }
         }
-        eprintln!("{}: worst f32 lane vs f32 scalar {worst:e}", r.file);
-        // f32 has 6e-8 relative rounding; lanes and scalar round alike but for a few ulps
-        assert!(worst < 1e-5, "{}: f32 lanes vs scalar {worst:e}", r.file);
     }
 }
