@@ -94,6 +94,15 @@ impl RobotName {
             RobotName::Ur5Geared => "ur5-geared",
         }
     }
+
+    /// The robot file the generated code was built from (workspace-relative).
+    pub fn file(self) -> &'static str {
+        match self {
+            RobotName::Ur5 => "robots/ur5.toml",
+            RobotName::Ur5Paper => "robots/ur5-paper.toml",
+            RobotName::Ur5Geared => "robots/ur5-geared.toml",
+        }
+    }
 }
 
 /// Plant integration / controller timing mode.

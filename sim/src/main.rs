@@ -675,9 +675,15 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
 fn execute(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::List => {
-            outln!("robots:")?;
+            outln!("robots (compiled in; B = base parameters):")?;
             for r in RobotName::ALL {
-                outln!("  {:<16} {}", r.name(), r.display_name())?;
+                outln!(
+                    "  {:<16} {:<30} {:<24} B = {}",
+                    r.name(),
+                    r.display_name(),
+                    r.file(),
+                    r.base_parameter_count()
+                )?;
             }
             outln!("controllers (law × preset: paper, tuned):")?;
             for l in Law::ALL {

@@ -97,3 +97,20 @@ fn the_geared_robot_carries_its_friction_into_the_plant() {
     );
     assert!(sim.substeps() <= 5);
 }
+
+#[test]
+fn every_compiled_in_robot_names_the_file_it_was_generated_from() {
+    let workspace = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for r in sim::config::RobotName::ALL {
+        let text = std::fs::read_to_string(workspace.join(r.file()))
+            .unwrap_or_else(|e| panic!("{}: {e}", r.file()));
+        assert_eq!(
+            text,
+            r.robot_toml(),
+            "{} is the text compiled into {}",
+            r.file(),
+            r.name()
+        );
+        assert_eq!(r.base_parameter_count(), r.nominal_base_parameters().len());
+    }
+}
