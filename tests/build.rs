@@ -54,6 +54,8 @@ fn main() {
         let idf16 = lane3(&module, "inverse_dynamics", "f32x16");
         let g4 = format!("|q| unpack({module}::gravity::<wide::f64x4>(&pack(q)))");
         let g8 = format!("|q| unpack({module}::gravity::<wide::f64x8>(&pack(q)))");
+        let f4 = format!("|qd| unpack({module}::friction::<wide::f64x4>(&pack(qd)))");
+        let f8 = format!("|qd| unpack({module}::friction::<wide::f64x8>(&pack(qd)))");
         let mh4 = format!(
             "|q, qd| unpack_matrix_and_vector({module}::mass_matrix_and_bias::<wide::f64x4>(&pack(q), &pack(qd)))"
         );
@@ -76,7 +78,7 @@ fn main() {
              forward_dynamics_p: |b, q, qd, tau| {module}::forward_dynamics_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd, tau), \
              regressor: |q, qd, qdd| {module}::regressor::<f64>(q, qd, qdd).iter().map(|r| r.to_vec()).collect(), \
              base_regressor: |q, qd, qdd| {module}::base_regressor::<f64>(q, qd, qdd).iter().map(|r| r.to_vec()).collect(), \
-             forward_dynamics_lanes: [{fd4}, {fd8}], inverse_dynamics_lanes: [{id4}, {id8}], gravity_lanes: [{g4}, {g8}], \
+             forward_dynamics_lanes: [{fd4}, {fd8}], inverse_dynamics_lanes: [{id4}, {id8}], gravity_lanes: [{g4}, {g8}], friction_lanes: [{f4}, {f8}], \
              mass_matrix_and_bias_lanes: [{mh4}, {mh8}], \
              inverse_dynamics_f32: |q, qd, qdd| {module}::inverse_dynamics::<f32>(&q.map(|v| v as f32), &qd.map(|v| v as f32), &qdd.map(|v| v as f32)), \
              inverse_dynamics_f32_lanes: [{idf8}, {idf16}] }},"

@@ -6,7 +6,8 @@
 //! and accelerations of order one) is factored by QR with column pivoting; the numerical rank is
 //! the number of diagonal entries of R above `1e-9·|R₁₁|`; the pivoted independent columns I,
 //! taken in parameter order, define β, and K = Y_I⁺·Y_D (least squares, exact to rounding since
-//! Y_D lies in the span of Y_I). Entries of K below 1e-10 are structural zeros and dropped.
+//! Y_D lies in the span of Y_I). An entry K_bd whose share |K_bd|·‖Y_b‖ of column d is below
+//! 1e-10·‖Y_d‖ (max norms over the stacked states) is a structural zero and dropped.
 
 use nalgebra::DMatrix;
 
@@ -16,7 +17,7 @@ use crate::robot::DOF;
 
 /// Relative threshold on |R_kk| / |R_11| for the numerical rank.
 pub const RANK_TOLERANCE: f64 = 1e-9;
-/// |K| below this is a structural zero.
+/// |K_bd|·‖Y_b‖ below this fraction of ‖Y_d‖ is a structural zero.
 pub const GROUPING_ZERO: f64 = 1e-10;
 
 /// The base parameters of a robot.
@@ -125,7 +126,9 @@ impl BaseParameters {
                 .solve(&col, 1e-12)
                 .unwrap_or_else(|_| nalgebra::DVector::zeros(independent.len()));
             for (b, &v) in k.iter().enumerate() {
-                if v.abs() > GROUPING_ZERO {
+                // relative to the columns' sizes (K carries units such as m²): a coefficient
+                // whose share of column d is below GROUPING_ZERO is rounding of an exact zero
+                if v.abs() * scale[independent[b]] > GROUPING_ZERO * scale[d] {
                     grouping[b].push((d, v));
                 }
             }

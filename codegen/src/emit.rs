@@ -857,7 +857,8 @@ pub fn generate_module(
 /// it): `f64x4`, `f64x8` evaluate 4 or 8 states per call with the scalar code's sin/cos written
 /// lane-wise — the same operations in the same order, the quadrant chosen by lane masks — so each
 /// lane is bit-identical to the `f64` result (no operation is fused); `f32x8`, `f32x16` take
-/// sin/cos per lane through the f64 function, as the `f32` scalar does.
+/// sin/cos per lane through the f64 function, as the `f32` scalar does; tanh is `libm`'s per
+/// lane in both, as in the scalar.
 pub fn emit_lane_runtime() -> TokenStream {
     quote! {
         macro_rules! real_f64_lanes {
@@ -899,7 +900,9 @@ pub fn emit_lane_runtime() -> TokenStream {
                     }
                     #[inline(always)]
                     fn tanh(self) -> Self {
-                        <$lanes>::tanh(self)
+                        // libm per lane, as the scalar does (`wide`'s tanh differs by ulps)
+                        let v = self.to_array();
+                        <$lanes>::new(core::array::from_fn(|i| libm::tanh(v[i])))
                     }
                 }
             };
@@ -932,7 +935,8 @@ pub fn emit_lane_runtime() -> TokenStream {
                     }
                     #[inline(always)]
                     fn tanh(self) -> Self {
-                        <$lanes>::tanh(self)
+                        let v = self.to_array();
+                        <$lanes>::new(core::array::from_fn(|i| libm::tanhf(v[i])))
                     }
                 }
             };

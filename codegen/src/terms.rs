@@ -231,18 +231,23 @@ fn grouped_inertials<'g>(
     Inertials::from_standard(graph, &pi)
 }
 
-/// |β_b| at or below this fraction of max |β| is rounding of a combination that is exactly zero
-/// (Ixx − Iyy of a symmetric link, say) and is folded as 0.
-pub const FOLDED_ZERO: f64 = 1e-14;
+/// |β_b| at or below this many ulps of the size of its own sum (|π_i| + Σ|K·π_d|) is the
+/// rounding of a combination that is exactly zero (Ixx − Iyy of a symmetric link, say) and is
+/// folded as 0.
+pub const FOLDED_ZERO_ULPS: f64 = 64.0;
 
 /// The nominal base parameters as the fixed functions fold them in (rounding-level values
-/// snapped to 0, see [`FOLDED_ZERO`]).
+/// snapped to 0, see [`FOLDED_ZERO_ULPS`]).
 pub fn folded_base_parameters(model: &Model, base: &BaseParameters) -> Vec<f64> {
+    let pi = crate::regressor::standard_parameters(model);
     let beta = base.nominal(model);
-    let biggest = beta.iter().fold(0.0_f64, |m, b| m.max(b.abs()));
     beta.iter()
-        .map(|&b| {
-            if b.abs() <= FOLDED_ZERO * biggest {
+        .zip(base.independent.iter().zip(&base.grouping))
+        .map(|(&b, (&i, group))| {
+            let size = group
+                .iter()
+                .fold(pi[i].abs(), |acc, &(d, k)| acc + (k * pi[d]).abs());
+            if b.abs() <= FOLDED_ZERO_ULPS * f64::EPSILON * size {
                 0.0
             } else {
                 b

@@ -1544,6 +1544,14 @@ impl Scenario {
         m.insert("payload", json!(self.payload));
         m.insert("mismatch", json!(self.mismatch));
         m.insert("armature_kg_m2", json!(self.armature));
+        m.insert(
+            "model",
+            json!({
+                "payload": self.belief.payload,
+                "mismatch": self.belief.mismatch,
+                "armature_kg_m2": self.belief.armature,
+            }),
+        );
         m.insert("disturbance", json!(self.disturbance));
         m.insert("sensor", json!(self.sensor));
         m.insert(

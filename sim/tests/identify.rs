@@ -212,7 +212,7 @@ fn malformed_recordings_are_named_errors_with_exit_2() {
             "short",
             format!(
                 "{header}{}",
-                (0..20).map(|k| row(k as f64 * 1e-3)).collect::<String>()
+                (0..40).map(|k| row(k as f64 * 1e-3)).collect::<String>()
             ),
             vec!["equations", "base parameters"],
         ),
@@ -280,4 +280,89 @@ fn an_unphysical_estimate_is_projected_onto_physical_parameters() {
         .collect();
     let set = consistent_parameters(&k, &exact, &std, &pi0);
     assert!(set.worst_deviation < 0.01, "{}", set.worst_deviation);
+}
+
+/// A recording of the robot file's own model along a multi-sine in every joint, τ exact.
+fn exact_multisine(seconds: f64) -> Recording {
+    let robot = RobotName::Ur5;
+    let b = robot.base_parameter_count();
+    let beta = robot.nominal_base_parameters();
+    let dt = 1e-3;
+    let n = (seconds / dt) as usize;
+    let mut rows = vec![0.0; 6 * b];
+    let mut q = Vec::new();
+    let mut tau = Vec::new();
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let mut qk = [0.0; 6];
+        let mut qd = [0.0; 6];
+        let mut qdd = [0.0; 6];
+        for j in 0..6 {
+            for (h, (amp, w)) in [(0.6, 0.9), (0.3, 2.3), (0.15, 4.1)]
+                .into_iter()
+                .enumerate()
+            {
+                let w = w * (1.0 + 0.17 * j as f64);
+                let phase = 0.7 * (j + h) as f64;
+                qk[j] += amp * (w * t + phase).sin();
+                qd[j] += amp * w * (w * t + phase).cos();
+                qdd[j] -= amp * w * w * (w * t + phase).sin();
+            }
+        }
+        robot.base_regressor_into(&qk, &qd, &qdd, &mut rows);
+        tau.push(std::array::from_fn(|i| {
+            (0..b).map(|c| rows[i * b + c] * beta[c]).sum()
+        }));
+        q.push(qk);
+    }
+    Recording {
+        origin: "multisine".into(),
+        dt,
+        t0: 0.0,
+        q,
+        qd: None,
+        tau,
+        lines: (2..n + 2).collect(),
+    }
+}
+
+#[test]
+fn exact_data_without_validation_and_an_oversized_window_are_reported_honestly() {
+    use sim::identify::{IdentifyOptions, identify};
+    let data = exact_multisine(6.0);
+    // no validation part: the validation is missing, never 0
+    let options = IdentifyOptions {
+        validation_fraction: 0.0,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(RobotName::Ur5, std::slice::from_ref(&data), &options)
+        .expect("exact data identifies");
+    assert!(id.validation.is_none() && id.nominal_validation.is_none());
+    assert!(
+        sim::identify::report::summary(&id).contains("no validation samples"),
+        "{}",
+        sim::identify::report::summary(&id)
+    );
+    // exact data (residuals at the smoothing error only) recovers the file's β closely
+    let beta = RobotName::Ur5.nominal_base_parameters();
+    let scale = beta.iter().fold(0.0f64, |m, b| m.max(b.abs()));
+    let worst = id
+        .estimate
+        .beta
+        .iter()
+        .zip(beta)
+        .fold(0.0f64, |m, (e, b)| m.max((e - b).abs()));
+    assert!(worst < 1e-3 * scale, "worst |β̂ − β| {worst:e} of {scale}");
+    // a window longer than the recording is an error naming --window
+    let options = IdentifyOptions {
+        window: 100.0,
+        ..IdentifyOptions::default()
+    };
+    let err = identify(RobotName::Ur5, &[data], &options)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("--window") && err.contains("does not fit"),
+        "{err}"
+    );
 }

@@ -74,6 +74,8 @@ pub struct GeneratedRobot {
     pub inverse_dynamics_lanes: [LaneFn3; 2],
     /// g over f64×4, f64×8.
     pub gravity_lanes: [LaneFn1; 2],
+    /// Friction (tanh) over f64×4, f64×8.
+    pub friction_lanes: [LaneFn1; 2],
     /// (M, h) over f64×4, f64×8.
     pub mass_matrix_and_bias_lanes: [LaneMatrixAndBias; 2],
     /// τ in f32 (states given in f64, rounded to f32).

@@ -1,5 +1,6 @@
 //! The generated functions over SIMD lanes (`wide::f64x4`, `f64x8`; `f32x8`, `f32x16`), every
-//! robot file, 1024 random states each: every lane equals the scalar evaluation of its state
+//! robot file, 1024 random states each (forward and inverse dynamics, g, M, h and the tanh
+//! friction): every lane equals the scalar evaluation of its state
 //! bit for bit — stricter than the 1e-14 relative the lanes are specified to. The lanes run
 //! the scalar code's own operations in the same order, none fused, with sin/cos by the same
 //! polynomial written lane-wise (the `wide` crate's own sin/cos uses fused multiply-adds and
@@ -27,9 +28,11 @@ fn every_f64_lane_equals_the_scalar_result_bit_for_bit() {
                 let id = (r.inverse_dynamics_lanes[lane])(&q, &qd, &x);
                 let g = (r.gravity_lanes[lane])(&q);
                 let mh = (r.mass_matrix_and_bias_lanes[lane])(&q, &qd);
+                let fr = (r.friction_lanes[lane])(&qd);
                 for k in 0..width {
                     let (m, h): (M6, V6) = (r.mass_matrix_and_bias)(&q[k], &qd[k]);
-                    let pairs: [(&[f64], &[f64], &str); 5] = [
+                    let pairs: [(&[f64], &[f64], &str); 6] = [
+                        (&fr[k], &(r.friction)(&qd[k]), "friction"),
                         (
                             &fd[k],
                             &(r.forward_dynamics)(&q[k], &qd[k], &x[k]),

@@ -12,7 +12,8 @@
 //! J ⪰ 0 is exactly "a mass distribution exists" (m ≥ 0, and the inertia about the centre of
 //! mass satisfies the triangle inequalities). The minimisation is accelerated projected gradient
 //! (FISTA) in coordinates in which ‖x‖ = ‖J‖_F, so the projection is the eigenvalue clip of each
-//! J at 0. f is convex and the set is convex, so the iteration converges to the minimum.
+//! J at 0. f is convex and the set is convex, so the iteration converges to the minimum as the
+//! iterations grow; it runs [`ITERATIONS`] and reports its last relative step.
 
 use controllers::DOF;
 use nalgebra::{DMatrix, DVector, Matrix4};
@@ -36,6 +37,9 @@ pub struct Consistent {
     pub weighted_residual: f64,
     /// Smallest eigenvalue of each link's pseudo-inertia (kg·m², ≥ 0 up to rounding).
     pub min_eigenvalue: [f64; DOF],
+    /// ‖x_k − x_{k−1}‖ / ‖x_k‖ of the last iteration: how far from converged the iteration
+    /// stopped (FISTA has no exact stopping test; about 1e-12 or less means converged).
+    pub final_relative_step: f64,
 }
 
 /// x (Frobenius coordinates of J) → π of one link: m, h, I_O (module order).
@@ -161,12 +165,14 @@ pub fn consistent_parameters(
     project(x.as_mut_slice());
     let mut y = x.clone();
     let mut t = 1.0f64;
+    let mut final_relative_step = f64::NAN;
     for _ in 0..ITERATIONS {
         let gradient = &hessian * &y - &linear;
         let mut next = &y - gradient / lipschitz;
         project(next.as_mut_slice());
         let t_next = 0.5 * (1.0 + (1.0 + 4.0 * t * t).sqrt());
         y = &next + (&next - &x) * ((t - 1.0) / t_next);
+        final_relative_step = (&next - &x).norm() / next.norm().max(1e-300);
         x = next;
         t = t_next;
     }
@@ -185,6 +191,7 @@ pub fn consistent_parameters(
         worst_deviation: deviation.iter().fold(0.0, |m, d| m.max(d.abs())),
         weighted_residual: deviation.iter().map(|d| d * d).sum::<f64>().sqrt(),
         min_eigenvalue,
+        final_relative_step,
     }
 }
 

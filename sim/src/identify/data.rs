@@ -78,21 +78,35 @@ impl Recording {
             .lines()
             .enumerate()
             .filter(|(_, l)| !l.trim().is_empty());
-        let (_, header_line) = lines
+        let (header_index, header_line) = lines
             .next()
             .ok_or_else(|| err(1, "empty file: expected a header line".into()))?;
-        let header: Vec<&str> = header_line.split(',').collect();
+        let h = header_index + 1;
+        let header: Vec<&str> = header_line
+            .trim_start_matches('\u{feff}')
+            .split(',')
+            .collect();
+        if let Some((k, name)) = header
+            .iter()
+            .enumerate()
+            .find(|(k, n)| header[..*k].iter().any(|m| m.trim() == n.trim()))
+        {
+            return Err(err(
+                h,
+                format!("column `{}` appears twice (column {})", name.trim(), k + 1),
+            ));
+        }
         let t_col = find(&header, &["t_s".into(), "t".into()])
-            .ok_or_else(|| err(1, "no time column `t_s` (or `t`)".into()))?;
+            .ok_or_else(|| err(h, "no time column `t_s` (or `t`)".into()))?;
         let q_cols = joint_columns(&header, "q", "rad", "q").ok_or_else(|| {
             err(
-                1,
+                h,
                 "missing a position column `q_i_rad` (or `qi`), i = 1…6".into(),
             )
         })?;
         let tau_cols = joint_columns(&header, "tau", "Nm", "tau").ok_or_else(|| {
             err(
-                1,
+                h,
                 "missing a torque column `tau_i_Nm` (or `taui`), i = 1…6".into(),
             )
         })?;

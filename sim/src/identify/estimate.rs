@@ -4,7 +4,7 @@
 //! ordinary least-squares solve gives the residual variance of each joint,
 //! σ_j² = ‖e_j‖² / (n − B/6) (n samples, so the B degrees of freedom are shared over the six
 //! joints); the rows of joint j are then weighted by 1/σ_j and solved again (Gautier's weighted
-//! least squares). Both solves use the SVD of the stacked, column-scaled matrix. The covariance
+//! least squares; the weights are scaled by max σ_j, which changes no estimate). Both solves use the SVD of the stacked, column-scaled matrix. The covariance
 //! of the estimate is σ_w²·(Y_wᵀY_w)⁻¹ with σ_w² the weighted residual variance (≈ 1), and the
 //! standard deviation of β_b is the square root of its diagonal. The condition number of the
 //! column-scaled Y_w says how well the data excites the parameters; above
@@ -151,9 +151,16 @@ pub fn weighted_least_squares(
         let ss: f64 = (0..n).map(|s| residual[DOF * s + i].powi(2)).sum();
         (ss / dof).sqrt()
     });
-    // joints whose torque the model explains exactly (a joint with zero residual) keep weight 1
-    let floor = joint_sigma.iter().copied().fold(0.0, f64::max) * 1e-9;
-    let weight: [f64; DOF] = std::array::from_fn(|i| 1.0 / joint_sigma[i].max(floor).max(1e-300));
+    // σ_j is floored at 1e-6 of the largest (a joint the model explains almost exactly would
+    // otherwise dominate the fit), and every weight is 1 when all residuals vanish (exact data)
+    let largest = joint_sigma.iter().copied().fold(0.0, f64::max);
+    let weight: [f64; DOF] = std::array::from_fn(|i| {
+        if largest > 0.0 {
+            largest / joint_sigma[i].max(1e-6 * largest)
+        } else {
+            1.0
+        }
+    });
     let mut yw = y;
     let mut tw = tau;
     for s in 0..n {

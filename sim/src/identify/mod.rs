@@ -69,7 +69,8 @@ pub struct IdentifyOptions {
     /// Use every `stride`-th filtered sample (0: one window length, so the filtered noise of
     /// consecutive samples used is nearly uncorrelated).
     pub stride: usize,
-    /// Trailing fraction of each recording kept out of the estimate for validation.
+    /// Trailing fraction of each recording kept out of the estimate for validation (0: none;
+    /// samples within a window of the split are used by neither part).
     pub validation_fraction: f64,
     /// The recorded τ_k is the torque held over [t_k, t_k + Δt) (a zero-order hold, as in the
     /// simulator's `timeseries.csv`), not a sample at t_k: it is then moved to the sample
@@ -108,14 +109,14 @@ pub struct Identification {
     pub stride: usize,
     /// The estimate.
     pub estimate: Estimate,
-    /// β̂ on the validation samples.
-    pub validation: Prediction,
+    /// β̂ on the validation samples (`None` when there are none, e.g. a fraction of 0).
+    pub validation: Option<Prediction>,
     /// The robot file's β on the validation samples (what identification improved on).
-    pub nominal_validation: Prediction,
+    pub nominal_validation: Option<Prediction>,
     /// Validation samples used.
     pub validation_samples: usize,
-    /// The physically consistent set, if asked for, with its β's validation.
-    pub physical: Option<(consistent::Consistent, Prediction)>,
+    /// The physically consistent set, if asked for, with its β's validation (if any).
+    pub physical: Option<(consistent::Consistent, Option<Prediction>)>,
 }
 
 /// Torques held over [t_k, t_k + Δt) moved to the instants t_k: ½(τ_{k−1} + τ_k) (the first
@@ -174,7 +175,20 @@ pub fn identify(
             reason: "expected a positive window length in seconds".into(),
         });
     }
-    let half_width = ((options.window / dt / 2.0).round() as usize).max(2);
+    // the window must fit into the longest recording with room for the central differences
+    let longest = recordings.iter().map(Recording::len).max().unwrap_or(0);
+    let half_width_f = (options.window / dt / 2.0).round().max(2.0);
+    if 2.0 * half_width_f + 3.0 > longest as f64 {
+        return Err(IdentifyError::Option {
+            option: "--window",
+            value: options.window.to_string(),
+            reason: format!(
+                "a window of {} samples does not fit into the longest recording ({longest} samples of {dt} s)",
+                2.0 * half_width_f + 1.0
+            ),
+        });
+    }
+    let half_width = half_width_f as usize;
     let stride = if options.stride == 0 {
         2 * half_width + 1
     } else {
@@ -190,11 +204,13 @@ pub fn identify(
             r.tau.clone()
         };
         let samples = filter(&r.q, r.qd.as_deref(), &tau, &window, stride);
-        let split = r.len() as f64 * (1.0 - options.validation_fraction);
+        let split = (r.len() as f64 * (1.0 - options.validation_fraction)) as usize;
+        // samples whose window reaches across the split would see data of both parts
+        let guard = half_width + 1;
         for s in samples {
-            if (s.index as f64) < split {
+            if s.index + guard < split {
                 estimation.push(s);
-            } else {
+            } else if s.index >= split + guard {
                 validation.push(s);
             }
         }
@@ -206,8 +222,14 @@ pub fn identify(
         .join(", ");
     let estimate = weighted_least_squares(robot, &estimation)
         .map_err(|source| IdentifyError::Estimate { origin, source })?;
-    let validation_prediction = predict(robot, &estimate.beta, &validation);
-    let nominal_validation = predict(robot, robot.nominal_base_parameters(), &validation);
+    let (validation_prediction, nominal_validation) = if validation.is_empty() {
+        (None, None)
+    } else {
+        (
+            Some(predict(robot, &estimate.beta, &validation)),
+            Some(predict(robot, robot.nominal_base_parameters(), &validation)),
+        )
+    };
     let physical = if options.physical {
         let file = robot.robot().map_err(|message| IdentifyError::Option {
             option: "--robot",
@@ -232,7 +254,7 @@ pub fn identify(
             &estimate.std,
             &pi0,
         );
-        let prediction = predict(robot, &set.beta, &validation);
+        let prediction = (!validation.is_empty()).then(|| predict(robot, &set.beta, &validation));
         Some((set, prediction))
     } else {
         None

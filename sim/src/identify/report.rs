@@ -66,12 +66,15 @@ pub fn write_identification(dir: &Path, id: &Identification) -> Result<(), SimEr
             "relative_std_percent": relative_std(e.beta[b], e.std[b]),
             "nominal": nominal[b],
         })).collect::<Vec<_>>(),
-        "validation": {
-            "relative_error": id.validation.relative_error,
-            "joint_relative_error": id.validation.joint_relative_error,
-            "joint_rms_Nm": id.validation.joint_rms,
-            "nominal_relative_error": id.nominal_validation.relative_error,
-            "nominal_joint_rms_Nm": id.nominal_validation.joint_rms,
+        "validation": match (&id.validation, &id.nominal_validation) {
+            (Some(v), Some(n)) => serde_json::json!({
+                "relative_error": v.relative_error,
+                "joint_relative_error": v.joint_relative_error,
+                "joint_rms_Nm": v.joint_rms,
+                "nominal_relative_error": n.relative_error,
+                "nominal_joint_rms_Nm": n.joint_rms,
+            }),
+            _ => serde_json::Value::Null,
         },
         "grouping": id.robot.base_parameter_grouping(),
         "physical": id.physical.as_ref().map(|(set, prediction)| serde_json::json!({
@@ -81,8 +84,9 @@ pub fn write_identification(dir: &Path, id: &Identification) -> Result<(), SimEr
             "worst_deviation_sigma": set.worst_deviation,
             "weighted_residual": set.weighted_residual,
             "pseudo_inertia_min_eigenvalue": set.min_eigenvalue,
-            "validation_relative_error": prediction.relative_error,
-            "validation_joint_rms_Nm": prediction.joint_rms,
+            "validation_relative_error": prediction.as_ref().map(|p| p.relative_error),
+            "validation_joint_rms_Nm": prediction.as_ref().map(|p| p.joint_rms),
+            "final_relative_step": set.final_relative_step,
         })),
     });
     let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
@@ -128,24 +132,31 @@ pub fn summary(id: &Identification) -> String {
         joints(&e.joint_sigma)
     )
     .expect("write");
-    writeln!(
-        s,
-        "validation ({} samples): relative error {:.4} (robot file's β: {:.4}); RMS per joint (N·m): {}",
-        id.validation_samples,
-        id.validation.relative_error,
-        id.nominal_validation.relative_error,
-        joints(&id.validation.joint_rms)
-    )
+    match (&id.validation, &id.nominal_validation) {
+        (Some(v), Some(n)) => writeln!(
+            s,
+            "validation ({} samples): relative error {:.4} (robot file's β: {:.4}); RMS per joint (N·m): {}",
+            id.validation_samples,
+            v.relative_error,
+            n.relative_error,
+            joints(&v.joint_rms)
+        ),
+        _ => writeln!(s, "validation: — (no validation samples)"),
+    }
     .expect("write");
     if let Some((set, prediction)) = &id.physical {
         writeln!(
             s,
             "physically consistent set: β within {:.2} σ of the estimate (weighted residual {:.2}), \
-             smallest pseudo-inertia eigenvalue {:.3e} kg·m²; validation relative error {:.4}",
+             smallest pseudo-inertia eigenvalue {:.3e} kg·m², last relative step {:.1e}; \
+             validation relative error {}",
             set.worst_deviation,
             set.weighted_residual,
             set.min_eigenvalue.iter().copied().fold(f64::INFINITY, f64::min),
-            prediction.relative_error
+            set.final_relative_step,
+            prediction
+                .as_ref()
+                .map_or("—".to_string(), |p| format!("{:.4}", p.relative_error))
         )
         .expect("write");
     }
