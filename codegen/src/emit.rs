@@ -861,6 +861,14 @@ pub fn generate_module(
 /// lane in both, as in the scalar.
 pub fn emit_lane_runtime() -> TokenStream {
     quote! {
+        /// (sin xᵢ, cos xᵢ) of six lane vectors, each through the type's own `Real::sin_cos`
+        /// (never the lane type's inherent `sin_cos`, which is another polynomial).
+        #[inline(always)]
+        fn sin_cos_each<T: Real>(x: &[T; 6]) -> ([T; 6], [T; 6]) {
+            let both: [(T, T); 6] = core::array::from_fn(|i| <T as Real>::sin_cos(x[i]));
+            (core::array::from_fn(|i| both[i].0), core::array::from_fn(|i| both[i].1))
+        }
+
         macro_rules! real_f64_lanes {
             ($lanes:ty) => {
                 impl Real for $lanes {
@@ -895,8 +903,7 @@ pub fn emit_lane_runtime() -> TokenStream {
                     }
                     #[inline(always)]
                     fn sin_cos6(x: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
-                        let both: [(Self, Self); 6] = core::array::from_fn(|i| <Self as Real>::sin_cos(x[i]));
-                        (core::array::from_fn(|i| both[i].0), core::array::from_fn(|i| both[i].1))
+                        sin_cos_each(x)
                     }
                     #[inline(always)]
                     fn tanh(self) -> Self {
@@ -930,8 +937,7 @@ pub fn emit_lane_runtime() -> TokenStream {
                     }
                     #[inline(always)]
                     fn sin_cos6(x: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
-                        let both: [(Self, Self); 6] = core::array::from_fn(|i| <Self as Real>::sin_cos(x[i]));
-                        (core::array::from_fn(|i| both[i].0), core::array::from_fn(|i| both[i].1))
+                        sin_cos_each(x)
                     }
                     #[inline(always)]
                     fn tanh(self) -> Self {
