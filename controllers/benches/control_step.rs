@@ -6,7 +6,7 @@ use std::hint::black_box;
 
 use controllers::{Controller, ControllerConfig, JointState, Law, Preset, Reference};
 use criterion::{Criterion, criterion_group, criterion_main};
-use ur5_dyn_generated::Ur5;
+use ur5_dyn_generated::GeneratedRobot;
 
 /// A state/reference pair near the middle of the study's move, with non-zero errors.
 fn sample() -> (JointState, Reference) {
@@ -35,7 +35,8 @@ fn control_step(c: &mut Criterion) {
         for preset in Preset::ALL {
             let config = ControllerConfig::preset(law, preset);
             // Concrete (statically dispatched) controller over the generated model.
-            let mut controller: Box<dyn Controller + Send> = config.build(Ur5).unwrap();
+            let mut controller: Box<dyn Controller + Send> =
+                config.build(GeneratedRobot::Ur5).unwrap();
             let mut t = 0.0;
             group.bench_function(format!("{law}/{preset}"), |b| {
                 b.iter(|| {

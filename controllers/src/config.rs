@@ -290,7 +290,7 @@ impl ControllerConfig {
     }
 
     /// Builds the controller over the believed model (any [`Dynamics`], e.g. a
-    /// `Box<dyn Dynamics + Send>`, `ur5_dyn_generated::Ur5` or a `PerturbedModel`). Reads the
+    /// `Box<dyn Dynamics + Send>`, `ur5_dyn_generated::GeneratedRobot` or a `PerturbedModel`). Reads the
     /// `.fis` file of an FGSTSM config.
     pub fn build<M>(&self, model: M) -> Result<Box<dyn Controller + Send>, ConfigError>
     where

@@ -14,8 +14,8 @@
 //! | FGSTSM | [`Fgstsm`] | [`FgstsmGains`] | `paper()`, `tuned()` |
 //!
 //! [`ControllerConfig`] builds any of them by name, preset or TOML; [`acceleration_bound`]
-//! computes docs/controllers.md's d̄. [`Dynamics`] is implemented for `ur5_dyn_generated::Ur5`,
-//! `ur5_dyn_generated::Ur5Paper`, `codegen::NumericModel` and [`PerturbedModel`]. The fuzzy scheduler is the reusable [`fuzzy`] module.
+//! computes docs/controllers.md's d̄. [`Dynamics`] is implemented for `ur5_dyn_generated::GeneratedRobot` (every compiled-in robot),
+//! `ur5_dyn_generated::BaseParameterSet`, `codegen::NumericModel` and [`PerturbedModel`]. The fuzzy scheduler is the reusable [`fuzzy`] module.
 
 mod bound;
 mod computed_torque;

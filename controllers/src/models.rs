@@ -1,35 +1,39 @@
 //! [`Dynamics`] for the generated UR5 models and for a numeric, possibly perturbed, model.
 //!
-//! The generated models (`ur5_dyn_generated::Ur5`, `Ur5Paper`) are the fast path: one fused,
-//! branch-free `mass_matrix_and_bias`. [`PerturbedModel`] evaluates any validated
-//! `codegen::Robot` with the numeric recursive reference (exact, ~5–10× slower), for a
-//! controller whose belief differs from the plant (scaled links, payload, another file).
+//! Every compiled-in robot (`ur5_dyn_generated::GeneratedRobot`) is the fast path: one fused,
+//! branch-free `mass_matrix_and_bias`; `ur5_dyn_generated::BaseParameterSet` is the same code at
+//! run-time base parameters. [`PerturbedModel`] evaluates any validated `codegen::Robot` with the
+//! numeric recursive reference (exact, ~5–10× slower), for a controller whose belief differs
+//! from the plant (scaled links, payload, another file).
 
 use codegen::{NumericModel, Robot, RobotError};
-use ur5_dyn_generated::{Ur5, Ur5Geared, Ur5Paper};
+use ur5_dyn_generated::{BaseParameterSet, GeneratedRobot};
 
 use crate::{DOF, Dynamics};
 
-/// `Dynamics` for a generated model marker: its fused, branch-free `mass_matrix_and_bias`.
-macro_rules! generated_dynamics {
-    ($marker:ty, $module:ident, $file:literal) => {
-        impl Dynamics for $marker {
-            #[doc = concat!("Generated `", stringify!($module), "::mass_matrix_and_bias` (", $file, ").")]
-            #[inline]
-            fn mass_matrix_and_bias(
-                &self,
-                q: &[f64; DOF],
-                qd: &[f64; DOF],
-            ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
-                ur5_dyn_generated::$module::mass_matrix_and_bias(q, qd)
-            }
-        }
-    };
+impl Dynamics for GeneratedRobot {
+    /// The robot's generated, fused `mass_matrix_and_bias`.
+    #[inline]
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+        GeneratedRobot::mass_matrix_and_bias(*self, q, qd)
+    }
 }
 
-generated_dynamics!(Ur5, ur5, "robots/ur5.toml");
-generated_dynamics!(Ur5Paper, paper, "robots/ur5-paper.toml");
-generated_dynamics!(Ur5Geared, geared, "robots/ur5-geared.toml");
+impl Dynamics for BaseParameterSet {
+    /// The robot's parametric generated `mass_matrix_and_bias_p` at these β.
+    #[inline]
+    fn mass_matrix_and_bias(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+        BaseParameterSet::mass_matrix_and_bias(self, q, qd)
+    }
+}
 
 impl Dynamics for NumericModel {
     /// Numeric RNEA + CRBA of the robot the model was built from.
@@ -57,26 +61,41 @@ impl PerturbedModel {
         Self { robot, model }
     }
 
-    /// The nominal UR5 (robots/ur5.toml, embedded in the generated crate) evaluated numerically.
-    pub fn ur5() -> Result<Self, RobotError> {
-        Ok(Self::new(Self::ur5_robot()?))
+    /// A compiled-in robot's file (embedded in the generated crate) evaluated numerically.
+    ///
+    /// # Errors
+    /// The validator's error (cannot happen: the compiled-in files were validated at build time).
+    pub fn of(robot: GeneratedRobot) -> Result<Self, RobotError> {
+        Ok(Self::new(Self::file_robot(robot)?))
     }
 
-    /// UR5 with link i's mass × `mass_scale[i]` and inertia about its COM × `inertia_scale[i]`
-    /// (COM unchanged), e.g. docs/controllers.md's U1 mismatch (1.2, 0.8, 1.2, 0.8, 1.2, 0.8).
-    pub fn ur5_scaled(
+    /// `robot` with link i's mass × `mass_scale[i]` and inertia about its COM ×
+    /// `inertia_scale[i]` (COM unchanged), e.g. docs/controllers.md's U1 mismatch
+    /// (1.2, 0.8, 1.2, 0.8, 1.2, 0.8).
+    ///
+    /// # Errors
+    /// [`RobotError::Invalid`] naming the link and scale that make the robot unphysical.
+    pub fn scaled(
+        robot: GeneratedRobot,
         mass_scale: &[f64; DOF],
         inertia_scale: &[f64; DOF],
     ) -> Result<Self, RobotError> {
         Ok(Self::new(
-            Self::ur5_robot()?.with_link_scaling(mass_scale, inertia_scale)?,
+            Self::file_robot(robot)?.with_link_scaling(mass_scale, inertia_scale)?,
         ))
     }
 
-    /// UR5 with a point mass `mass` (kg) fixed at `com_in_flange` (m, flange frame).
-    pub fn ur5_with_payload(mass: f64, com_in_flange: [f64; 3]) -> Result<Self, RobotError> {
+    /// `robot` with a point mass `mass` (kg) fixed at `com_in_flange` (m, flange frame).
+    ///
+    /// # Errors
+    /// [`RobotError::Invalid`] for a negative, non-finite or too large payload.
+    pub fn with_payload(
+        robot: GeneratedRobot,
+        mass: f64,
+        com_in_flange: [f64; 3],
+    ) -> Result<Self, RobotError> {
         Ok(Self::new(
-            Self::ur5_robot()?.with_payload(mass, com_in_flange)?,
+            Self::file_robot(robot)?.with_payload(mass, com_in_flange)?,
         ))
     }
 
@@ -90,8 +109,8 @@ impl PerturbedModel {
         &self.model
     }
 
-    fn ur5_robot() -> Result<Robot, RobotError> {
-        Robot::from_toml_str(ur5_dyn_generated::ur5::ROBOT_TOML, "ur5.toml")
+    fn file_robot(robot: GeneratedRobot) -> Result<Robot, RobotError> {
+        Robot::from_toml_str(robot.robot_file_text(), robot.file())
     }
 }
 

@@ -19,7 +19,7 @@ use controllers::{
     ComputedTorque, ComputedTorqueGains, Controller, ControllerConfig, Fgstsm, FgstsmGains, Law,
     Ntsm, NtsmGains, Preset, Smc, SmcGains, Switching, acceleration_bound,
 };
-use ur5_dyn_generated::Ur5;
+use ur5_dyn_generated::GeneratedRobot;
 use ur5_dyn_generated::ur5::EFFORT_LIMIT;
 
 /// The paper's SMC gains with the boundary layer φ = 0.05 rad/s (docs/controllers.md §1 default at 1 kHz).
@@ -49,7 +49,7 @@ fn n0_errors_stay_within_the_zoh_bands() {
 
     // SMC-Sat: |s| ≤ d̄/(k1/φ + k2), |e| ≤ |s|/λ (docs/controllers.md §1, boundary layer).
     let g = smc_sat_paper();
-    let mut c = Smc::new(Ur5, g.clone()).unwrap();
+    let mut c = Smc::new(GeneratedRobot::Ur5, g.clone()).unwrap();
     let log = run_ur5(&mut c, &zero, T_END, undisturbed);
     let bound: [f64; 6] =
         std::array::from_fn(|i| d[i] / (g.lambda[i] * (g.k1[i] / g.phi[i] + g.k2[i])));
@@ -66,7 +66,7 @@ fn n0_errors_stay_within_the_zoh_bands() {
     // Computed torque: ë + Kd ė + Kp e = δ has static gain 1/Kp.
     for gains in [ComputedTorqueGains::paper(), ComputedTorqueGains::tuned()] {
         let bound: [f64; 6] = std::array::from_fn(|i| d[i] / gains.kp[i]);
-        let mut c = ComputedTorque::new(Ur5, gains).unwrap();
+        let mut c = ComputedTorque::new(GeneratedRobot::Ur5, gains).unwrap();
         assert_below(
             "CT N0",
             &max_error(&run_ur5(&mut c, &zero, T_END, undisturbed), 0.0, T_END),
@@ -78,7 +78,7 @@ fn n0_errors_stay_within_the_zoh_bands() {
     // worst has k1 = k1_min.
     let g = NtsmGains::tuned();
     let bound: [f64; 6] = std::array::from_fn(|i| 2.0 * g.phi[i] * (d[i] / g.k1[i]).atanh());
-    let mut c = Ntsm::new(Ur5, g).unwrap();
+    let mut c = Ntsm::new(GeneratedRobot::Ur5, g).unwrap();
     assert_below(
         "NTSM tuned N0",
         &max_error(&run_ur5(&mut c, &zero, T_END, undisturbed), 0.0, T_END),
@@ -86,7 +86,7 @@ fn n0_errors_stay_within_the_zoh_bands() {
     );
     let g = FgstsmGains::tuned();
     let bound: [f64; 6] = std::array::from_fn(|i| 2.0 * g.phi[i] * (d[i] / g.k1_min[i]).atanh());
-    let mut c = Fgstsm::new(Ur5, g).unwrap();
+    let mut c = Fgstsm::new(GeneratedRobot::Ur5, g).unwrap();
     assert_below(
         "FGSTSM tuned N0",
         &max_error(&run_ur5(&mut c, &zero, T_END, undisturbed), 0.0, T_END),
@@ -107,7 +107,7 @@ fn decade_times(log: &[Sample]) -> [[f64; 3]; 6] {
 #[test]
 fn n1_smc_converges_exponentially_at_ln10_over_lambda_per_decade() {
     let g = smc_sat_paper();
-    let mut c = Smc::new(Ur5, g.clone()).unwrap();
+    let mut c = Smc::new(GeneratedRobot::Ur5, g.clone()).unwrap();
     let log = run_ur5(&mut c, &N1_OFFSET, T_END, undisturbed);
     for (i, t) in decade_times(&log).iter().enumerate() {
         // On the surface ė = −λe: ln 10/λ = 0.768 s per decade. The layer's own pole is at
@@ -154,7 +154,7 @@ fn has_finite_time_signature(t: &[f64; 4]) -> bool {
 /// decays through all four decades by the law's own dynamics (3 s covers four decades of the
 /// slowest law used here, the tuned SMC at 0.46 s per decade).
 fn n1_hold_decades(config: &ControllerConfig) -> [[f64; 4]; 6] {
-    let mut c = config.build(Ur5).unwrap();
+    let mut c = config.build(GeneratedRobot::Ur5).unwrap();
     four_decade_times(&run_ur5_tracking(
         &mut *c,
         &N1_OFFSET,
@@ -199,7 +199,7 @@ fn n1_tuned_terminal_laws_converge_in_finite_time() {
             );
         }
         // Tracking the quintic, the finite time of docs/controllers.md §2 step 3 still holds to 1e-4 rad.
-        let mut c = config.build(Ur5).unwrap();
+        let mut c = config.build(GeneratedRobot::Ur5).unwrap();
         let log = run_ur5(&mut *c, &N1_OFFSET, T_END, undisturbed);
         for (i, t) in decade_times(&log).iter().enumerate() {
             // Reaching from |s(0)| = 0.05 rad takes tens of ms with k1 ≥ 7.7 rad/s²; sliding
@@ -229,7 +229,7 @@ fn n1_paper_ntsm_crawls_as_predicted() {
     // s(t)^{1−p} = s(0)^{1−p} + (p−1)a^p·t, and e ≈ s because ė is tiny. Joints 1–2 stay
     // above 1e-2 rad for the whole run (docs/controllers.md's "1e-2 not reached within 8 s").
     let g = NtsmGains::paper();
-    let mut c = Ntsm::new(Ur5, g.clone()).unwrap();
+    let mut c = Ntsm::new(GeneratedRobot::Ur5, g.clone()).unwrap();
     let log = run_ur5(&mut c, &N1_OFFSET, T_END, undisturbed);
     let last = log.last().unwrap();
     for i in 0..2 {
@@ -252,7 +252,7 @@ fn n1_paper_ntsm_crawls_as_predicted() {
 fn n1_tuned_presets_respect_torque_limits_and_computed_torque_matches_its_poles() {
     for law in Law::ALL {
         let mut c = ControllerConfig::preset(law, Preset::Tuned)
-            .build(Ur5)
+            .build(GeneratedRobot::Ur5)
             .unwrap();
         let log = run_ur5(&mut *c, &N1_OFFSET, T_END, undisturbed);
         assert_below(
@@ -283,14 +283,14 @@ fn n1_tuned_presets_respect_torque_limits_and_computed_torque_matches_its_poles(
 fn tuned_laws_keep_the_predicted_band_under_their_design_disturbance() {
     // τ_d = τ̄_design (the torque bound the tuned K1 = 1.25·d̄ was designed for) as a step at 2 s.
     let tau_bar = [2.5, 2.5, 2.5, 0.25, 0.25, 0.25];
-    let d_bar = acceleration_bound(&Ur5, reference_positions(), &tau_bar).unwrap();
+    let d_bar = acceleration_bound(&GeneratedRobot::Ur5, reference_positions(), &tau_bar).unwrap();
     let step = |t: f64| if t >= 2.0 { tau_bar } else { [0.0; 6] };
 
     // SMC: |e| ≤ d̄/((k1/φ + k2)·λ) (docs/controllers.md §1).
     let g = SmcGains::tuned();
     let bound: [f64; 6] =
         std::array::from_fn(|i| d_bar[i] / ((g.k1[i] / g.phi[i] + g.k2[i]) * g.lambda[i]));
-    let mut c = Smc::new(Ur5, g).unwrap();
+    let mut c = Smc::new(GeneratedRobot::Ur5, g).unwrap();
     assert_below(
         "SMC tuned, step τ̄",
         &max_error(&run_ur5(&mut c, &[0.0; 6], T_END, step), 0.0, T_END),
@@ -304,7 +304,7 @@ fn tuned_laws_keep_the_predicted_band_under_their_design_disturbance() {
         d_bar.iter().zip(&g.k1).all(|(d, k)| d < k),
         "tuned K1 must exceed d̄: {d_bar:?}"
     );
-    let mut c = Ntsm::new(Ur5, g).unwrap();
+    let mut c = Ntsm::new(GeneratedRobot::Ur5, g).unwrap();
     assert_below(
         "NTSM tuned, step τ̄",
         &max_error(&run_ur5(&mut c, &[0.0; 6], T_END, step), 0.0, T_END),
@@ -321,9 +321,9 @@ fn sgn_smc_chatters_at_the_sample_rate_and_sat_does_not() {
             .map(|w| (w[1].tau[i] - w[0].tau[i]).abs())
             .fold(0.0, f64::max)
     };
-    let mut sgn = Smc::new(Ur5, SmcGains::paper()).unwrap();
+    let mut sgn = Smc::new(GeneratedRobot::Ur5, SmcGains::paper()).unwrap();
     let log = run_ur5(&mut sgn, &[0.0; 6], 3.0, undisturbed);
-    let mut sat = Smc::new(Ur5, smc_sat_paper()).unwrap();
+    let mut sat = Smc::new(GeneratedRobot::Ur5, smc_sat_paper()).unwrap();
     let log_sat = run_ur5(&mut sat, &[0.0; 6], 3.0, undisturbed);
     let (m, _) = ur5_dyn_generated::ur5::mass_matrix_and_bias(&common::Q_INITIAL, &[0.0; 6]);
     let k1 = SmcGains::paper().k1;
@@ -358,9 +358,9 @@ fn fgstsm_raises_k1_off_the_surface_and_lowers_it_on_the_surface() {
         0.25 / 3.0,
         0.25 / 3.0,
     ];
-    let d_bar = acceleration_bound(&Ur5, reference_positions(), &tau_d).unwrap();
+    let d_bar = acceleration_bound(&GeneratedRobot::Ur5, reference_positions(), &tau_d).unwrap();
     assert!(d_bar.iter().zip(&g.k1_min).all(|(d, k)| d < k));
-    let mut c = Fgstsm::new(Ur5, g.clone()).unwrap();
+    let mut c = Fgstsm::new(GeneratedRobot::Ur5, g.clone()).unwrap();
     let log = run_ur5(&mut c, &[0.0; 6], T_END, |t| {
         if t >= 2.0 { tau_d } else { [0.0; 6] }
     });
@@ -446,8 +446,9 @@ fn every_preset_tracks_without_nan_or_divergence() {
     for law in Law::ALL {
         for preset in Preset::ALL {
             for offset in [[0.0; 6], N1_OFFSET] {
-                let mut c: Box<dyn Controller + Send> =
-                    ControllerConfig::preset(law, preset).build(Ur5).unwrap();
+                let mut c: Box<dyn Controller + Send> = ControllerConfig::preset(law, preset)
+                    .build(GeneratedRobot::Ur5)
+                    .unwrap();
                 let log = run_ur5(&mut *c, &offset, T_END, undisturbed);
                 assert!(
                     log.iter()

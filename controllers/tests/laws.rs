@@ -8,7 +8,7 @@ use controllers::{
     Controller, ControllerConfig, Fgstsm, FgstsmGains, JointState, Law, Ntsm, NtsmGains, Preset,
     Reference, Regularization, Smc, SmcGains, Switching,
 };
-use ur5_dyn_generated::Ur5;
+use ur5_dyn_generated::GeneratedRobot;
 use ur5_dyn_generated::ur5::{bias, forward_dynamics, mass_matrix_and_bias};
 
 /// Every preset plus the other switching functions, so each sw variant is exercised.
@@ -57,7 +57,7 @@ fn positive_error_produces_torque_that_reduces_it_on_every_joint() {
                         qd: [0.0; 6],
                         qdd: [0.0; 6],
                     };
-                    let mut c = config.build(Ur5).unwrap();
+                    let mut c = config.build(GeneratedRobot::Ur5).unwrap();
                     let tau = c.torque(0.0, &state, &r);
                     let h = bias(&state.q, &state.qd);
                     let qdd = forward_dynamics(&state.q, &state.qd, &tau);
@@ -122,20 +122,20 @@ fn equivalent_control_keeps_the_state_on_its_surface() {
         k2: [0.0; 6],
         ..NtsmGains::paper()
     };
-    let mut ntsm = Ntsm::new(Ur5, ntsm_gains).unwrap();
+    let mut ntsm = Ntsm::new(GeneratedRobot::Ur5, ntsm_gains).unwrap();
     let fg_gains = FgstsmGains {
         k1_min: [0.0; 6],
         k1_max: [0.0; 6],
         k2: [0.0; 6],
         ..FgstsmGains::paper()
     };
-    let mut fg = Fgstsm::new(Ur5, fg_gains).unwrap();
+    let mut fg = Fgstsm::new(GeneratedRobot::Ur5, fg_gains).unwrap();
     let smc_gains = SmcGains {
         k1: [0.0; 6],
         k2: [0.0; 6],
         ..SmcGains::paper()
     };
-    let mut smc = Smc::new(Ur5, smc_gains.clone()).unwrap();
+    let mut smc = Smc::new(GeneratedRobot::Ur5, smc_gains.clone()).unwrap();
     let mut rng = Rng::new(2024);
     for _ in 0..200 {
         let (state, r) = random_case(&mut rng);
@@ -166,13 +166,13 @@ fn reaching_law_signs_match_the_docs() {
         switching: Switching::Sgn,
         ..NtsmGains::paper()
     };
-    let mut ntsm = Ntsm::new(Ur5, ntsm_gains.clone()).unwrap();
+    let mut ntsm = Ntsm::new(GeneratedRobot::Ur5, ntsm_gains.clone()).unwrap();
     let smc_gains = SmcGains {
         k2: [0.0; 6],
         switching: Switching::Sgn,
         ..SmcGains::paper()
     };
-    let mut smc = Smc::new(Ur5, smc_gains.clone()).unwrap();
+    let mut smc = Smc::new(GeneratedRobot::Ur5, smc_gains.clone()).unwrap();
     let mut rng = Rng::new(99);
     for _ in 0..200 {
         let (state, r) = random_case(&mut rng);
@@ -230,7 +230,7 @@ fn terminal_laws_are_finite_at_zero_error_including_signed_zeros() {
                     q: q_d,
                     qd: [0.0; 6],
                 };
-                let mut c = config.build(Ur5).unwrap();
+                let mut c = config.build(GeneratedRobot::Ur5).unwrap();
                 let tau = c.torque(0.0, &state, &r);
                 // v = q̈_d exactly, so τ = M̂ q̈_d + ĥ.
                 let (m, h) = mass_matrix_and_bias(&state.q, &state.qd);
@@ -262,7 +262,7 @@ fn terminal_laws_are_finite_at_zero_error_including_signed_zeros() {
                     q: q_d.map(|x| x - de),
                     qd: [-ded; 6],
                 };
-                let mut c = config.build(Ur5).unwrap();
+                let mut c = config.build(GeneratedRobot::Ur5).unwrap();
                 let tau = c.torque(0.0, &state, &r);
                 let sig = c.signals();
                 let all = tau
@@ -416,7 +416,7 @@ fn signals_describe_the_step() {
     let mut rng = Rng::new(5);
     let mut inside_band = 0;
     for config in configs() {
-        let mut c = config.build(Ur5).unwrap();
+        let mut c = config.build(GeneratedRobot::Ur5).unwrap();
         for k in 0..40 {
             let (state, r) = if k % 2 == 0 {
                 random_case(&mut rng)
@@ -478,7 +478,7 @@ fn steps_are_deterministic_and_reset_clears_state() {
     let mut rng = Rng::new(11);
     let cases: Vec<_> = (0..100).map(|_| random_case(&mut rng)).collect();
     for config in configs() {
-        let mut c = config.build(Ur5).unwrap();
+        let mut c = config.build(GeneratedRobot::Ur5).unwrap();
         let run = |c: &mut Box<dyn Controller + Send>| -> Vec<([f64; 6], controllers::ControllerSignals)> {
             cases.iter().enumerate().map(|(k, (s, r))| (c.torque(k as f64 * 1e-3, s, r), *c.signals())).collect()
         };
@@ -486,7 +486,7 @@ fn steps_are_deterministic_and_reset_clears_state() {
         c.reset();
         let second = run(&mut c);
         assert_eq!(first, second, "{}", c.name());
-        let mut fresh = config.build(Ur5).unwrap();
+        let mut fresh = config.build(GeneratedRobot::Ur5).unwrap();
         assert_eq!(first, run(&mut fresh), "{}", c.name());
     }
 }
@@ -506,7 +506,7 @@ fn regularization_makes_the_equivalent_term_lipschitz() {
             regularization: reg,
             ..NtsmGains::paper()
         };
-        let mut c = Ntsm::new(Ur5, gains).unwrap();
+        let mut c = Ntsm::new(GeneratedRobot::Ur5, gains).unwrap();
         let state = JointState {
             q: Q_INITIAL,
             qd: [-ed; 6],

@@ -4,7 +4,7 @@ mod common;
 
 use common::{Q_INITIAL, Rng, reference_positions};
 use controllers::{Dynamics, PerturbedModel, acceleration_bound};
-use ur5_dyn_generated::{Ur5, Ur5Paper};
+use ur5_dyn_generated::GeneratedRobot;
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * (1.0 + a.abs().max(b.abs()))
@@ -22,18 +22,26 @@ fn generated_models_evaluate_their_own_robot_file() {
     // link parameters (Ur5 vs Ur5Paper: g(0)₂ −53.8 vs −51.5 N·m).
     let ur5 = numeric(ur5_dyn_generated::ur5::ROBOT_TOML, "ur5.toml");
     let paper = numeric(ur5_dyn_generated::paper::ROBOT_TOML, "ur5-paper.toml");
-    let boxed: Box<dyn Dynamics + Send> = Box::new(Ur5);
+    let boxed: Box<dyn Dynamics + Send> = Box::new(GeneratedRobot::Ur5);
     let mut rng = Rng::new(3);
     for _ in 0..200 {
         let (q, qd) = (rng.vector(-3.0, 3.0), rng.vector(-2.0, 2.0));
         for (name, got, reference) in [
             // Through the trait: the markers also have inherent methods of the same name,
             // which method-call syntax would pick instead.
-            ("Ur5", Dynamics::mass_matrix_and_bias(&Ur5, &q, &qd), &ur5),
-            ("Box<Ur5>", boxed.mass_matrix_and_bias(&q, &qd), &ur5),
+            (
+                "Ur5",
+                Dynamics::mass_matrix_and_bias(&GeneratedRobot::Ur5, &q, &qd),
+                &ur5,
+            ),
+            (
+                "Box<GeneratedRobot::Ur5>",
+                boxed.mass_matrix_and_bias(&q, &qd),
+                &ur5,
+            ),
             (
                 "Ur5Paper",
-                Dynamics::mass_matrix_and_bias(&Ur5Paper, &q, &qd),
+                Dynamics::mass_matrix_and_bias(&GeneratedRobot::Ur5Paper, &q, &qd),
                 &paper,
             ),
         ] {
@@ -65,7 +73,7 @@ fn generated_models_evaluate_their_own_robot_file() {
 fn gravity_at_zero_matches_the_docs_oracle() {
     // docs/controllers.md §7: g(0) ≈ (0, −53.8, −15.6, 0, 0, 0) N·m with UR's DH and masses (z up); the paper
     // model reproduces the study's (0, −51.49, −14.61, …).
-    let (_, h) = Ur5.mass_matrix_and_bias(&[0.0; 6], &[0.0; 6]);
+    let (_, h) = GeneratedRobot::Ur5.mass_matrix_and_bias(&[0.0; 6], &[0.0; 6]);
     let expected = [0.0, -53.8, -15.6, 0.0, 0.0, 0.0];
     for i in 0..6 {
         assert!(
@@ -73,7 +81,7 @@ fn gravity_at_zero_matches_the_docs_oracle() {
             "g(0) = {h:?}"
         );
     }
-    let (_, h) = Ur5Paper.mass_matrix_and_bias(&[0.0; 6], &[0.0; 6]);
+    let (_, h) = GeneratedRobot::Ur5Paper.mass_matrix_and_bias(&[0.0; 6], &[0.0; 6]);
     assert!(
         (h[1] + 51.49).abs() < 0.05 && (h[2] + 14.61).abs() < 0.05,
         "paper g(0) = {h:?}"
@@ -82,18 +90,19 @@ fn gravity_at_zero_matches_the_docs_oracle() {
 
 #[test]
 fn perturbed_model_with_unit_scaling_is_the_nominal_model() {
-    let nominal = PerturbedModel::ur5().unwrap();
-    let unit = PerturbedModel::ur5_scaled(&[1.0; 6], &[1.0; 6]).unwrap();
-    let mismatch = PerturbedModel::ur5_scaled(
+    let nominal = PerturbedModel::of(GeneratedRobot::Ur5).unwrap();
+    let unit = PerturbedModel::scaled(GeneratedRobot::Ur5, &[1.0; 6], &[1.0; 6]).unwrap();
+    let mismatch = PerturbedModel::scaled(
+        GeneratedRobot::Ur5,
         &[1.2, 0.8, 1.2, 0.8, 1.2, 0.8],
         &[1.2, 0.8, 1.2, 0.8, 1.2, 0.8],
     )
     .unwrap();
-    let payload = PerturbedModel::ur5_with_payload(2.0, [0.0, 0.0, 0.05]).unwrap();
+    let payload = PerturbedModel::with_payload(GeneratedRobot::Ur5, 2.0, [0.0, 0.0, 0.05]).unwrap();
     let mut rng = Rng::new(8);
     for _ in 0..20 {
         let (q, qd) = (rng.vector(-3.0, 3.0), rng.vector(-2.0, 2.0));
-        let (mg, hg) = Ur5.mass_matrix_and_bias(&q, &qd);
+        let (mg, hg) = GeneratedRobot::Ur5.mass_matrix_and_bias(&q, &qd);
         for model in [&nominal, &unit] {
             let (m, h) = model.mass_matrix_and_bias(&q, &qd);
             for i in 0..6 {
@@ -116,7 +125,14 @@ fn perturbed_model_with_unit_scaling_is_the_nominal_model() {
         );
     }
     assert_eq!(nominal.robot().links.len(), 6);
-    assert!(PerturbedModel::ur5_scaled(&[1.0, -1.0, 1.0, 1.0, 1.0, 1.0], &[1.0; 6]).is_err());
+    assert!(
+        PerturbedModel::scaled(
+            GeneratedRobot::Ur5,
+            &[1.0, -1.0, 1.0, 1.0, 1.0, 1.0],
+            &[1.0; 6]
+        )
+        .is_err()
+    );
 }
 
 /// Inverse by Gauss–Jordan elimination with partial pivoting (not the crate's Cholesky).
@@ -163,7 +179,7 @@ fn acceleration_bound_is_the_row_sum_of_the_inverse_inertia() {
     };
     let refs = reference_positions();
     let tau_bar = [5.0, 5.0, 5.0, 0.5, 0.5, 0.5];
-    let d = acceleration_bound(&Ur5, refs.iter().copied(), &tau_bar).unwrap();
+    let d = acceleration_bound(&GeneratedRobot::Ur5, refs.iter().copied(), &tau_bar).unwrap();
     let expected = by_hand(&refs, &tau_bar);
     for i in 0..6 {
         assert!(
@@ -178,7 +194,7 @@ fn acceleration_bound_is_the_row_sum_of_the_inverse_inertia() {
     for _ in 0..50 {
         let qs: Vec<[f64; 6]> = (0..8).map(|_| rng.vector(-3.0, 3.0)).collect();
         let tau_bar = rng.vector(0.0, 10.0);
-        let d = acceleration_bound(&Ur5, qs.iter().copied(), &tau_bar).unwrap();
+        let d = acceleration_bound(&GeneratedRobot::Ur5, qs.iter().copied(), &tau_bar).unwrap();
         let expected = by_hand(&qs, &tau_bar);
         for i in 0..6 {
             assert!(close(d[i], expected[i], 1e-9), "joint {}", i + 1);
@@ -193,16 +209,26 @@ fn acceleration_bound_is_the_row_sum_of_the_inverse_inertia() {
             }
         }
     }
-    let d = acceleration_bound(&Ur5, refs.iter().copied(), &tau_bar).unwrap();
-    let d2 = acceleration_bound(&Ur5, refs.iter().copied(), &tau_bar.map(|t| 2.0 * t)).unwrap();
+    let d = acceleration_bound(&GeneratedRobot::Ur5, refs.iter().copied(), &tau_bar).unwrap();
+    let d2 = acceleration_bound(
+        &GeneratedRobot::Ur5,
+        refs.iter().copied(),
+        &tau_bar.map(|t| 2.0 * t),
+    )
+    .unwrap();
     for i in 0..6 {
         assert!(close(d2[i], 2.0 * d[i], 1e-12));
     }
     // The UR5's shoulder–elbow coupling makes d̄ ≫ τ̄/M_ii (docs/controllers.md §0).
-    let (m, _) = Ur5.mass_matrix_and_bias(&Q_INITIAL, &[0.0; 6]);
+    let (m, _) = GeneratedRobot::Ur5.mass_matrix_and_bias(&Q_INITIAL, &[0.0; 6]);
     assert!(d[2] > 2.0 * tau_bar[2] / m[2][2]);
     // The tuned presets' K1 is 1.25·d̄ for τ̄ = (2.5, 2.5, 2.5, 0.25, 0.25, 0.25) N·m.
-    let design = acceleration_bound(&Ur5, refs, &[2.5, 2.5, 2.5, 0.25, 0.25, 0.25]).unwrap();
+    let design = acceleration_bound(
+        &GeneratedRobot::Ur5,
+        refs,
+        &[2.5, 2.5, 2.5, 0.25, 0.25, 0.25],
+    )
+    .unwrap();
     for i in 0..6 {
         assert!(
             (controllers::TUNED_K1[i] / (1.25 * design[i]) - 1.0).abs() < 0.02,

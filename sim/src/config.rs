@@ -10,7 +10,7 @@
 //!
 //! ```toml
 //! name = "paper"                # results/<name>: letters, digits, - _ . (not . or ..), ≤ 100
-//! robot = "ur5"                 # ur5 | ur5-paper | ur5-geared (plant and nominal model)
+//! robot = "ur5"                 # a robots/ file stem (ur5, ur10e, ur5-paper, …) or a robot file path
 //! duration = 8.0                # t_end (s)
 //! seed = 0
 //! [controller]
@@ -69,41 +69,7 @@ pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
     ("gain-range", include_str!("../scenarios/gain-range.toml")),
 ];
 
-/// Which generated robot model is the plant and the controllers' nominal model.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RobotName {
-    /// UR5 (CB3), `robots/ur5.toml`.
-    #[default]
-    Ur5,
-    /// The fitted set reproducing the paper's g(0), `robots/ur5-paper.toml`.
-    Ur5Paper,
-    /// UR5 plus estimated rotor inertia and joint friction, `robots/ur5-geared.toml`.
-    Ur5Geared,
-}
-
-impl RobotName {
-    /// Every compiled-in robot.
-    pub const ALL: [RobotName; 3] = [RobotName::Ur5, RobotName::Ur5Paper, RobotName::Ur5Geared];
-
-    /// The CLI / file name (`ur5`, `ur5-paper`, `ur5-geared`).
-    pub fn name(self) -> &'static str {
-        match self {
-            RobotName::Ur5 => "ur5",
-            RobotName::Ur5Paper => "ur5-paper",
-            RobotName::Ur5Geared => "ur5-geared",
-        }
-    }
-
-    /// The robot file the generated code was built from (workspace-relative).
-    pub fn file(self) -> &'static str {
-        match self {
-            RobotName::Ur5 => "robots/ur5.toml",
-            RobotName::Ur5Paper => "robots/ur5-paper.toml",
-            RobotName::Ur5Geared => "robots/ur5-geared.toml",
-        }
-    }
-}
+pub use crate::robot::{GeneratedRobot, RobotName};
 
 /// Plant integration / controller timing mode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -139,8 +105,9 @@ pub struct ScenarioFile {
     pub name: Option<String>,
     /// One-line description.
     pub description: Option<String>,
-    /// Robot model (default `ur5`).
-    pub robot: Option<RobotName>,
+    /// Robot: a compiled-in name or a robot file path, relative to the scenario file (default
+    /// `ur5`; see [`RobotName::resolve`]).
+    pub robot: Option<String>,
     /// Simulated duration t_end (s, default 8).
     pub duration: Option<f64>,
     /// Seed of every random signal (default 0).
@@ -988,14 +955,11 @@ impl Scenario {
         base: Option<&Path>,
         robot: Option<RobotName>,
     ) -> Result<Scenario, SimError> {
-        let mut raw: ScenarioFile = toml::from_str(text).map_err(|e| SimError::Parse {
+        let raw: ScenarioFile = toml::from_str(text).map_err(|e| SimError::Parse {
             file: origin.to_string(),
             message: parse_message(text, &e),
         })?;
-        if robot.is_some() {
-            raw.robot = robot;
-        }
-        Scenario::validate(raw, origin, default_name, base)
+        Scenario::validate(raw, origin, default_name, base, robot)
             .map_err(|e| locate_controller_error(e, text))
     }
 
@@ -1011,17 +975,14 @@ impl Scenario {
         base: Option<&Path>,
         robot: Option<RobotName>,
     ) -> Result<Scenario, SimError> {
-        let mut raw: ScenarioFile =
+        let raw: ScenarioFile =
             toml::Value::Table(table)
                 .try_into()
                 .map_err(|e: toml::de::Error| SimError::Parse {
                     file: origin.to_string(),
                     message: e.to_string().trim_end().to_string(),
                 })?;
-        if robot.is_some() {
-            raw.robot = robot;
-        }
-        Scenario::validate(raw, origin, default_name, base)
+        Scenario::validate(raw, origin, default_name, base, robot)
     }
 
     fn validate(
@@ -1029,8 +990,16 @@ impl Scenario {
         origin: &str,
         default_name: &str,
         base: Option<&Path>,
+        robot_override: Option<RobotName>,
     ) -> Result<Scenario, SimError> {
         let c = Checker { file: origin };
+        let robot = match (robot_override, &raw.robot) {
+            (Some(robot), _) => robot,
+            (None, None) => RobotName::default(),
+            (None, Some(spec)) => {
+                RobotName::resolve(spec, base).map_err(|e| c.err("robot", spec, &e.to_string()))?
+            }
+        };
         let duration = c.positive("duration", raw.duration.unwrap_or(8.0))?;
 
         // Timing first: controller configs need the sample period.
@@ -1123,7 +1092,6 @@ impl Scenario {
         };
 
         // Controllers (the `tuned` presets are designed for the scenario's robot).
-        let robot = raw.robot.unwrap_or_default();
         let tuned_k1 = robot.tuned_k1();
         let ctrl_table = raw.controller.unwrap_or_else(|| {
             let mut t = toml::Table::new();

@@ -1,4 +1,4 @@
-//! `sim dynamics`: evaluate the generated dynamics on states read as JSON lines.
+//! `sim dynamics`: evaluate a robot's dynamics on states read as JSON lines.
 //!
 //! One object per line (blank lines skipped), by [`DynamicsMode`]:
 //!
@@ -8,7 +8,8 @@
 //! | `forward` | `{"q":[6],"qd":[6],"tau":[6]}` (τ in N·m) | `{"qdd":[6]}`: q̈ = M⁻¹(τ − C q̇ − g) (rad/s²), rigid body only (no friction) |
 //! | `kinematics` | `{"q":[6]}` | `{"R":[[3]x3],"p":[3]}`: the flange orientation (rows) and position (m) in the base frame |
 //!
-//! Every value comes from the generated code; a field the mode does not read is an error.
+//! Every value comes from the robot's generated code (the numeric model for a robot file that is
+//! not compiled in); a field the mode does not read is an error.
 //!
 //! Input limits, each violation an error naming the line: a line holds at most
 //! [`MAX_LINE_BYTES`] (64 KiB) and is UTF-8; every number is finite; each position lies within

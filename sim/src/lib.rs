@@ -21,6 +21,7 @@ pub mod metrics;
 pub mod model;
 pub mod output;
 pub mod plant;
+pub mod robot;
 pub mod simulate;
 pub mod stdout;
 pub mod stiffness;

@@ -79,13 +79,6 @@ impl From<PresetArg> for Preset {
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
-enum RobotArg {
-    Ur5,
-    Ur5Paper,
-    Ur5Geared,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
 enum ModeArg {
     Inverse,
     Forward,
@@ -103,14 +96,22 @@ impl From<ModeArg> for sim::dynamics_io::DynamicsMode {
     }
 }
 
-impl From<RobotArg> for RobotName {
-    fn from(r: RobotArg) -> RobotName {
-        match r {
-            RobotArg::Ur5 => RobotName::Ur5,
-            RobotArg::Ur5Paper => RobotName::Ur5Paper,
-            RobotArg::Ur5Geared => RobotName::Ur5Geared,
-        }
+/// The robot of `--robot NAME|FILE` (exit 2 if it is neither), with the numeric-model note on
+/// standard error for a file that is not compiled in.
+fn robot_arg(spec: &str) -> Result<RobotName, Failure> {
+    let robot = RobotName::resolve(spec, None).map_err(|e| Failure {
+        code: 2,
+        error: anyhow::anyhow!("--robot: {e}"),
+    })?;
+    if let Some(note) = robot.note() {
+        eprintln!("{note}");
     }
+    Ok(robot)
+}
+
+/// [`robot_arg`] of an optional argument.
+fn optional_robot_arg(spec: Option<&str>) -> Result<Option<RobotName>, Failure> {
+    spec.map(robot_arg).transpose()
 }
 
 #[derive(clap::Args, Debug)]
@@ -144,9 +145,10 @@ struct Common {
     /// Write every N-th controller sample to timeseries.csv (overrides the scenario).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     record_every: Option<u64>,
-    /// Replace the scenario's robot (plant and nominal model).
-    #[arg(long, value_enum)]
-    robot: Option<RobotArg>,
+    /// Replace the scenario's robot (plant and nominal model): a compiled-in name (`sim list`)
+    /// or a robot file path (not compiled in: runs on the numeric model).
+    #[arg(long, value_name = "NAME|FILE")]
+    robot: Option<String>,
     /// Replace the scenario's seed.
     #[arg(long)]
     seed: Option<u64>,
@@ -186,9 +188,9 @@ enum Command {
     /// (rigid body, no friction); --mode kinematics: {"q":[6]} → {"R":[[3]x3],"p":[3]} (the
     /// flange pose in the base frame, m).
     Dynamics {
-        /// Which generated model.
-        #[arg(long, value_enum, default_value = "ur5")]
-        robot: RobotArg,
+        /// Robot: a compiled-in name (`sim list`) or a robot file path (numeric model).
+        #[arg(long, value_name = "NAME|FILE", default_value = "ur5")]
+        robot: String,
         /// What to evaluate.
         #[arg(long, value_enum, default_value = "inverse")]
         mode: ModeArg,
@@ -211,9 +213,9 @@ enum Command {
         /// Recordings (several are stacked).
         #[arg(required = true)]
         data: Vec<PathBuf>,
-        /// Robot whose base regressor is fitted.
-        #[arg(long, value_enum, default_value = "ur5")]
-        robot: RobotArg,
+        /// Compiled-in robot whose generated base regressor is fitted (`sim list`).
+        #[arg(long, value_name = "NAME", default_value = "ur5")]
+        robot: String,
         /// Output directory.
         #[arg(short, long, default_value = "results/identify")]
         output: PathBuf,
@@ -260,9 +262,9 @@ struct SweepArgs {
     /// Rerun and keep the time series of the K best and K worst runs per controller.
     #[arg(long, value_name = "K", default_value_t = 0)]
     keep_timeseries: usize,
-    /// Replace the spec's and the scenario's robot.
-    #[arg(long, value_enum)]
-    robot: Option<RobotArg>,
+    /// Replace the spec's and the scenario's robot: a compiled-in name or a robot file path.
+    #[arg(long, value_name = "NAME|FILE")]
+    robot: Option<String>,
     /// Start afresh in a folder that holds another campaign or command's output.
     #[arg(long)]
     force: bool,
@@ -386,7 +388,13 @@ impl From<SimError> for Failure {
 }
 
 fn load(common: &Common) -> Result<Scenario, Failure> {
-    let mut sc = Scenario::load_for(&common.scenario, common.robot.map(Into::into))?;
+    let robot = optional_robot_arg(common.robot.as_deref())?;
+    let mut sc = Scenario::load_for(&common.scenario, robot)?;
+    if robot.is_none()
+        && let Some(note) = sc.robot.note()
+    {
+        eprintln!("{note}");
+    }
     if let Some(s) = common.seed {
         sc.seed = s;
     }
@@ -490,7 +498,8 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         return Ok(());
     }
     let spec = args.spec.unwrap_or_default();
-    let campaign = Campaign::load(&spec, args.robot.map(Into::into))?;
+    let robot = optional_robot_arg(args.robot.as_deref())?;
+    let campaign = Campaign::load(&spec, robot)?;
     let name = campaign.info.name.clone();
     let runs_total = campaign.samples() * campaign.info.controllers.len() as u64;
     let default_dir = || {
@@ -675,14 +684,18 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
 fn execute(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::List => {
-            outln!("robots (compiled in; B = base parameters):")?;
-            for r in RobotName::ALL {
+            outln!(
+                "robots (compiled in; --robot NAME, or --robot FILE for any robot file; B = base \
+                 parameters):"
+            )?;
+            for r in sim::config::GeneratedRobot::ALL {
                 outln!(
-                    "  {:<16} {:<30} {:<24} B = {}",
+                    "  {:<12} {:<30} {:<24} B = {:<3} {}",
                     r.name(),
                     r.display_name(),
                     r.file(),
-                    r.base_parameter_count()
+                    r.base_parameter_count(),
+                    sim::robot::source_line(r.robot_file_text())
                 )?;
             }
             outln!("controllers (law × preset: paper, tuned):")?;
@@ -721,6 +734,15 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                 code: 2,
                 error: e.into(),
             };
+            let robot = robot_arg(&robot)?
+                .generated_robot()
+                .ok_or_else(|| Failure {
+                    code: 2,
+                    error: anyhow::anyhow!(
+                        "--robot {robot}: identification fits the generated base regressor, so the \
+                     robot must be compiled in (copy the file into robots/ and rebuild)"
+                    ),
+                })?;
             let recordings = data
                 .iter()
                 .map(|p| sim::identify::data::Recording::read(p))
@@ -733,7 +755,7 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                 held_torque,
                 physical,
             };
-            let id = sim::identify::identify(robot.into(), &recordings, &options).map_err(input)?;
+            let id = sim::identify::identify(robot, &recordings, &options).map_err(input)?;
             sim::identify::report::write_identification(&output, &id)?;
             out!("{}", sim::identify::report::summary(&id))?;
             outln!(
@@ -743,12 +765,13 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             Ok(())
         }
         Command::Dynamics { robot, mode, file } => {
+            let robot = robot_arg(&robot)?;
             let stdout = std::io::stdout().lock();
             match file {
                 None => {
                     let stdin = std::io::stdin().lock();
                     sim::dynamics_io::dynamics_json_lines(
-                        robot.into(),
+                        robot,
                         mode.into(),
                         stdin,
                         "<stdin>",
@@ -762,7 +785,7 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                     })?;
                     let origin = path.display().to_string();
                     sim::dynamics_io::dynamics_json_lines(
-                        robot.into(),
+                        robot,
                         mode.into(),
                         BufReader::new(f),
                         &origin,

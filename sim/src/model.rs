@@ -1,6 +1,8 @@
-//! The rigid-body models the simulator uses: the generated UR5 / paper / geared code (fast, the nominal
-//! plant and the controllers' belief) or the numeric reference of a modified robot (payload,
-//! link scaling), behind one `match`-dispatched type.
+//! The rigid-body models the simulator uses: the generated code of a compiled-in robot (fast, the
+//! nominal plant and the controllers' belief), its parametric generated code at the base
+//! parameters of a varied robot (payload, link scaling), or the numeric reference (a robot file
+//! read at run time, or drive terms the generated code has no place for), behind one
+//! `match`-dispatched type.
 //!
 //! Conventions as in `ur5_dyn_generated`: joint order base → flange, q in rad, q̇ in rad/s,
 //! τ in N·m, standard DH frames, base z up. Equation of motion `M(q)q̈ + C(q,q̇)q̇ + g(q) = τ`.
@@ -10,7 +12,10 @@ use std::sync::Arc;
 use codegen::{NumericModel, Robot, RobotError};
 use controllers::{DOF, Dynamics};
 
-use crate::config::{Friction, Mismatch, Payload, RobotName};
+use ur5_dyn_generated::{BaseParameterSet, GeneratedRobot};
+
+use crate::config::{Friction, Mismatch, Payload};
+use crate::robot::RobotName;
 
 /// Flange pose: rotation (base frame) and position (m).
 pub type Pose = ([[f64; 3]; 3], [f64; 3]);
@@ -18,80 +23,41 @@ pub type Pose = ([[f64; 3]; 3], [f64; 3]);
 /// A rigid-body model of the arm.
 #[derive(Clone, Debug)]
 pub enum RigidBodyModel {
-    /// Generated code for `robots/ur5.toml`.
-    Ur5,
-    /// Generated code for `robots/ur5-paper.toml`.
-    Ur5Paper,
-    /// Generated code for `robots/ur5-geared.toml`.
-    Ur5Geared,
-    /// The parametric generated code of `robots/ur5.toml` at base parameters β (a varied plant).
-    Ur5Parametric(Arc<[f64; ur5_dyn_generated::ur5::BASE_PARAMETERS]>),
-    /// The parametric generated code of `robots/ur5-paper.toml` at β.
-    Ur5PaperParametric(Arc<[f64; ur5_dyn_generated::paper::BASE_PARAMETERS]>),
-    /// The parametric generated code of `robots/ur5-geared.toml` at β.
-    Ur5GearedParametric(Arc<[f64; ur5_dyn_generated::geared::BASE_PARAMETERS]>),
-    /// Numeric recursive Newton–Euler / CRBA of a modified robot whose parameters the generated
-    /// code has no place for (≈5–10× slower), e.g. armature on a robot file without any.
+    /// The generated code of a compiled-in robot file.
+    Generated(GeneratedRobot),
+    /// The parametric generated code of a compiled-in robot at base parameters β (a varied
+    /// plant or belief; β computed once when the model is built).
+    Parametric(Arc<BaseParameterSet>),
+    /// Numeric recursive Newton–Euler / CRBA (≈5–10× slower): a robot file that is not compiled
+    /// in, or a modified robot whose parameters the generated code has no place for (armature on
+    /// a robot file without any).
     Numeric(Arc<NumericModel>),
 }
 
 impl RobotName {
-    /// The robot description file text compiled into the generated crate.
-    pub fn robot_toml(self) -> &'static str {
-        match self {
-            RobotName::Ur5 => ur5_dyn_generated::ur5::ROBOT_TOML,
-            RobotName::Ur5Paper => ur5_dyn_generated::paper::ROBOT_TOML,
-            RobotName::Ur5Geared => ur5_dyn_generated::geared::ROBOT_TOML,
-        }
-    }
-    /// The robot's display name from its file.
-    pub fn display_name(self) -> &'static str {
-        match self {
-            RobotName::Ur5 => ur5_dyn_generated::ur5::NAME,
-            RobotName::Ur5Paper => ur5_dyn_generated::paper::NAME,
-            RobotName::Ur5Geared => ur5_dyn_generated::geared::NAME,
-        }
-    }
-    /// Joint effort limits τ_max (N·m).
-    pub fn effort_limit(self) -> [f64; DOF] {
-        match self {
-            RobotName::Ur5 => ur5_dyn_generated::ur5::EFFORT_LIMIT,
-            RobotName::Ur5Paper => ur5_dyn_generated::paper::EFFORT_LIMIT,
-            RobotName::Ur5Geared => ur5_dyn_generated::geared::EFFORT_LIMIT,
-        }
-    }
-    /// Joint velocity limits q̇_max (rad/s).
-    pub fn velocity_limit(self) -> [f64; DOF] {
-        match self {
-            RobotName::Ur5 => ur5_dyn_generated::ur5::VELOCITY_LIMIT,
-            RobotName::Ur5Paper => ur5_dyn_generated::paper::VELOCITY_LIMIT,
-            RobotName::Ur5Geared => ur5_dyn_generated::geared::VELOCITY_LIMIT,
-        }
-    }
-    /// Joint position limits [lo, hi] (rad), `None` for a continuous joint.
-    pub fn position_limit(self) -> [Option<[f64; 2]>; DOF] {
-        match self {
-            RobotName::Ur5 => ur5_dyn_generated::ur5::POSITION_LIMIT,
-            RobotName::Ur5Paper => ur5_dyn_generated::paper::POSITION_LIMIT,
-            RobotName::Ur5Geared => ur5_dyn_generated::geared::POSITION_LIMIT,
-        }
-    }
     /// The generated model of this robot.
+    ///
+    /// The generated code for a compiled-in robot, the numeric model for a robot file read at
+    /// run time.
     pub fn generated(self) -> RigidBodyModel {
         match self {
-            RobotName::Ur5 => RigidBodyModel::Ur5,
-            RobotName::Ur5Paper => RigidBodyModel::Ur5Paper,
-            RobotName::Ur5Geared => RigidBodyModel::Ur5Geared,
+            RobotName::Generated(r) => RigidBodyModel::Generated(r),
+            RobotName::File(f) => RigidBodyModel::Numeric(Arc::new(NumericModel::new(&f.robot))),
         }
     }
 
-    /// The validated robot description compiled in.
+    /// The validated robot description.
     ///
     /// # Errors
-    /// The validator's message (cannot happen for the compiled-in files, which were validated
-    /// when the crate was built).
+    /// The validator's message (cannot happen: compiled-in files were validated when the crate
+    /// was built, and files read at run time when they were read).
     pub fn robot(self) -> Result<Robot, String> {
-        Robot::from_toml_str(self.robot_toml(), self.name()).map_err(|e| e.to_string())
+        match self {
+            RobotName::Generated(r) => {
+                Robot::from_toml_str(r.robot_file_text(), r.file()).map_err(|e| e.to_string())
+            }
+            RobotName::File(f) => Ok(f.robot.clone()),
+        }
     }
 
     /// The joint friction of the robot file, `None` if the file has none (the UR files), as
@@ -116,10 +82,18 @@ impl RobotName {
     pub fn tuned_k1(self) -> [f64; DOF] {
         // a constant of the robot: computed once per process (campaigns validate thousands of
         // scenarios)
-        static CACHE: [std::sync::OnceLock<[f64; DOF]>; RobotName::ALL.len()] =
-            [const { std::sync::OnceLock::new() }; RobotName::ALL.len()];
-        let index = RobotName::ALL.iter().position(|&r| r == self).unwrap_or(0);
-        *CACHE[index].get_or_init(|| self.compute_tuned_k1())
+        static CACHE: [std::sync::OnceLock<[f64; DOF]>; GeneratedRobot::ALL.len()] =
+            [const { std::sync::OnceLock::new() }; GeneratedRobot::ALL.len()];
+        match self {
+            RobotName::Generated(r) => {
+                let index = GeneratedRobot::ALL
+                    .iter()
+                    .position(|&a| a == r)
+                    .unwrap_or(0);
+                *CACHE[index].get_or_init(|| self.compute_tuned_k1())
+            }
+            RobotName::File(f) => *f.tuned_k1.get_or_init(|| self.compute_tuned_k1()),
+        }
     }
 
     fn compute_tuned_k1(self) -> [f64; DOF] {
@@ -175,11 +149,10 @@ impl RobotName {
         if mismatch.is_none() && payload.is_none() && armature.is_none() {
             return Ok(None);
         }
-        let mut robot =
-            Robot::from_toml_str(self.robot_toml(), self.name()).map_err(|e| VariationError {
-                key: "robot".into(),
-                message: e.to_string(),
-            })?;
+        let mut robot = self.robot().map_err(|message| VariationError {
+            key: "robot".into(),
+            message,
+        })?;
         let key_of = |prefix: &str, e: &RobotError| match e {
             RobotError::Invalid { field, .. } => format!("{prefix}.{field}"),
             _ => prefix.to_string(),
@@ -221,91 +194,14 @@ impl RobotName {
         Ok(Some(robot))
     }
 
-    /// Number of base parameters B of the generated module.
-    pub fn base_parameter_count(self) -> usize {
-        self.base_parameter_names().len()
-    }
-
-    /// Name of the standard parameter each base parameter β_b starts from (`Ixx3`, `m2`, …).
-    pub fn base_parameter_names(self) -> &'static [&'static str] {
-        match self {
-            RobotName::Ur5 => &ur5_dyn_generated::ur5::BASE_PARAMETER_NAMES,
-            RobotName::Ur5Paper => &ur5_dyn_generated::paper::BASE_PARAMETER_NAMES,
-            RobotName::Ur5Geared => &ur5_dyn_generated::geared::BASE_PARAMETER_NAMES,
-        }
-    }
-
-    /// β of the robot file's own parameters.
-    pub fn nominal_base_parameters(self) -> &'static [f64] {
-        match self {
-            RobotName::Ur5 => &ur5_dyn_generated::ur5::NOMINAL_BASE_PARAMETERS,
-            RobotName::Ur5Paper => &ur5_dyn_generated::paper::NOMINAL_BASE_PARAMETERS,
-            RobotName::Ur5Geared => &ur5_dyn_generated::geared::NOMINAL_BASE_PARAMETERS,
-        }
-    }
-
-    /// The grouping β_b = π_i + Σ k·π_d as text, one base parameter per line.
-    pub fn base_parameter_grouping(self) -> &'static str {
-        match self {
-            RobotName::Ur5 => ur5_dyn_generated::ur5::BASE_PARAMETER_GROUPING,
-            RobotName::Ur5Paper => ur5_dyn_generated::paper::BASE_PARAMETER_GROUPING,
-            RobotName::Ur5Geared => ur5_dyn_generated::geared::BASE_PARAMETER_GROUPING,
-        }
-    }
-
-    /// β(π) for standard parameters π of this robot's layout, `None` if `pi` has the wrong
-    /// length.
-    pub fn base_parameters_of(self, pi: &[f64]) -> Option<Vec<f64>> {
-        use ur5_dyn_generated::{geared, paper, ur5};
-        Some(match self {
-            RobotName::Ur5 => ur5::base_parameters(pi.try_into().ok()?).to_vec(),
-            RobotName::Ur5Paper => paper::base_parameters(pi.try_into().ok()?).to_vec(),
-            RobotName::Ur5Geared => geared::base_parameters(pi.try_into().ok()?).to_vec(),
-        })
-    }
-
-    /// The generated base regressor Y_b(q, q̇, q̈) (N·m per unit parameter, 6 × B) written
-    /// row-major into `out[..6·B]`: τ + τ_friction = Y_b·β.
-    ///
-    /// # Panics
-    /// If `out` is shorter than 6·B (a programming error, not user input).
-    pub fn base_regressor_into(
-        self,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        qdd: &[f64; DOF],
-        out: &mut [f64],
-    ) {
-        use ur5_dyn_generated::{geared, paper, ur5};
-        fn copy<const B: usize>(rows: [[f64; B]; DOF], out: &mut [f64]) {
-            for (i, row) in rows.iter().enumerate() {
-                out[i * B..(i + 1) * B].copy_from_slice(row);
-            }
-        }
-        match self {
-            RobotName::Ur5 => copy(ur5::base_regressor(q, qd, qdd), out),
-            RobotName::Ur5Paper => copy(paper::base_regressor(q, qd, qdd), out),
-            RobotName::Ur5Geared => copy(geared::base_regressor(q, qd, qdd), out),
-        }
-    }
-
     /// The parametric generated code at the base parameters of `robot` (which must have this
-    /// robot's kinematics), or `None` when its standard parameters do not fit this module's
-    /// (drive terms on a robot file without any).
+    /// robot's kinematics), or `None` when this robot is not compiled in or the standard
+    /// parameters of `robot` do not fit its module's (drive terms on a robot file without any).
     pub fn parametric(self, robot: &Robot) -> Option<RigidBodyModel> {
-        use ur5_dyn_generated::{geared, paper, ur5};
+        let generated = self.generated_robot()?;
         let pi = codegen::regressor::standard_parameters(&codegen::Model::new(robot));
-        Some(match self {
-            RobotName::Ur5 => RigidBodyModel::Ur5Parametric(Arc::new(ur5::base_parameters(
-                pi.as_slice().try_into().ok()?,
-            ))),
-            RobotName::Ur5Paper => RigidBodyModel::Ur5PaperParametric(Arc::new(
-                paper::base_parameters(pi.as_slice().try_into().ok()?),
-            )),
-            RobotName::Ur5Geared => RigidBodyModel::Ur5GearedParametric(Arc::new(
-                geared::base_parameters(pi.as_slice().try_into().ok()?),
-            )),
-        })
+        let beta = generated.base_parameters(&pi).ok()?;
+        Some(RigidBodyModel::Parametric(Arc::new(beta)))
     }
 
     /// The plant model with the scenario's variations: the generated code if there are none,
@@ -365,17 +261,12 @@ fn round_significant(x: f64, digits: i32) -> f64 {
     (x * scale).round() / scale
 }
 
-/// Calls `$f` of the fixed-parameter module, `$fp` (β first) of the parametric one, or the
-/// numeric model's `$f`.
+/// Calls `$f` of the generated robot, of the parametric β set, or of the numeric model.
 macro_rules! dispatch {
-    ($self:ident, $f:ident / $fp:ident ( $($a:expr),* )) => {
+    ($self:ident, $f:ident ( $($a:expr),* )) => {
         match $self {
-            RigidBodyModel::Ur5 => ur5_dyn_generated::ur5::$f($($a),*),
-            RigidBodyModel::Ur5Paper => ur5_dyn_generated::paper::$f($($a),*),
-            RigidBodyModel::Ur5Geared => ur5_dyn_generated::geared::$f($($a),*),
-            RigidBodyModel::Ur5Parametric(b) => ur5_dyn_generated::ur5::$fp(b, $($a),*),
-            RigidBodyModel::Ur5PaperParametric(b) => ur5_dyn_generated::paper::$fp(b, $($a),*),
-            RigidBodyModel::Ur5GearedParametric(b) => ur5_dyn_generated::geared::$fp(b, $($a),*),
+            RigidBodyModel::Generated(r) => r.$f($($a),*),
+            RigidBodyModel::Parametric(b) => b.$f($($a),*),
             RigidBodyModel::Numeric(m) => m.$f($($a),*),
         }
     };
@@ -390,7 +281,7 @@ impl RigidBodyModel {
         qd: &[f64; DOF],
         tau: &[f64; DOF],
     ) -> [f64; DOF] {
-        dispatch!(self, forward_dynamics / forward_dynamics_p(q, qd, tau))
+        dispatch!(self, forward_dynamics(q, qd, tau))
     }
     /// τ = M(q)q̈ + C(q,q̇)q̇ + g(q) (N·m).
     #[inline]
@@ -400,7 +291,7 @@ impl RigidBodyModel {
         qd: &[f64; DOF],
         qdd: &[f64; DOF],
     ) -> [f64; DOF] {
-        dispatch!(self, inverse_dynamics / inverse_dynamics_p(q, qd, qdd))
+        dispatch!(self, inverse_dynamics(q, qd, qdd))
     }
     /// (M(q), h(q,q̇) = C(q,q̇)q̇ + g(q)) (kg·m², N·m).
     #[inline]
@@ -409,60 +300,32 @@ impl RigidBodyModel {
         q: &[f64; DOF],
         qd: &[f64; DOF],
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
-        dispatch!(self, mass_matrix_and_bias / mass_matrix_and_bias_p(q, qd))
+        dispatch!(self, mass_matrix_and_bias(q, qd))
     }
     /// M(q) (kg·m²).
     #[inline]
     pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
-        dispatch!(self, mass_matrix / mass_matrix_p(q))
+        dispatch!(self, mass_matrix(q))
     }
     /// h(q, q̇) = C(q,q̇)q̇ + g(q) (N·m).
     #[inline]
     pub fn bias(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> [f64; DOF] {
-        dispatch!(self, bias / bias_p(q, qd))
+        dispatch!(self, bias(q, qd))
     }
     /// g(q) (N·m) = h(q, 0).
     #[inline]
     pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
-        match self {
-            RigidBodyModel::Ur5 => ur5_dyn_generated::ur5::gravity(q),
-            RigidBodyModel::Ur5Paper => ur5_dyn_generated::paper::gravity(q),
-            RigidBodyModel::Ur5Geared => ur5_dyn_generated::geared::gravity(q),
-            RigidBodyModel::Numeric(m) => m.gravity(q),
-            parametric => parametric.bias(q, &[0.0; DOF]),
-        }
+        dispatch!(self, gravity(q))
     }
-    /// C(q,q̇)q̇ (N·m) = h(q, q̇) − g(q) for the parametric code.
+    /// C(q,q̇)q̇ (N·m) (h(q, q̇) − g(q) for the parametric code).
     #[inline]
     pub fn coriolis(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> [f64; DOF] {
-        match self {
-            RigidBodyModel::Ur5 => ur5_dyn_generated::ur5::coriolis(q, qd),
-            RigidBodyModel::Ur5Paper => ur5_dyn_generated::paper::coriolis(q, qd),
-            RigidBodyModel::Ur5Geared => ur5_dyn_generated::geared::coriolis(q, qd),
-            RigidBodyModel::Numeric(m) => m.coriolis(q, qd),
-            parametric => {
-                let h = parametric.bias(q, qd);
-                let g = parametric.gravity(q);
-                std::array::from_fn(|i| h[i] - g[i])
-            }
-        }
+        dispatch!(self, coriolis(q, qd))
     }
-    /// Flange rotation (base frame) and position (m): kinematics only, so the parametric
-    /// variants use their module's fixed function.
+    /// Flange rotation (base frame) and position (m).
     #[inline]
     pub fn forward_kinematics(&self, q: &[f64; DOF]) -> Pose {
-        match self {
-            RigidBodyModel::Ur5 | RigidBodyModel::Ur5Parametric(_) => {
-                ur5_dyn_generated::ur5::forward_kinematics(q)
-            }
-            RigidBodyModel::Ur5Paper | RigidBodyModel::Ur5PaperParametric(_) => {
-                ur5_dyn_generated::paper::forward_kinematics(q)
-            }
-            RigidBodyModel::Ur5Geared | RigidBodyModel::Ur5GearedParametric(_) => {
-                ur5_dyn_generated::geared::forward_kinematics(q)
-            }
-            RigidBodyModel::Numeric(m) => m.forward_kinematics(q),
-        }
+        dispatch!(self, forward_kinematics(q))
     }
 }
 

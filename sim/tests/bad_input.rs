@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use sim::SimError;
-use sim::config::{RobotName, Scenario};
+use sim::config::{GeneratedRobot, RobotName, Scenario};
 use sim::simulate::Simulation;
 
 fn load(text: &str) -> Result<Scenario, SimError> {
@@ -472,7 +472,7 @@ fn dynamics_reads_json_lines_and_names_the_bad_line() {
 fn dynamics_lib(input: &[u8]) -> Result<String, String> {
     let mut out = Vec::new();
     sim::dynamics_io::dynamics_json_lines(
-        RobotName::Ur5,
+        RobotName::Generated(GeneratedRobot::Ur5),
         Default::default(),
         input,
         "states.jsonl",
@@ -488,7 +488,7 @@ const GOOD: &str = r#"{"q":[0,0,0,0,0,0],"qd":[0,0,0,0,0,0],"qdd":[0,0,0,0,0,0]}
 fn dynamics_dev_zero_is_a_line_too_long_error_not_an_abort() {
     // an endless line without a newline: the reader stops after 64 KiB + 1 byte
     let err = sim::dynamics_io::dynamics_json_lines(
-        RobotName::Ur5,
+        RobotName::Generated(GeneratedRobot::Ur5),
         Default::default(),
         std::io::BufReader::new(std::io::repeat(0)),
         "zeros",
@@ -726,7 +726,7 @@ fn scenario_name_dot_dot_cannot_write_outside_results() {
 fn dynamics_mode(mode: sim::dynamics_io::DynamicsMode, input: &str) -> Result<String, String> {
     let mut out = Vec::new();
     sim::dynamics_io::dynamics_json_lines(
-        RobotName::Ur5,
+        RobotName::Generated(GeneratedRobot::Ur5),
         mode,
         input.as_bytes(),
         "modes.jsonl",
@@ -772,7 +772,7 @@ fn dynamics_forward_and_kinematics_modes_round_trip_and_name_bad_fields() {
     }
     // kinematics at q = 0 against the DH closed form of the robot file's numbers: the arm
     // stretched along −x: p = (−(a₂ + a₃), −(d₄ + d₆), d₁ − d₅)
-    let robot = RobotName::Ur5.robot().unwrap();
+    let robot = RobotName::Generated(GeneratedRobot::Ur5).robot().unwrap();
     let (a, d): (Vec<f64>, Vec<f64>) = robot.joints.iter().map(|j| (j.a, j.d)).unzip();
     let out = dynamics_mode(Kinematics, &line(&[("q", [0.0; 6])])).unwrap();
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();

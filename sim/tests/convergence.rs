@@ -80,7 +80,13 @@ fn auto_substeps_follow_the_friction_stiffness_of_the_light_wrist() {
     );
     // The geared wrist (armature 0.12 kg·m²) under its own friction: ρ ≈ 1.9e3 1/s, 2 substeps.
     let geared = Simulation::new(
-        &Scenario::load_for("paper", Some(sim::config::RobotName::Ur5Geared)).unwrap(),
+        &Scenario::load_for(
+            "paper",
+            Some(sim::config::RobotName::Generated(
+                sim::config::GeneratedRobot::Ur5Geared,
+            )),
+        )
+        .unwrap(),
     )
     .unwrap();
     assert_eq!(geared.substeps(), 2, "{:?}", geared.stiffness());
@@ -137,8 +143,11 @@ fn the_check_detects_an_unconverged_integration() {
 
 #[test]
 fn every_law_of_the_paper_comparison_converges_on_both_plants() {
-    use sim::config::RobotName;
-    for robot in [RobotName::Ur5, RobotName::Ur5Geared] {
+    use sim::config::{GeneratedRobot, RobotName};
+    for robot in [
+        RobotName::Generated(GeneratedRobot::Ur5),
+        RobotName::Generated(GeneratedRobot::Ur5Geared),
+    ] {
         for preset in [controllers::Preset::Paper, controllers::Preset::Tuned] {
             let mut sc = Scenario::load_for("paper", Some(robot)).unwrap();
             sc.set_compare_preset(preset);

@@ -15,7 +15,7 @@ use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use proptest::prelude::*;
-use sim::config::{BUILTIN_SCENARIOS, RobotName, Scenario};
+use sim::config::{BUILTIN_SCENARIOS, GeneratedRobot, RobotName, Scenario};
 
 const STATES: &str = r#"{"q":[0.1,-0.5,0.3,0,0.2,0],"qd":[0.1,0,0,0,0,0],"qdd":[0,0,0,0.5,0,0]}
 
@@ -62,7 +62,7 @@ proptest! {
     ) {
         let mut out = Vec::new();
         let result = sim::dynamics_io::dynamics_json_lines(
-            RobotName::Ur5,
+            RobotName::Generated(GeneratedRobot::Ur5),
             Default::default(),
             &bytes[..],
             "garbled.jsonl",

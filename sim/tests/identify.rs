@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use sim::config::{RobotName, Scenario};
+use sim::config::{GeneratedRobot, RobotName, Scenario};
 use sim::identify::data::Recording;
 
 const SIGMA_Q: f64 = 2e-6; // rad, encoder noise
@@ -112,14 +112,15 @@ fn identification_recovers_the_perturbed_plant_within_its_confidence() {
     .expect("valid json");
     // the true β: the robot file plus the scenario's payload, through the generated grouping
     let scenario = Scenario::load_for("payload", None).expect("built-in");
-    let plant = RobotName::Ur5
+    let plant = RobotName::Generated(GeneratedRobot::Ur5)
         .varied_robot(None, scenario.payload.as_ref(), None)
         .expect("valid")
         .expect("varied");
     let pi = codegen::regressor::standard_parameters(&codegen::Model::new(&plant));
-    let truth = RobotName::Ur5
-        .base_parameters_of(&pi)
+    let truth = GeneratedRobot::Ur5
+        .base_parameters(&pi)
         .expect("P parameters");
+    let truth = truth.values();
     let params = json["base_parameters"].as_array().expect("array");
     assert_eq!(params.len(), truth.len());
     let mut worst = 0.0f64;
@@ -242,7 +243,9 @@ fn malformed_recordings_are_named_errors_with_exit_2() {
 #[test]
 fn an_unphysical_estimate_is_projected_onto_physical_parameters() {
     use sim::identify::consistent::{consistent_parameters, grouping_matrix};
-    let robot = RobotName::Ur5.robot().expect("compiled in");
+    let robot = RobotName::Generated(GeneratedRobot::Ur5)
+        .robot()
+        .expect("compiled in");
     let model = codegen::Model::new(&robot);
     let base = codegen::base_parameters::BaseParameters::find(&model, 60, 1).expect("finite");
     let pi0 = codegen::regressor::standard_parameters(&model);
@@ -284,7 +287,7 @@ fn an_unphysical_estimate_is_projected_onto_physical_parameters() {
 
 /// A recording of the robot file's own model along a multi-sine in every joint, τ exact.
 fn exact_multisine(seconds: f64) -> Recording {
-    let robot = RobotName::Ur5;
+    let robot = GeneratedRobot::Ur5;
     let b = robot.base_parameter_count();
     let beta = robot.nominal_base_parameters();
     let dt = 1e-3;
@@ -309,7 +312,9 @@ fn exact_multisine(seconds: f64) -> Recording {
                 qdd[j] -= amp * w * w * (w * t + phase).sin();
             }
         }
-        robot.base_regressor_into(&qk, &qd, &qdd, &mut rows);
+        robot
+            .base_regressor_into(&qk, &qd, &qdd, &mut rows)
+            .expect("rows hold 6·B entries");
         tau.push(std::array::from_fn(|i| {
             (0..b).map(|c| rows[i * b + c] * beta[c]).sum()
         }));
@@ -335,7 +340,7 @@ fn exact_data_without_validation_and_an_oversized_window_are_reported_honestly()
         validation_fraction: 0.0,
         ..IdentifyOptions::default()
     };
-    let id = identify(RobotName::Ur5, std::slice::from_ref(&data), &options)
+    let id = identify(GeneratedRobot::Ur5, std::slice::from_ref(&data), &options)
         .expect("exact data identifies");
     assert!(id.validation.is_none() && id.nominal_validation.is_none());
     assert!(
@@ -344,7 +349,7 @@ fn exact_data_without_validation_and_an_oversized_window_are_reported_honestly()
         sim::identify::report::summary(&id)
     );
     // exact data (residuals at the smoothing error only) recovers the file's β closely
-    let beta = RobotName::Ur5.nominal_base_parameters();
+    let beta = GeneratedRobot::Ur5.nominal_base_parameters();
     let scale = beta.iter().fold(0.0f64, |m, b| m.max(b.abs()));
     let worst = id
         .estimate
@@ -358,7 +363,7 @@ fn exact_data_without_validation_and_an_oversized_window_are_reported_honestly()
         window: 100.0,
         ..IdentifyOptions::default()
     };
-    let err = identify(RobotName::Ur5, &[data], &options)
+    let err = identify(GeneratedRobot::Ur5, &[data], &options)
         .unwrap_err()
         .to_string();
     assert!(

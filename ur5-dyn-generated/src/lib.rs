@@ -1,4 +1,4 @@
-//! UR5 rigid-body dynamics generated at build time from `robots/ur5.toml` by `codegen`.
+//! Rigid-body dynamics of every robot file in `robots/` (the UR5 first), generated at build time by `codegen`.
 //!
 //! Every function is flat, branch-free and loop-free straight-line code on fixed-size arrays,
 //! generic over the float type ([`Real`]: `f64`, `f32`), with sin/cos of each joint computed once
@@ -28,10 +28,17 @@
 //! text and `STANDARD_PARAMETER_NAMES`/`BASE_PARAMETER_NAMES` name the entries (see
 //! `codegen::regressor` and `codegen::base_parameters`).
 //!
-//! The module [`paper`] has the same items for `robots/ur5-paper.toml`, the fitted parameter set
-//! that reproduces the study's g(0) = [0, −51.4896, −14.6133, 0, 0, 0] N·m. The crate root
-//! re-exports [`ur5`]. The module [`geared`] is `robots/ur5-geared.toml`: the same arm with
-//! estimated rotor inertia and friction. Editing either robot file regenerates the code on the next build.
+//! Every robot file in `robots/` is compiled in as a module named after its file stem
+//! (`robots/ur10e.toml` → [`ur10e`], `robots/ur5-paper.toml` → [`ur5_paper`]), and
+//! [`GeneratedRobot`] is one dispatch type over all of them: its name, file, limits, base
+//! parameters and every dynamics function, so that callers name no robot in their code
+//! (`GeneratedRobot::from_name("ur10e")`). [`BaseParameterSet`] carries β of one robot for the
+//! parametric functions. Adding an arm is dropping a file into `robots/`; editing or adding a file
+//! regenerates the code on the next build.
+//!
+//! [`paper`] (= [`ur5_paper`]) is the fitted parameter set that reproduces the study's
+//! g(0) = [0, −51.4896, −14.6133, 0, 0, 0] N·m; [`geared`] (= [`ur5_geared`]) is the UR5 with
+//! estimated rotor inertia and friction. The crate root re-exports [`ur5`].
 //!
 //! ```
 //! use ur5_dyn_generated::ur5;
@@ -54,92 +61,21 @@ mod real {
 }
 pub use real::{Real, sin_cos_f64};
 
-/// UR5 (CB3) dynamics generated from `robots/ur5.toml` (UR's published DH, masses and centres
-/// of mass; cylinder inertias from UR's ROS 2 description).
-#[allow(missing_docs)]
-pub mod ur5 {
-    include!(concat!(env!("OUT_DIR"), "/ur5.rs"));
-}
+include!(concat!(env!("OUT_DIR"), "/registry_generated.rs"));
 
-/// Dynamics generated from `robots/ur5-paper.toml`, the fitted set that reproduces the study's
-/// printed gravity torque; use it only to reproduce the study.
-#[allow(missing_docs)]
-pub mod paper {
-    include!(concat!(env!("OUT_DIR"), "/ur5_paper.rs"));
-}
+mod registry;
+pub use registry::BaseParameterLengthError;
 
-/// Dynamics generated from `robots/ur5-geared.toml`: `robots/ur5.toml` plus estimated rotor
-/// (armature) inertia and joint friction (derived estimates, not a UR5 identification; see the
-/// file). The armature is part of `mass_matrix`; `friction` returns the file's friction.
-#[allow(missing_docs)]
-pub mod geared {
-    include!(concat!(env!("OUT_DIR"), "/ur5_geared.rs"));
-}
+/// The fitted set that reproduces the study's printed gravity torque (`robots/ur5-paper.toml`);
+/// use it only to reproduce the study. The same module as [`ur5_paper`].
+pub use ur5_paper as paper;
+
+/// `robots/ur5.toml` plus estimated rotor (armature) inertia and joint friction (derived
+/// estimates, not a UR5 identification; see the file): the same module as [`ur5_geared`]. The
+/// armature is part of `mass_matrix`; `friction` returns the file's friction.
+pub use ur5_geared as geared;
 
 pub use ur5::*;
-
-/// Marker for the generated UR5 model (`robots/ur5.toml`), for trait implementations.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Ur5;
-
-/// Marker for the generated geared model (`robots/ur5-geared.toml`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Ur5Geared;
-
-/// Marker for the generated paper model (`robots/ur5-paper.toml`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Ur5Paper;
-
-macro_rules! model_methods {
-    ($ty:ty, $module:ident) => {
-        impl $ty {
-            /// Robot name from the robot file.
-            pub const NAME: &'static str = $module::NAME;
-            /// (M(q), h(q, q̇)) from one fused evaluation (kg·m², N·m).
-            #[inline]
-            pub fn mass_matrix_and_bias(
-                &self,
-                q: &[f64; 6],
-                qd: &[f64; 6],
-            ) -> ([[f64; 6]; 6], [f64; 6]) {
-                $module::mass_matrix_and_bias(q, qd)
-            }
-            /// q̈ = M⁻¹(τ − h) (rad/s²).
-            #[inline]
-            pub fn forward_dynamics(
-                &self,
-                q: &[f64; 6],
-                qd: &[f64; 6],
-                tau: &[f64; 6],
-            ) -> [f64; 6] {
-                $module::forward_dynamics(q, qd, tau)
-            }
-            /// τ = M q̈ + C q̇ + g (N·m).
-            #[inline]
-            pub fn inverse_dynamics(
-                &self,
-                q: &[f64; 6],
-                qd: &[f64; 6],
-                qdd: &[f64; 6],
-            ) -> [f64; 6] {
-                $module::inverse_dynamics(q, qd, qdd)
-            }
-            /// Flange orientation and position (m) in the base frame.
-            #[inline]
-            pub fn forward_kinematics(&self, q: &[f64; 6]) -> ([[f64; 3]; 3], [f64; 3]) {
-                $module::forward_kinematics(q)
-            }
-            /// Joint effort limits (N·m).
-            pub const EFFORT_LIMIT: [f64; 6] = $module::EFFORT_LIMIT;
-            /// Joint velocity limits (rad/s).
-            pub const VELOCITY_LIMIT: [f64; 6] = $module::VELOCITY_LIMIT;
-        }
-    };
-}
-
-model_methods!(Ur5, ur5);
-model_methods!(Ur5Paper, paper);
-model_methods!(Ur5Geared, geared);
 
 /// nalgebra adapters: the same functions on `nalgebra` fixed-size types.
 #[cfg(feature = "nalgebra")]

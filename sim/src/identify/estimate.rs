@@ -14,7 +14,7 @@ use controllers::DOF;
 use nalgebra::{DMatrix, DVector};
 
 use super::differentiate::FilteredSample;
-use crate::config::RobotName;
+use crate::robot::GeneratedRobot;
 
 /// Largest condition number of the column-scaled regressor that is still solved.
 pub const MAX_CONDITION: f64 = 1e10;
@@ -56,13 +56,14 @@ pub enum EstimateError {
 }
 
 /// Stacks Y_b (6n × B, row-major rows per sample) and τ (6n) over `samples`.
-pub fn stack(robot: RobotName, samples: &[FilteredSample]) -> (DMatrix<f64>, DVector<f64>) {
+pub fn stack(robot: GeneratedRobot, samples: &[FilteredSample]) -> (DMatrix<f64>, DVector<f64>) {
     let b = robot.base_parameter_count();
     let mut rows = vec![0.0; DOF * b];
     let mut y = DMatrix::zeros(DOF * samples.len(), b);
     let mut tau = DVector::zeros(DOF * samples.len());
     for (s, sample) in samples.iter().enumerate() {
-        robot.base_regressor_into(&sample.q, &sample.qd, &sample.qdd, &mut rows);
+        let written = robot.base_regressor_into(&sample.q, &sample.qd, &sample.qdd, &mut rows);
+        debug_assert!(written.is_ok(), "rows hold 6·B entries");
         for i in 0..DOF {
             for c in 0..b {
                 y[(DOF * s + i, c)] = rows[i * b + c];
@@ -129,7 +130,7 @@ fn solve(a: &DMatrix<f64>, rhs: &DVector<f64>) -> (DVector<f64>, DMatrix<f64>, f
 /// # Errors
 /// [`EstimateError`] when there are too few samples or the data does not excite β.
 pub fn weighted_least_squares(
-    robot: RobotName,
+    robot: GeneratedRobot,
     samples: &[FilteredSample],
 ) -> Result<Estimate, EstimateError> {
     let b = robot.base_parameter_count();
@@ -198,13 +199,14 @@ pub struct Prediction {
 }
 
 /// Predicts τ = Y_b·β over `samples` and compares with the recorded (filtered) torque.
-pub fn predict(robot: RobotName, beta: &[f64], samples: &[FilteredSample]) -> Prediction {
+pub fn predict(robot: GeneratedRobot, beta: &[f64], samples: &[FilteredSample]) -> Prediction {
     let b = robot.base_parameter_count();
     let mut rows = vec![0.0; DOF * b];
     let mut err = [0.0; DOF];
     let mut norm = [0.0; DOF];
     for sample in samples {
-        robot.base_regressor_into(&sample.q, &sample.qd, &sample.qdd, &mut rows);
+        let written = robot.base_regressor_into(&sample.q, &sample.qd, &sample.qdd, &mut rows);
+        debug_assert!(written.is_ok(), "rows hold 6·B entries");
         for i in 0..DOF {
             let y: f64 = (0..b).map(|c| rows[i * b + c] * beta[c]).sum();
             err[i] += (sample.tau[i] - y).powi(2);

@@ -15,7 +15,7 @@ pub mod report;
 
 use std::path::PathBuf;
 
-use crate::config::RobotName;
+use crate::robot::{GeneratedRobot, RobotName};
 use data::Recording;
 use differentiate::{FilteredSample, Smoother, filter};
 use estimate::{Estimate, EstimateError, Prediction, predict, weighted_least_squares};
@@ -96,7 +96,7 @@ impl Default for IdentifyOptions {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Identification {
     /// Robot whose base regressor was used.
-    pub robot: RobotName,
+    pub robot: GeneratedRobot,
     /// Names of the recordings.
     pub recordings: Vec<String>,
     /// Options used, with the window in samples and the stride resolved.
@@ -139,7 +139,7 @@ fn at_sample_instants(tau: &[[f64; controllers::DOF]]) -> Vec<[f64; controllers:
 /// [`IdentifyError`] for bad options, recordings of different sample periods, or data that
 /// cannot determine β.
 pub fn identify(
-    robot: RobotName,
+    robot: GeneratedRobot,
     recordings: &[Recording],
     options: &IdentifyOptions,
 ) -> Result<Identification, IdentifyError> {
@@ -231,11 +231,14 @@ pub fn identify(
         )
     };
     let physical = if options.physical {
-        let file = robot.robot().map_err(|message| IdentifyError::Option {
-            option: "--robot",
-            value: robot.name().into(),
-            reason: message,
-        })?;
+        let file =
+            RobotName::Generated(robot)
+                .robot()
+                .map_err(|message| IdentifyError::Option {
+                    option: "--robot",
+                    value: robot.name().into(),
+                    reason: message,
+                })?;
         let model = codegen::Model::new(&file);
         let base = codegen::base_parameters::BaseParameters::find(
             &model,

@@ -95,10 +95,8 @@ pub fn merge(
     let robot = match &head.robot {
         None => None,
         Some(name) => Some(
-            RobotName::ALL
-                .into_iter()
-                .find(|r| r.name() == name)
-                .ok_or_else(|| bad(first, format!("unknown robot {name:?}")))?,
+            RobotName::resolve(name, None)
+                .map_err(|e| bad(first, format!("the recorded robot: {e}")))?,
         ),
     };
     let campaign = Campaign::load(&head.spec, robot).map_err(|e| {

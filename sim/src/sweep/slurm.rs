@@ -160,9 +160,9 @@ pub fn write_slurm(
     let exe_q = sh_quote(&exe.display().to_string());
     let spec_q = sh_quote(&campaign.source.argument());
     let dir_q = sh_quote(&dir.display().to_string());
-    let robot = campaign
-        .robot
-        .map_or(String::new(), |r| format!(" --robot {}", r.name()));
+    let robot = campaign.robot.map_or(String::new(), |r| {
+        format!(" --robot {}", sh_quote(&r.name()))
+    });
     let name = &campaign.info.name;
     let mut header = String::new();
     if let Some(t) = &opts.time {

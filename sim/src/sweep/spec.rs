@@ -87,8 +87,9 @@ pub struct SpecFile {
     pub description: Option<String>,
     /// Base scenario: built-in name or path relative to the spec file.
     pub scenario: String,
-    /// Robot replacing the scenario's.
-    pub robot: Option<RobotName>,
+    /// Robot replacing the scenario's: a compiled-in name or a robot file path relative to the
+    /// spec file.
+    pub robot: Option<String>,
     /// Spec seed (default 0).
     pub seed: Option<u64>,
     /// Replicates per grid point (default 1).
@@ -526,23 +527,28 @@ impl Campaign {
                     file: scenario_origin.clone(),
                     message: e.to_string().trim_end().to_string(),
                 })?;
-        let robot = robot_override.or(raw.robot);
-        if let Some(r) = robot {
-            base.insert("robot".into(), Value::String(r.name().into()));
-        }
+        // The robot: the override, the spec's (relative to the spec), or the scenario's
+        // (relative to the scenario), written back resolved so every sample names the same one.
+        let robot = match (robot_override, &raw.robot, base.get("robot")) {
+            (Some(r), _, _) => r,
+            (None, Some(spec), _) => RobotName::resolve(spec, dir)
+                .map_err(|e| c.err("robot", format!("{spec:?}"), &e.to_string()))?,
+            (None, None, Some(Value::String(spec))) => {
+                RobotName::resolve(spec, scenario_dir.as_deref()).map_err(|e| {
+                    c.err(
+                        &format!("scenario `{}`: robot", raw.scenario),
+                        format!("{spec:?}"),
+                        &e.to_string(),
+                    )
+                })?
+            }
+            (None, None, _) => RobotName::default(),
+        };
+        base.insert("robot".into(), Value::String(robot.name()));
         base.insert("name".into(), Value::String(name.clone()));
         base.remove("controller");
         base.remove("output");
-        let robot_name = base
-            .get("robot")
-            .and_then(Value::as_str)
-            .unwrap_or("ur5")
-            .to_string();
-        let tuned_k1 = RobotName::ALL
-            .into_iter()
-            .find(|r| r.name() == robot_name)
-            .ok_or_else(|| c.err("robot", format!("{robot_name:?}"), "unknown robot"))?
-            .tuned_k1();
+        let tuned_k1 = robot.tuned_k1();
         let base_seed = base.get("seed").and_then(Value::as_integer).unwrap_or(0) as u64;
 
         // Controllers → `compare.run` tables with labels.
@@ -1056,6 +1062,18 @@ impl Campaign {
             .collect()
     }
 
+    /// The robot of the runs as text: its name and its file's text (a robot file edited between
+    /// a run and its resume changes the runs).
+    fn robot_fingerprint(&self) -> String {
+        let robot = self.robot.or_else(|| {
+            let spec = self.base.get("robot").and_then(Value::as_str)?;
+            RobotName::resolve(spec, self.base_dir.as_deref()).ok()
+        });
+        robot.map_or_else(String::new, |r| {
+            format!("{} {}", r.name(), r.robot_file_text())
+        })
+    }
+
     /// A fingerprint of everything that determines the runs (not the shard or thread count):
     /// a resumed or merged output must have the same one.
     pub fn fingerprint(&self) -> String {
@@ -1070,7 +1088,7 @@ impl Campaign {
             self.info.seed,
             self.info.replicates,
             self.base_seed,
-            self.robot,
+            self.robot_fingerprint(),
             env!("CARGO_PKG_VERSION"),
             env!("SIM_SOURCE_HASH"),
         );

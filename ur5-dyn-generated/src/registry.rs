@@ -1,0 +1,296 @@
+//! Methods of [`GeneratedRobot`] and [`BaseParameterSet`]: one `match` over the compiled-in
+//! robots (written by the build script's dispatch macros), so that callers name no robot.
+//!
+//! Units and frames as in every generated module: q in rad, q̇ in rad/s, q̈ in rad/s², τ in N·m,
+//! standard frames of the robot file, base z up. All functions evaluate f64 and allocate nothing.
+
+use crate::{BaseParameterSet, GeneratedRobot};
+
+/// Flange rotation (base frame) and position (m).
+pub type Pose = ([[f64; 3]; 3], [f64; 3]);
+
+/// A parameter vector whose length is not the robot's parameter count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BaseParameterLengthError {
+    /// The robot.
+    pub robot: GeneratedRobot,
+    /// The length the robot's layout needs.
+    pub expected: usize,
+    /// The length given.
+    pub found: usize,
+}
+
+impl core::fmt::Display for BaseParameterLengthError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "robot `{}` takes {} parameters, got {}",
+            self.robot.name(),
+            self.expected,
+            self.found
+        )
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for BaseParameterLengthError {}
+
+impl GeneratedRobot {
+    /// The compiled-in robot named `name` (file stem, e.g. `ur5-paper`), if any.
+    pub fn from_name(name: &str) -> Option<GeneratedRobot> {
+        GeneratedRobot::ALL.into_iter().find(|r| r.name() == name)
+    }
+
+    /// The compiled-in robot whose file text is exactly `text`, if any (a robot file given by
+    /// path that is in fact compiled in).
+    pub fn from_file_text(text: &str) -> Option<GeneratedRobot> {
+        GeneratedRobot::ALL
+            .into_iter()
+            .find(|r| r.robot_file_text() == text)
+    }
+
+    /// The robot file's text as compiled in.
+    pub fn robot_file_text(self) -> &'static str {
+        for_robot!(self, m => m::ROBOT_TOML)
+    }
+
+    /// The robot's display name from its file.
+    pub fn display_name(self) -> &'static str {
+        for_robot!(self, m => m::NAME)
+    }
+
+    /// Joint effort limits τ_max (N·m).
+    pub fn effort_limit(self) -> [f64; 6] {
+        for_robot!(self, m => m::EFFORT_LIMIT)
+    }
+
+    /// Joint velocity limits q̇_max (rad/s).
+    pub fn velocity_limit(self) -> [f64; 6] {
+        for_robot!(self, m => m::VELOCITY_LIMIT)
+    }
+
+    /// Joint position limits [lo, hi] (rad), `None` for a continuous joint.
+    pub fn position_limit(self) -> [Option<[f64; 2]>; 6] {
+        for_robot!(self, m => m::POSITION_LIMIT)
+    }
+
+    /// Gravity in the base frame (m/s²).
+    pub fn gravity_vector(self) -> [f64; 3] {
+        for_robot!(self, m => m::GRAVITY)
+    }
+
+    /// Coulomb smoothing velocity v_s (rad/s) of `friction` and the regressor.
+    pub fn coulomb_velocity_scale(self) -> f64 {
+        for_robot!(self, m => m::COULOMB_VELOCITY_SCALE)
+    }
+
+    /// Number of standard parameters P (10 per link plus the file's drive terms).
+    pub fn standard_parameter_count(self) -> usize {
+        for_robot!(self, m => m::STANDARD_PARAMETERS)
+    }
+
+    /// Names of the standard parameters (`m1`, `mx1`, …, `Ia1`, …).
+    pub fn standard_parameter_names(self) -> &'static [&'static str] {
+        for_robot!(self, m => &m::STANDARD_PARAMETER_NAMES)
+    }
+
+    /// Number of base parameters B.
+    pub fn base_parameter_count(self) -> usize {
+        for_robot!(self, m => m::BASE_PARAMETERS)
+    }
+
+    /// Name of the standard parameter each base parameter β_b starts from (`Ixx3`, `m2`, …).
+    pub fn base_parameter_names(self) -> &'static [&'static str] {
+        for_robot!(self, m => &m::BASE_PARAMETER_NAMES)
+    }
+
+    /// The grouping β_b = π_i + Σ k·π_d as text, one base parameter per line.
+    pub fn base_parameter_grouping(self) -> &'static str {
+        for_robot!(self, m => m::BASE_PARAMETER_GROUPING)
+    }
+
+    /// β of the robot file's own parameters, as a slice.
+    pub fn nominal_base_parameters(self) -> &'static [f64] {
+        for_robot!(self, m => &m::NOMINAL_BASE_PARAMETERS)
+    }
+
+    /// β of the robot file's own parameters.
+    pub fn nominal_base_parameter_set(self) -> BaseParameterSet {
+        beta_of!(self, m => m::NOMINAL_BASE_PARAMETERS)
+    }
+
+    /// β(π) of standard parameters `pi` (this robot's layout, `standard_parameter_count` long).
+    ///
+    /// # Errors
+    /// [`BaseParameterLengthError`] if `pi` has another length.
+    pub fn base_parameters(self, pi: &[f64]) -> Result<BaseParameterSet, BaseParameterLengthError> {
+        let error = BaseParameterLengthError {
+            robot: self,
+            expected: self.standard_parameter_count(),
+            found: pi.len(),
+        };
+        Ok(beta_of!(self, m => m::base_parameters::<f64>(pi.try_into().map_err(|_| error)?)))
+    }
+
+    /// β given directly (`base_parameter_count` long), e.g. an identified estimate.
+    ///
+    /// # Errors
+    /// [`BaseParameterLengthError`] if `beta` has another length.
+    pub fn base_parameter_set(
+        self,
+        beta: &[f64],
+    ) -> Result<BaseParameterSet, BaseParameterLengthError> {
+        let error = BaseParameterLengthError {
+            robot: self,
+            expected: self.base_parameter_count(),
+            found: beta.len(),
+        };
+        Ok(beta_of!(self, m => beta.try_into().map_err(|_| error)?))
+    }
+
+    /// The base regressor Y_b(q, q̇, q̈) (N·m per unit parameter, 6 × B) written row-major into
+    /// `out[..6·B]`, so that τ + τ_friction = Y_b·β.
+    ///
+    /// # Errors
+    /// [`BaseParameterLengthError`] (with `expected` = 6·B) if `out` is shorter.
+    pub fn base_regressor_into(
+        self,
+        q: &[f64; 6],
+        qd: &[f64; 6],
+        qdd: &[f64; 6],
+        out: &mut [f64],
+    ) -> Result<(), BaseParameterLengthError> {
+        fn copy<const B: usize>(rows: [[f64; B]; 6], out: &mut [f64]) {
+            for (i, row) in rows.iter().enumerate() {
+                out[i * B..(i + 1) * B].copy_from_slice(row);
+            }
+        }
+        let needed = 6 * self.base_parameter_count();
+        if out.len() < needed {
+            return Err(BaseParameterLengthError {
+                robot: self,
+                expected: needed,
+                found: out.len(),
+            });
+        }
+        for_robot!(self, m => copy(m::base_regressor::<f64>(q, qd, qdd), out));
+        Ok(())
+    }
+
+    /// M(q) (kg·m²).
+    #[inline]
+    pub fn mass_matrix(self, q: &[f64; 6]) -> [[f64; 6]; 6] {
+        for_robot!(self, m => m::mass_matrix::<f64>(q))
+    }
+
+    /// g(q) (N·m).
+    #[inline]
+    pub fn gravity(self, q: &[f64; 6]) -> [f64; 6] {
+        for_robot!(self, m => m::gravity::<f64>(q))
+    }
+
+    /// C(q, q̇)q̇ (N·m).
+    #[inline]
+    pub fn coriolis(self, q: &[f64; 6], qd: &[f64; 6]) -> [f64; 6] {
+        for_robot!(self, m => m::coriolis::<f64>(q, qd))
+    }
+
+    /// h = C(q, q̇)q̇ + g(q) (N·m).
+    #[inline]
+    pub fn bias(self, q: &[f64; 6], qd: &[f64; 6]) -> [f64; 6] {
+        for_robot!(self, m => m::bias::<f64>(q, qd))
+    }
+
+    /// C(q, q̇) in Christoffel form (Ṁ − 2C skew), N·m·s/rad.
+    #[inline]
+    pub fn coriolis_matrix(self, q: &[f64; 6], qd: &[f64; 6]) -> [[f64; 6]; 6] {
+        for_robot!(self, m => m::coriolis_matrix::<f64>(q, qd))
+    }
+
+    /// τ = M q̈ + C q̇ + g (N·m).
+    #[inline]
+    pub fn inverse_dynamics(self, q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6]) -> [f64; 6] {
+        for_robot!(self, m => m::inverse_dynamics::<f64>(q, qd, qdd))
+    }
+
+    /// (M, h) from one fused evaluation (kg·m², N·m).
+    #[inline]
+    pub fn mass_matrix_and_bias(self, q: &[f64; 6], qd: &[f64; 6]) -> ([[f64; 6]; 6], [f64; 6]) {
+        for_robot!(self, m => m::mass_matrix_and_bias::<f64>(q, qd))
+    }
+
+    /// q̈ = M⁻¹(τ − h) (rad/s²).
+    #[inline]
+    pub fn forward_dynamics(self, q: &[f64; 6], qd: &[f64; 6], tau: &[f64; 6]) -> [f64; 6] {
+        for_robot!(self, m => m::forward_dynamics::<f64>(q, qd, tau))
+    }
+
+    /// Flange orientation and position (m) in the base frame.
+    #[inline]
+    pub fn forward_kinematics(self, q: &[f64; 6]) -> Pose {
+        for_robot!(self, m => m::forward_kinematics::<f64>(q))
+    }
+
+    /// The file's joint friction F_v q̇ + F_c tanh(q̇/v_s) (N·m).
+    #[inline]
+    pub fn friction(self, qd: &[f64; 6]) -> [f64; 6] {
+        for_robot!(self, m => m::friction::<f64>(qd))
+    }
+}
+
+impl BaseParameterSet {
+    /// The values β (B of them).
+    pub fn values(&self) -> &[f64] {
+        for_beta!(self, _m, b => &b[..])
+    }
+
+    /// τ = M q̈ + C q̇ + g at these β (N·m).
+    #[inline]
+    pub fn inverse_dynamics(&self, q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6]) -> [f64; 6] {
+        for_beta!(self, m, b => m::inverse_dynamics_p::<f64>(b, q, qd, qdd))
+    }
+
+    /// M(q) at these β (kg·m²).
+    #[inline]
+    pub fn mass_matrix(&self, q: &[f64; 6]) -> [[f64; 6]; 6] {
+        for_beta!(self, m, b => m::mass_matrix_p::<f64>(b, q))
+    }
+
+    /// h(q, q̇) at these β (N·m).
+    #[inline]
+    pub fn bias(&self, q: &[f64; 6], qd: &[f64; 6]) -> [f64; 6] {
+        for_beta!(self, m, b => m::bias_p::<f64>(b, q, qd))
+    }
+
+    /// g(q) = h(q, 0) at these β (N·m).
+    #[inline]
+    pub fn gravity(&self, q: &[f64; 6]) -> [f64; 6] {
+        self.bias(q, &[0.0; 6])
+    }
+
+    /// C(q, q̇)q̇ = h(q, q̇) − g(q) at these β (N·m).
+    #[inline]
+    pub fn coriolis(&self, q: &[f64; 6], qd: &[f64; 6]) -> [f64; 6] {
+        let h = self.bias(q, qd);
+        let g = self.gravity(q);
+        core::array::from_fn(|i| h[i] - g[i])
+    }
+
+    /// (M, h) from one fused evaluation at these β (kg·m², N·m).
+    #[inline]
+    pub fn mass_matrix_and_bias(&self, q: &[f64; 6], qd: &[f64; 6]) -> ([[f64; 6]; 6], [f64; 6]) {
+        for_beta!(self, m, b => m::mass_matrix_and_bias_p::<f64>(b, q, qd))
+    }
+
+    /// q̈ = M⁻¹(τ − h) at these β (rad/s²).
+    #[inline]
+    pub fn forward_dynamics(&self, q: &[f64; 6], qd: &[f64; 6], tau: &[f64; 6]) -> [f64; 6] {
+        for_beta!(self, m, b => m::forward_dynamics_p::<f64>(b, q, qd, tau))
+    }
+
+    /// Flange pose (kinematics only: β does not enter).
+    #[inline]
+    pub fn forward_kinematics(&self, q: &[f64; 6]) -> Pose {
+        self.robot().forward_kinematics(q)
+    }
+}
