@@ -10,6 +10,7 @@ pub mod base_parameters;
 pub mod crba;
 pub mod diff;
 pub mod emit;
+pub mod energy;
 pub mod expr;
 pub mod factor;
 pub mod inertials;

@@ -1,7 +1,7 @@
 //! Controller factory: a serde/TOML configuration tagged by `law`, named presets, and `build`.
 //!
 //! ```toml
-//! law = "fgstsm"          # computed-torque | smc | ntsm | fgstsm
+//! law = "fgstsm"          # computed-torque | smc | ntsm | fgstsm | zero-torque | gravity-compensation
 //! preset = "tuned"        # optional: start from a preset, then override keys below
 //! phi = [0.02, 0.02, 0.02, 0.02, 0.02, 0.02]
 //! ```
@@ -18,8 +18,8 @@ use serde::{Deserialize, Deserializer, Serialize};
 use crate::fuzzy::{FisError, GainSurface, SugenoSystem};
 use crate::gains::GainError;
 use crate::{
-    ComputedTorque, ComputedTorqueGains, Controller, Dynamics, Fgstsm, FgstsmGains, Ntsm,
-    NtsmGains, Smc, SmcGains,
+    ComputedTorque, ComputedTorqueGains, Controller, Dynamics, Fgstsm, FgstsmGains,
+    GravityCompensation, Ntsm, NtsmGains, OpenLoopSettings, Smc, SmcGains, ZeroTorque,
 };
 
 /// A configuration that cannot be turned into a controller.
@@ -32,10 +32,16 @@ pub enum ConfigError {
     #[error("controller gains: {0}")]
     Gain(#[from] GainError),
     /// `law = "…"` is missing or not a string.
-    #[error("controller config: missing string key `law` (computed-torque, smc, ntsm, fgstsm)")]
+    #[error(
+        "controller config: missing string key `law` (computed-torque, smc, ntsm, fgstsm, \
+         zero-torque, gravity-compensation)"
+    )]
     MissingLaw,
     /// Unknown law name.
-    #[error("unknown control law '{0}' (expected computed-torque, smc, ntsm or fgstsm)")]
+    #[error(
+        "unknown control law '{0}' (expected computed-torque, smc, ntsm, fgstsm, zero-torque or \
+         gravity-compensation)"
+    )]
     UnknownLaw(String),
     /// Unknown preset name (or `preset` not a string).
     #[error("unknown controller preset '{0}' (expected paper or tuned)")]
@@ -53,7 +59,7 @@ pub enum ConfigError {
     Fis(#[from] FisError),
 }
 
-/// The four control laws.
+/// The control laws: the four tracking laws and the two open-loop checks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Law {
     /// Computed torque (PD on the feedback linearisation).
@@ -64,11 +70,33 @@ pub enum Law {
     Ntsm,
     /// Fuzzy gain-scheduled terminal SMC.
     Fgstsm,
+    /// τ = 0: the free fall of the study's open-loop check (Fig. 6).
+    ZeroTorque,
+    /// τ = ĝ(q): the gravity-compensated hold of the study's open-loop check (Fig. 7).
+    GravityCompensation,
 }
 
 impl Law {
-    /// All laws, baseline first.
+    /// The four tracking laws, baseline first: the default set of every comparison.
     pub const ALL: [Law; 4] = [Law::ComputedTorque, Law::Smc, Law::Ntsm, Law::Fgstsm];
+
+    /// The two open-loop laws (they ignore the reference).
+    pub const OPEN_LOOP: [Law; 2] = [Law::ZeroTorque, Law::GravityCompensation];
+
+    /// Every law: [`Law::ALL`] then [`Law::OPEN_LOOP`].
+    pub const EVERY: [Law; 6] = [
+        Law::ComputedTorque,
+        Law::Smc,
+        Law::Ntsm,
+        Law::Fgstsm,
+        Law::ZeroTorque,
+        Law::GravityCompensation,
+    ];
+
+    /// Whether the law is an open-loop check (no feedback of the tracking error).
+    pub fn is_open_loop(self) -> bool {
+        matches!(self, Law::ZeroTorque | Law::GravityCompensation)
+    }
 
     /// The `law = "…"` name (also the controller's `name()`).
     pub fn name(self) -> &'static str {
@@ -77,6 +105,8 @@ impl Law {
             Law::Smc => "smc",
             Law::Ntsm => "ntsm",
             Law::Fgstsm => "fgstsm",
+            Law::ZeroTorque => "zero-torque",
+            Law::GravityCompensation => "gravity-compensation",
         }
     }
 }
@@ -90,7 +120,7 @@ impl fmt::Display for Law {
 impl FromStr for Law {
     type Err = ConfigError;
     fn from_str(s: &str) -> Result<Self, ConfigError> {
-        Law::ALL
+        Law::EVERY
             .into_iter()
             .find(|l| l.name() == s)
             .ok_or_else(|| ConfigError::UnknownLaw(s.to_string()))
@@ -152,6 +182,10 @@ pub enum ControllerConfig {
     Ntsm(NtsmGains),
     /// `law = "fgstsm"`.
     Fgstsm(FgstsmGains),
+    /// `law = "zero-torque"` (no settings).
+    ZeroTorque(OpenLoopSettings),
+    /// `law = "gravity-compensation"` (no settings).
+    GravityCompensation(OpenLoopSettings),
 }
 
 impl ControllerConfig {
@@ -177,6 +211,9 @@ impl ControllerConfig {
             (Law::Ntsm, Preset::Tuned) => Self::Ntsm(NtsmGains::tuned_for(tuned_k1)),
             (Law::Fgstsm, Preset::Paper) => Self::Fgstsm(FgstsmGains::paper()),
             (Law::Fgstsm, Preset::Tuned) => Self::Fgstsm(FgstsmGains::tuned_for(tuned_k1)),
+            // no gains: every preset is the law itself
+            (Law::ZeroTorque, _) => Self::ZeroTorque(OpenLoopSettings {}),
+            (Law::GravityCompensation, _) => Self::GravityCompensation(OpenLoopSettings {}),
         }
     }
 
@@ -230,6 +267,8 @@ impl ControllerConfig {
             Law::Smc => Self::Smc(table.try_into()?),
             Law::Ntsm => Self::Ntsm(table.try_into()?),
             Law::Fgstsm => Self::Fgstsm(table.try_into()?),
+            Law::ZeroTorque => Self::ZeroTorque(table.try_into()?),
+            Law::GravityCompensation => Self::GravityCompensation(table.try_into()?),
         })
     }
 
@@ -245,6 +284,8 @@ impl ControllerConfig {
             Self::Smc(_) => Law::Smc,
             Self::Ntsm(_) => Law::Ntsm,
             Self::Fgstsm(_) => Law::Fgstsm,
+            Self::ZeroTorque(_) => Law::ZeroTorque,
+            Self::GravityCompensation(_) => Law::GravityCompensation,
         }
     }
 
@@ -255,6 +296,7 @@ impl ControllerConfig {
             Self::Smc(g) => g.validate(),
             Self::Ntsm(g) => g.validate(),
             Self::Fgstsm(g) => g.validate(),
+            Self::ZeroTorque(_) | Self::GravityCompensation(_) => Ok(()),
         }
     }
 
@@ -264,7 +306,10 @@ impl ControllerConfig {
         match self {
             Self::Ntsm(g) => Some(g.sample_period),
             Self::Fgstsm(g) => Some(g.sample_period),
-            Self::ComputedTorque(_) | Self::Smc(_) => None,
+            Self::ComputedTorque(_)
+            | Self::Smc(_)
+            | Self::ZeroTorque(_)
+            | Self::GravityCompensation(_) => None,
         }
     }
 
@@ -273,7 +318,10 @@ impl ControllerConfig {
         match self {
             Self::Ntsm(g) => g.sample_period = sample_period,
             Self::Fgstsm(g) => g.sample_period = sample_period,
-            Self::ComputedTorque(_) | Self::Smc(_) => {}
+            Self::ComputedTorque(_)
+            | Self::Smc(_)
+            | Self::ZeroTorque(_)
+            | Self::GravityCompensation(_) => {}
         }
     }
 
@@ -317,6 +365,8 @@ impl ControllerConfig {
                 };
                 Box::new(Fgstsm::with_surface(model, g.clone(), surface)?)
             }
+            Self::ZeroTorque(_) => Box::new(ZeroTorque::new()),
+            Self::GravityCompensation(_) => Box::new(GravityCompensation::new(model)),
         })
     }
 }

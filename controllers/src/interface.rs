@@ -14,6 +14,12 @@ pub trait Dynamics {
         q: &[f64; DOF],
         qd: &[f64; DOF],
     ) -> ([[f64; DOF]; DOF], [f64; DOF]);
+
+    /// The gravity torque ĝ(q) = ĥ(q, 0) (N·m). The default evaluates the fused M̂, ĥ at q̇ = 0;
+    /// models with a cheaper gravity function override it.
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        self.mass_matrix_and_bias(q, &[0.0; DOF]).1
+    }
 }
 
 /// Measured joint state handed to a controller: positions `q` (rad) and velocities `qd` (rad/s).
@@ -108,6 +114,10 @@ impl<D: Dynamics + ?Sized> Dynamics for &D {
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         (**self).mass_matrix_and_bias(q, qd)
     }
+    #[inline]
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        (**self).gravity(q)
+    }
 }
 
 impl<D: Dynamics + ?Sized> Dynamics for Box<D> {
@@ -118,6 +128,10 @@ impl<D: Dynamics + ?Sized> Dynamics for Box<D> {
         qd: &[f64; DOF],
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         (**self).mass_matrix_and_bias(q, qd)
+    }
+    #[inline]
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        (**self).gravity(q)
     }
 }
 

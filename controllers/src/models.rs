@@ -21,6 +21,12 @@ impl Dynamics for GeneratedRobot {
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         GeneratedRobot::mass_matrix_and_bias(*self, q, qd)
     }
+
+    /// The generated gravity torque.
+    #[inline]
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        GeneratedRobot::gravity(*self, q)
+    }
 }
 
 impl Dynamics for BaseParameterSet {
@@ -33,6 +39,12 @@ impl Dynamics for BaseParameterSet {
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         BaseParameterSet::mass_matrix_and_bias(self, q, qd)
     }
+
+    /// The generated gravity torque.
+    #[inline]
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        BaseParameterSet::gravity(self, q)
+    }
 }
 
 impl Dynamics for NumericModel {
@@ -44,6 +56,11 @@ impl Dynamics for NumericModel {
         qd: &[f64; DOF],
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         NumericModel::mass_matrix_and_bias(self, q, qd)
+    }
+
+    #[inline]
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        NumericModel::gravity(self, q)
     }
 }
 
@@ -122,5 +139,10 @@ impl Dynamics for PerturbedModel {
         qd: &[f64; DOF],
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         self.model.mass_matrix_and_bias(q, qd)
+    }
+
+    #[inline]
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        self.model.gravity(q)
     }
 }

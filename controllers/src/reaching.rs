@@ -14,7 +14,7 @@ use crate::{ControllerConfig, DOF, Switching};
 /// Why a law has no finite reaching band on a joint.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NoBand {
-    /// The law has no sliding variable (computed torque).
+    /// The law has no sliding variable (computed torque, the open-loop laws).
     NoSlidingVariable,
     /// `k1_i ≤ d̄_i` and `k2_i = 0`: the reaching terms never dominate the bound.
     GainsBelowBound,
@@ -34,7 +34,9 @@ pub fn reaching_band(
         [f64; DOF],
         [f64; DOF],
     ) = match config {
-        ControllerConfig::ComputedTorque(_) => {
+        ControllerConfig::ComputedTorque(_)
+        | ControllerConfig::ZeroTorque(_)
+        | ControllerConfig::GravityCompensation(_) => {
             return [Err(NoBand::NoSlidingVariable); DOF];
         }
         ControllerConfig::Smc(g) => (

@@ -243,7 +243,9 @@ pub fn run_into(
     let sc = sim.scenario();
     let every = opts.record_every.unwrap_or(sc.record_every);
     let s_unit = match run.config.law() {
-        controllers::Law::ComputedTorque => "none",
+        controllers::Law::ComputedTorque
+        | controllers::Law::ZeroTorque
+        | controllers::Law::GravityCompensation => "none",
         controllers::Law::Smc => "rad_s",
         controllers::Law::Ntsm | controllers::Law::Fgstsm => "rad",
     };

@@ -702,6 +702,14 @@ fn execute(cli: Cli) -> Result<(), Failure> {
             for l in Law::ALL {
                 outln!("  {}", l.name())?;
             }
+            outln!("open-loop laws (no gains; the study's open-loop checks):")?;
+            for l in Law::OPEN_LOOP {
+                let what = match l {
+                    Law::ZeroTorque => "τ = 0: free fall",
+                    _ => "τ = ĝ(q): gravity-compensated hold",
+                };
+                outln!("  {:<22} {what}", l.name())?;
+            }
             outln!("scenarios:")?;
             for (name, _) in BUILTIN_SCENARIOS {
                 let sc = Scenario::load(name)?;

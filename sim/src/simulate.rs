@@ -233,7 +233,9 @@ pub struct RunResult {
 /// The smallest switching gain a law applies: K1 (SMC, NTSM) or k1_min (FGSTSM) (rad/s²).
 pub fn switching_gain_floor(cfg: &ControllerConfig) -> Option<[f64; DOF]> {
     match cfg {
-        ControllerConfig::ComputedTorque(_) => None,
+        ControllerConfig::ComputedTorque(_)
+        | ControllerConfig::ZeroTorque(_)
+        | ControllerConfig::GravityCompensation(_) => None,
         ControllerConfig::Smc(g) => Some(g.k1),
         ControllerConfig::Ntsm(g) => Some(g.k1),
         ControllerConfig::Fgstsm(g) => Some(g.k1_min),

@@ -10,7 +10,9 @@ mod trace;
 
 pub use csv::{CsvWriter, csv_header};
 pub(crate) use plots::register_font;
-pub use plots::{AXIS_LIMIT, FIGURES, Figure, FigureContext, LOG_FLOOR, PlotSeries, draw_figures};
+pub use plots::{
+    AXIS_LIMIT, FIGURES, Figure, FigureContext, LOG_FLOOR, PlotSeries, draw_figures, law_color,
+};
 pub use report::write_report;
 pub use summary::{RunSummary, write_json};
 pub use table::{

@@ -244,12 +244,26 @@ fn color_for(law: Option<Law>, index: usize) -> RGBColor {
         RGBColor(188, 189, 34),
     ];
     match law {
-        Some(Law::ComputedTorque) => RGBColor(90, 90, 90),
-        Some(Law::Smc) => RGBColor(214, 39, 40),
-        Some(Law::Ntsm) => RGBColor(31, 119, 180),
-        Some(Law::Fgstsm) => RGBColor(44, 160, 44),
+        Some(law) => law_color(law),
         None => PALETTE[index % PALETTE.len()],
     }
+}
+
+/// The fixed colour of a law in every figure (single runs and campaigns).
+pub fn law_color(law: Law) -> RGBColor {
+    match law {
+        Law::ComputedTorque => RGBColor(90, 90, 90),
+        Law::Smc => RGBColor(214, 39, 40),
+        Law::Ntsm => RGBColor(31, 119, 180),
+        Law::Fgstsm => RGBColor(44, 160, 44),
+        Law::ZeroTorque => RGBColor(0, 0, 0),
+        Law::GravityCompensation => RGBColor(160, 110, 0),
+    }
+}
+
+/// Whether a law has a switching gain k1 (the sliding-mode laws).
+fn has_switching_gain(law: Law) -> bool {
+    matches!(law, Law::Smc | Law::Ntsm | Law::Fgstsm)
 }
 
 /// Colour and dash of every series: the law's colour for the first series of that law, a
@@ -611,7 +625,9 @@ fn sliding_figure(fig: &Figure, series: &[PlotSeries]) -> FigureData {
             fig.title,
             1,
             1,
-            vec![note_panel("no sliding variable: computed torque has none")],
+            vec![note_panel(
+                "no sliding variable: only the sliding-mode laws have one",
+            )],
         );
     }
     let mut panels = Vec::new();
@@ -675,7 +691,7 @@ fn figure_data(fig: &Figure, series: &[PlotSeries], ctx: &FigureContext) -> Figu
         "gain_k1" => {
             let with_k1: Vec<PlotSeries> = series
                 .iter()
-                .filter(|s| s.law != Law::ComputedTorque)
+                .filter(|s| has_switching_gain(s.law))
                 .copied()
                 .collect();
             if with_k1.is_empty() {
@@ -683,13 +699,15 @@ fn figure_data(fig: &Figure, series: &[PlotSeries], ctx: &FigureContext) -> Figu
                     fig.title,
                     1,
                     1,
-                    vec![note_panel("no switching gain: computed torque has none")],
+                    vec![note_panel(
+                        "no switching gain: only the sliding-mode laws have one",
+                    )],
                 );
             }
             let styles: Vec<_> = series_styles(series)
                 .into_iter()
                 .zip(series)
-                .filter(|(_, s)| s.law != Law::ComputedTorque)
+                .filter(|(_, s)| has_switching_gain(s.law))
                 .map(|(st, _)| st)
                 .collect();
             let spec = plain("k1 (rad/s²)", &|p, j| p.k1[j]);

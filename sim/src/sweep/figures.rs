@@ -110,12 +110,7 @@ struct Style {
 
 /// The colour of the single-run figures for `law` (`output/plots.rs`), if it is a known law.
 fn law_color(law: &str) -> Option<RGBColor> {
-    Some(match law.parse::<Law>().ok()? {
-        Law::ComputedTorque => RGBColor(90, 90, 90),
-        Law::Smc => RGBColor(214, 39, 40),
-        Law::Ntsm => RGBColor(31, 119, 180),
-        Law::Fgstsm => RGBColor(44, 160, 44),
-    })
+    Some(crate::output::law_color(law.parse::<Law>().ok()?))
 }
 
 /// Per controller, in campaign order: the law's colour for the first controller of each law, a
