@@ -1,6 +1,6 @@
-//! Symbolic recursive Newton–Euler code generator for serial arms described by DH tables.
+//! Symbolic recursive Newton–Euler code generator for serial arms described by DH tables or URDF.
 //!
-//! Data flow: a robot file (`robots/*.toml`) is validated into a [`Robot`]; [`Model`] holds its
+//! Data flow: a robot file (`robots/*.toml`, or `robots/*.urdf` through [`urdf`]) is validated into a [`Robot`]; [`Model`] holds its
 //! precomputed constants; the algorithms ([`rnea`], [`crba`], [`kinematics`], [`solve`]) are
 //! written once over [`Scalar`], so with `f64` they are the numeric reference ([`NumericModel`])
 //! and with [`expr::Sym`] they trace an expression DAG ([`terms`]); [`factor`] collects like terms
@@ -23,6 +23,7 @@ pub mod robot;
 pub mod scalar;
 pub mod solve;
 pub mod terms;
+pub mod urdf;
 
 pub use emit::{
     GenerateError, GeneratedModule, OperationCounts, RuntimeLocation, generate_module,
@@ -30,5 +31,5 @@ pub use emit::{
 };
 pub use model::Model;
 pub use numeric::NumericModel;
-pub use robot::{DOF, DhConvention, Joint, Link, Robot, RobotError};
+pub use robot::{DOF, DhConvention, Joint, Link, Robot, RobotError, Transform};
 pub use scalar::Scalar;

@@ -12,8 +12,19 @@
 //! `axis_point_parent = 0` and `axis_to_origin = (a, d sin α, d cos α)`.
 //! Modified DH: axis = (0, 0, 1) through the origin of frame i, so `axis_to_origin = 0` and
 //! `axis_point_parent = (a, −d sin α, d cos α)`.
+//!
+//! URDF ([`DhConvention::Urdf`], `T_i = C_i·Rz(q_i)` in the robot's link frames): reduced to the
+//! standard-DH shape, with model frame i−1 := the joint frame of joint i (URDF frame i−1 · C_i,
+//! z on joint i's axis), so `^{i−1}R_i = Rz(q_i)·R_{E_i}` with the constant `E_i = C_{i+1}` (and
+//! `E_6` = the flange transform, so model frame 6 is the flange frame), axis = third row of
+//! `R_{E_i}` (= R_{E_i}ᵀ·z), `axis_point_parent = 0`, `axis_to_origin = R_{E_i}ᵀ·p_{E_i}`. Link i's
+//! inertials are moved from URDF frame i into model frame i (c' = R_Eᵀ(c − p_E), I' = R_Eᵀ I R_E);
+//! model frame 0 sits at [`Model::base`] = C_1 in the base frame, gravity is expressed in it, and
+//! forward kinematics prepend it. A URDF written with DH-shaped origins (C_{i+1} = Tz(d_i)·Tx(a_i)·
+//! Rx(α_i)) so gives exactly the standard-DH model of the same arm, with the same structural zeros
+//! and so the same generated code size.
 
-use crate::robot::{DOF, DhConvention, Robot};
+use crate::robot::{DOF, DhConvention, Robot, Transform};
 use crate::scalar::{Mat3, Scalar, Vec3, add3, lift3, mat_vec};
 
 /// cos and sin of `angle`, exact (0, ±1) when the angle is within 1e-12 rad of a multiple of π/2,
@@ -31,6 +42,18 @@ pub fn exact_cos_sin(angle: f64) -> (f64, f64) {
     } else {
         (angle.cos(), angle.sin())
     }
+}
+
+/// The inertia about the frame origin of a body of mass `m` with centre of mass `c` and inertia
+/// `inertia_com` about it (parallel axes): I_O = I_c + m(|c|²·1 − c cᵀ).
+fn inertia_about_origin(m: f64, c: [f64; 3], inertia_com: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    std::array::from_fn(|r| {
+        std::array::from_fn(|s| {
+            let delta = if r == s { cc } else { 0.0 };
+            inertia_com[r][s] + m * (delta - c[r] * c[s])
+        })
+    })
 }
 
 /// Precomputed constants of a robot; see the module docs for the frame conventions.
@@ -70,13 +93,26 @@ pub struct Model {
     pub coulomb_friction: [f64; DOF],
     /// Coulomb smoothing velocity (rad/s).
     pub coulomb_velocity_scale: f64,
-    /// Gravity in the base frame (m/s²).
+    /// Gravity in frame 0 (m/s²): the base frame for DH files, `R_baseᵀ·g` for URDF.
     pub gravity: [f64; 3],
+    /// [`DhConvention::Urdf`]: the constant rotation R_{E_i} in `^{i−1}R_i = Rz(q_i)·R_{E_i}`
+    /// (module docs); `Rx(α_i)` (exact cos/sin) for DH files, which use `twist` instead.
+    pub joint_rotation: [[[f64; 3]; 3]; DOF],
+    /// Pose of frame 0 in the robot's base frame, prepended by forward kinematics (the identity
+    /// for DH files; C_1 for URDF).
+    pub base: Transform,
+    /// Pose of the flange frame in frame 6, appended by forward kinematics (the robot's
+    /// [`Robot::flange`] for DH robots, always the identity there for robot files; the identity
+    /// for URDF, whose model frame 6 is the flange frame).
+    pub flange: Transform,
 }
 
 impl Model {
     /// Precomputes the constants of `robot`.
     pub fn new(robot: &Robot) -> Model {
+        if robot.convention == DhConvention::Urdf {
+            return Model::new_urdf(robot);
+        }
         let twist = std::array::from_fn(|i| exact_cos_sin(robot.joints[i].alpha));
         let angle_offset = std::array::from_fn(|i| exact_cos_sin(robot.joints[i].offset));
         let d = std::array::from_fn(|i| robot.joints[i].d);
@@ -101,6 +137,7 @@ impl Model {
                     [a[i], -d[i] * sa, d[i] * ca]
                 }),
             ),
+            DhConvention::Urdf => unreachable!("handled by Model::new_urdf above"),
         };
         let mass = std::array::from_fn(|i| robot.links[i].mass);
         let com: [[f64; 3]; DOF] = std::array::from_fn(|i| robot.links[i].com);
@@ -111,15 +148,7 @@ impl Model {
         });
         let inertia_com: [[[f64; 3]; 3]; DOF] = std::array::from_fn(|i| robot.links[i].inertia);
         let inertia_origin = std::array::from_fn(|i| {
-            let m = robot.links[i].mass;
-            let c = robot.links[i].com;
-            let cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-            std::array::from_fn(|r| {
-                std::array::from_fn(|s| {
-                    let delta = if r == s { cc } else { 0.0 };
-                    inertia_com[i][r][s] + m * (delta - c[r] * c[s])
-                })
-            })
+            inertia_about_origin(robot.links[i].mass, robot.links[i].com, &inertia_com[i])
         });
         Model {
             convention: robot.convention,
@@ -140,6 +169,63 @@ impl Model {
             coulomb_friction: std::array::from_fn(|i| robot.joints[i].coulomb_friction),
             coulomb_velocity_scale: robot.coulomb_velocity_scale,
             gravity: robot.gravity,
+            joint_rotation: std::array::from_fn(|i| {
+                let (ca, sa): (f64, f64) = twist[i];
+                [[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]]
+            }),
+            base: Transform::IDENTITY,
+            flange: robot.flange,
+        }
+    }
+
+    /// The URDF reduction of the module docs.
+    fn new_urdf(robot: &Robot) -> Model {
+        // E_i = C_{i+1}, E_6 = flange: model frame i in URDF frame i
+        let e: [Transform; DOF] = std::array::from_fn(|i| {
+            if i + 1 < DOF {
+                robot.joints[i + 1].origin
+            } else {
+                robot.flange
+            }
+        });
+        let base = robot.joints[0].origin;
+        let rt_vec = |r: &[[f64; 3]; 3], v: [f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|k| r[0][k] * v[0] + r[1][k] * v[1] + r[2][k] * v[2])
+        };
+        let axis = std::array::from_fn(|i| e[i].rotation[2]);
+        let axis_to_origin = std::array::from_fn(|i| rt_vec(&e[i].rotation, e[i].translation));
+        let com: [[f64; 3]; DOF] = std::array::from_fn(|i| e[i].apply_inverse(robot.links[i].com));
+        let inertia_com: [[[f64; 3]; 3]; DOF] =
+            std::array::from_fn(|i| e[i].rotate_tensor_inverse(&robot.links[i].inertia));
+        let mass: [f64; DOF] = std::array::from_fn(|i| robot.links[i].mass);
+        let first_moment = std::array::from_fn(|i| {
+            let c = com[i];
+            [mass[i] * c[0], mass[i] * c[1], mass[i] * c[2]]
+        });
+        let inertia_origin =
+            std::array::from_fn(|i| inertia_about_origin(mass[i], com[i], &inertia_com[i]));
+        Model {
+            convention: DhConvention::Urdf,
+            twist: [(1.0, 0.0); DOF],
+            angle_offset: std::array::from_fn(|i| exact_cos_sin(robot.joints[i].offset)),
+            d: [0.0; DOF],
+            a: [0.0; DOF],
+            axis,
+            axis_to_origin,
+            axis_point_parent: [[0.0; 3]; DOF],
+            mass,
+            first_moment,
+            com,
+            inertia_com,
+            inertia_origin,
+            armature: std::array::from_fn(|i| robot.joints[i].armature),
+            viscous_friction: std::array::from_fn(|i| robot.joints[i].viscous_friction),
+            coulomb_friction: std::array::from_fn(|i| robot.joints[i].coulomb_friction),
+            coulomb_velocity_scale: robot.coulomb_velocity_scale,
+            gravity: rt_vec(&base.rotation, robot.gravity),
+            joint_rotation: std::array::from_fn(|i| e[i].rotation),
+            base,
+            flange: Transform::IDENTITY,
         }
     }
 
@@ -175,6 +261,16 @@ impl Model {
                 [ca * st, ca * ct, -sa],
                 [sa * st, sa * ct, ca],
             ],
+            // Rz(θ)·R_E: rows ct·e₀ − st·e₁, st·e₀ + ct·e₁, e₂ (zero entries of R_E fold away)
+            DhConvention::Urdf => {
+                let e = &self.joint_rotation[i];
+                let c = |v: f64| T::constant(ctx, v);
+                [
+                    std::array::from_fn(|k| ct * c(e[0][k]) - st * c(e[1][k])),
+                    std::array::from_fn(|k| st * c(e[0][k]) + ct * c(e[1][k])),
+                    std::array::from_fn(|k| c(e[2][k])),
+                ]
+            }
         }
     }
 

@@ -1,9 +1,10 @@
 //! Robot description files: the raw TOML format and the validated [`Robot`].
 //!
-//! A file describes a serial arm of [`DOF`] revolute joints with Denavit–Hartenberg kinematics
-//! and per-link rigid-body inertia. Raw (as written) and validated types are different: only
-//! [`Robot::from_toml_str`] / [`Robot::from_file`] produce a `Robot`, and every error names the
-//! file, the joint or link index and the field.
+//! A TOML file describes a serial arm of [`DOF`] revolute joints with Denavit–Hartenberg
+//! kinematics and per-link rigid-body inertia. Raw (as written) and validated types are
+//! different: only [`Robot::from_toml_str`] / [`Robot::from_file`] (and the URDF reader,
+//! [`crate::urdf`]) produce a `Robot`, and every error names the file, the joint or link index
+//! (or, for URDF, the line and element) and the field.
 //!
 //! # Physical bounds
 //!
@@ -41,6 +42,90 @@ pub enum DhConvention {
     /// Modified (proximal, Craig) DH: `T_i = Rx(α_i)·Tx(a_i)·Rz(q_i + offset_i)·Tz(d_i)`; joint i
     /// turns about z of frame i, which link i carries.
     Modified,
+    /// A general constant transform per joint, as URDF writes it (see [`crate::urdf`]):
+    /// `T_i = C_i·Rz(q_i)` with `C_i` = [`Joint::origin`]; joint i turns about z of frame i
+    /// (the axis was rotated onto +z at load time), which link i carries. The flange (tip link)
+    /// frame is frame 6 · [`Robot::flange`]. The DH fields `d`, `a`, `alpha`, `offset` are 0.
+    Urdf,
+}
+
+/// A constant rigid transform from a child frame to a parent frame: a point with coordinates
+/// x in the child frame has coordinates `R·x + p` in the parent frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform {
+    /// Rotation R (row-major, orthonormal, det +1): the child axes in parent coordinates are its
+    /// columns.
+    pub rotation: [[f64; 3]; 3],
+    /// Translation p (m): the child frame's origin in parent coordinates.
+    pub translation: [f64; 3],
+}
+
+impl Transform {
+    /// The identity transform.
+    pub const IDENTITY: Transform = Transform {
+        rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        translation: [0.0; 3],
+    };
+
+    /// True if this is exactly the identity.
+    pub fn is_identity(&self) -> bool {
+        *self == Transform::IDENTITY
+    }
+
+    /// `self · other`: `other` maps a grandchild frame into the child frame of `self`.
+    pub fn compose(&self, other: &Transform) -> Transform {
+        let r = &self.rotation;
+        let rotation = std::array::from_fn(|i| {
+            std::array::from_fn(|j| (0..3).map(|k| r[i][k] * other.rotation[k][j]).sum())
+        });
+        Transform {
+            rotation,
+            translation: self.apply(other.translation),
+        }
+    }
+
+    /// `R·x + p`: the parent coordinates of the child point `x`.
+    pub fn apply(&self, x: [f64; 3]) -> [f64; 3] {
+        let r = &self.rotation;
+        std::array::from_fn(|i| {
+            r[i][0] * x[0] + r[i][1] * x[1] + r[i][2] * x[2] + self.translation[i]
+        })
+    }
+
+    /// `Rᵀ·(x − p)`: the child coordinates of the parent point `x`.
+    pub fn apply_inverse(&self, x: [f64; 3]) -> [f64; 3] {
+        let r = &self.rotation;
+        let d: [f64; 3] = std::array::from_fn(|k| x[k] - self.translation[k]);
+        std::array::from_fn(|i| r[0][i] * d[0] + r[1][i] * d[1] + r[2][i] * d[2])
+    }
+
+    /// `R·I·Rᵀ`: a tensor given in child axes, in parent axes.
+    pub fn rotate_tensor(&self, inertia: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+        rotate_tensor(&self.rotation, inertia)
+    }
+
+    /// `Rᵀ·I·R`: a tensor given in parent axes, in child axes.
+    pub fn rotate_tensor_inverse(&self, inertia: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+        let r = &self.rotation;
+        let rt: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| r[j][i]));
+        rotate_tensor(&rt, inertia)
+    }
+}
+
+/// `R·I·Rᵀ`, made exactly symmetric (the mean of the two off-diagonal results).
+fn rotate_tensor(r: &[[f64; 3]; 3], inertia: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let full: [[f64; 3]; 3] = std::array::from_fn(|a| {
+        std::array::from_fn(|b| {
+            let mut v = 0.0;
+            for x in 0..3 {
+                for y in 0..3 {
+                    v += r[a][x] * inertia[x][y] * r[b][y];
+                }
+            }
+            v
+        })
+    });
+    std::array::from_fn(|a| std::array::from_fn(|b| 0.5 * (full[a][b] + full[b][a])))
 }
 
 /// One validated joint: DH parameters, limits, rotor inertia and friction.
@@ -66,9 +151,14 @@ pub struct Joint {
     pub viscous_friction: f64,
     /// Coulomb friction level F_c (N·m), ≥ 0.
     pub coulomb_friction: f64,
+    /// [`DhConvention::Urdf`] only: the constant transform C_i from frame i−1 to the joint frame
+    /// (frame i at q_i = 0), `T_i = C_i·Rz(q_i)`; the identity for DH files, which do not use it.
+    pub origin: Transform,
 }
 
-/// One validated link: mass, centre of mass and inertia about the centre of mass.
+/// One validated link: mass, centre of mass and inertia about the centre of mass, in the link's
+/// frame (DH frame i; for [`DhConvention::Urdf`] the URDF link frame with its joint axis turned
+/// onto +z, all links rigidly attached to it by fixed joints merged in).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Link {
     /// Mass m (kg), > 0.
@@ -99,6 +189,10 @@ pub struct Robot {
     pub joints: [Joint; DOF],
     /// Links 1..6, base to flange.
     pub links: [Link; DOF],
+    /// The flange (tip link) frame in frame 6: forward kinematics report it and
+    /// [`Robot::with_payload`] takes the payload's centre of mass in it. The identity for DH
+    /// files; for URDF the fixed joints from the last actuated joint's child to the tip link.
+    pub flange: Transform,
 }
 
 /// Everything that can be wrong with a robot description.
@@ -133,6 +227,21 @@ pub enum RobotError {
         value: String,
         /// Why it is rejected.
         reason: String,
+    },
+    /// Something is wrong in a URDF file: malformed XML, an unsupported construct, a malformed
+    /// or out-of-bounds number, or a kinematic structure that is not a serial chain of six
+    /// actuated joints. Printed as `origin:line: <element name="…">: message`.
+    #[error("{origin}:{line}: {element}: {message}")]
+    Urdf {
+        /// File path or label.
+        origin: String,
+        /// 1-based line of the offending element (or of the XML syntax error).
+        line: u32,
+        /// The element with its name attribute as written, e.g. `<joint name="elbow">`
+        /// (`XML` for a syntax error).
+        element: String,
+        /// What is wrong, naming the attribute or child element and its value.
+        message: String,
     },
 }
 
@@ -181,12 +290,22 @@ struct RawLink {
 /// Default Coulomb smoothing velocity (rad/s).
 pub const DEFAULT_COULOMB_VELOCITY_SCALE: f64 = 0.01;
 
-struct Checker<'a> {
+pub(crate) struct Checker<'a> {
     origin: &'a str,
 }
 
 impl Checker<'_> {
-    fn invalid(&self, location: &str, field: &str, value: String, reason: &str) -> RobotError {
+    pub(crate) fn new(origin: &str) -> Checker<'_> {
+        Checker { origin }
+    }
+
+    pub(crate) fn invalid(
+        &self,
+        location: &str,
+        field: &str,
+        value: String,
+        reason: &str,
+    ) -> RobotError {
         RobotError::Invalid {
             origin: self.origin.to_string(),
             location: location.to_string(),
@@ -196,7 +315,12 @@ impl Checker<'_> {
         }
     }
 
-    fn finite(&self, location: &str, field: &str, values: &[f64]) -> Result<(), RobotError> {
+    pub(crate) fn finite(
+        &self,
+        location: &str,
+        field: &str,
+        values: &[f64],
+    ) -> Result<(), RobotError> {
         match values.iter().find(|v| !v.is_finite()) {
             Some(v) => {
                 Err(self.invalid(location, field, format!("{v}"), "must be a finite number"))
@@ -208,7 +332,12 @@ impl Checker<'_> {
     /// A free-text field (`name`, `source`) that reaches generated code and terminals: at most
     /// `max_chars` characters, no control characters (newline, NUL, …) and no invisible
     /// formatting or bidirectional-override characters; see [`is_unsafe_text_char`].
-    fn text(&self, field: &str, value: &str, max_chars: usize) -> Result<(), RobotError> {
+    pub(crate) fn text(
+        &self,
+        field: &str,
+        value: &str,
+        max_chars: usize,
+    ) -> Result<(), RobotError> {
         let shown = || format!("{:?}", truncate_chars(value, 80));
         if value.trim().is_empty() {
             return Err(self.invalid("robot", field, shown(), "must not be empty"));
@@ -238,7 +367,7 @@ impl Checker<'_> {
     }
 
     /// Finite and |v| ≤ `max` for every value; `unit` completes the message.
-    fn magnitude(
+    pub(crate) fn magnitude(
         &self,
         location: &str,
         field: &str,
@@ -266,7 +395,7 @@ impl Checker<'_> {
     }
 
     /// Finite, > 0 (or ≥ 0 when `allow_zero`) and ≤ `max`.
-    fn bounded(
+    pub(crate) fn bounded(
         &self,
         location: &str,
         field: &str,
@@ -300,7 +429,7 @@ impl Checker<'_> {
     }
 
     /// The physical bounds of a link (module docs, "Physical bounds").
-    fn link(&self, location: &str, link: &Link) -> Result<(), RobotError> {
+    pub(crate) fn link(&self, location: &str, link: &Link) -> Result<(), RobotError> {
         self.bounded(location, "mass", link.mass, false, MAX_MASS, "kg")?;
         self.magnitude(location, "com", &link.com, MAX_LENGTH, "m")?;
         self.magnitude(
@@ -315,7 +444,7 @@ impl Checker<'_> {
         })
     }
 
-    fn positive(&self, location: &str, field: &str, v: f64) -> Result<(), RobotError> {
+    pub(crate) fn positive(&self, location: &str, field: &str, v: f64) -> Result<(), RobotError> {
         self.finite(location, field, &[v])?;
         if v > 0.0 {
             Ok(())
@@ -324,7 +453,12 @@ impl Checker<'_> {
         }
     }
 
-    fn non_negative(&self, location: &str, field: &str, v: f64) -> Result<(), RobotError> {
+    pub(crate) fn non_negative(
+        &self,
+        location: &str,
+        field: &str,
+        v: f64,
+    ) -> Result<(), RobotError> {
         self.finite(location, field, &[v])?;
         if v >= 0.0 {
             Ok(())
@@ -455,7 +589,19 @@ impl Robot {
             origin: origin.clone(),
             error,
         })?;
-        Robot::from_toml_str(&text, &origin)
+        Robot::from_str_with_extension(&text, &origin)
+    }
+
+    /// Parses and validates a robot description held in memory, as URDF when `origin` (a file
+    /// path or label) ends in `.urdf` (any letter case) and as TOML otherwise: what
+    /// [`Robot::from_file`] does after reading the file, for callers (build scripts, embedded
+    /// copies) that hold the text and the file name.
+    pub fn from_str_with_extension(text: &str, origin: &str) -> Result<Robot, RobotError> {
+        if is_urdf_label(origin) {
+            Robot::from_urdf_str(text, origin)
+        } else {
+            Robot::from_toml_str(text, origin)
+        }
     }
 
     /// Parses and validates a robot description held in memory; `origin` names it in errors.
@@ -597,7 +743,8 @@ impl Robot {
     }
 
     /// Returns a copy with a point mass `mass` (kg) rigidly fixed to the flange (link 6) at
-    /// `com_in_flange` (m, flange frame = DH frame 6). Link 6's mass, centre of mass and inertia
+    /// `com_in_flange` (m, flange frame: DH frame 6 for DH files, the tip link's frame for URDF,
+    /// mapped into link 6's frame by [`Robot::flange`]). Link 6's mass, centre of mass and inertia
     /// about the new centre of mass are combined by the parallel-axis theorem. The payload's
     /// mass and position, and the combined link, must satisfy the file's bounds (module docs).
     pub fn with_payload(&self, mass: f64, com_in_flange: [f64; 3]) -> Result<Robot, RobotError> {
@@ -610,14 +757,18 @@ impl Robot {
         if mass == 0.0 {
             return Ok(out);
         }
+        let com = if self.flange.is_identity() {
+            com_in_flange
+        } else {
+            self.flange.apply(com_in_flange)
+        };
         let link = &mut out.links[DOF - 1];
         let m1 = link.mass;
         let total = m1 + mass;
-        let c: [f64; 3] =
-            std::array::from_fn(|k| (m1 * link.com[k] + mass * com_in_flange[k]) / total);
+        let c: [f64; 3] = std::array::from_fn(|k| (m1 * link.com[k] + mass * com[k]) / total);
         // Parallel axis: I_c = I_1 + m1 (|r1|²E − r1 r1ᵀ) + m2 (|r2|²E − r2 r2ᵀ), r = body com − c.
         let r1: [f64; 3] = std::array::from_fn(|k| link.com[k] - c[k]);
-        let r2: [f64; 3] = std::array::from_fn(|k| com_in_flange[k] - c[k]);
+        let r2: [f64; 3] = std::array::from_fn(|k| com[k] - c[k]);
         let mut inertia = link.inertia;
         for (m, r) in [(m1, r1), (mass, r2)] {
             let rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
@@ -658,6 +809,13 @@ impl Robot {
     pub fn velocity_limits(&self) -> [f64; DOF] {
         std::array::from_fn(|i| self.joints[i].velocity_limit)
     }
+}
+
+/// True if `origin` names a URDF file (ends in `.urdf`, any letter case).
+pub fn is_urdf_label(origin: &str) -> bool {
+    Path::new(origin)
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
 }
 
 fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
@@ -787,6 +945,7 @@ fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
             armature: j.armature,
             viscous_friction: j.viscous_friction,
             coulomb_friction: j.coulomb_friction,
+            origin: Transform::IDENTITY,
         });
     }
     let mut links = Vec::with_capacity(DOF);
@@ -809,5 +968,6 @@ fn validate(raw: RawRobot, origin: &str) -> Result<Robot, RobotError> {
         coulomb_velocity_scale,
         joints: joints.try_into().expect("length checked above"),
         links: links.try_into().expect("length checked above"),
+        flange: Transform::IDENTITY,
     })
 }
