@@ -1,4 +1,5 @@
-//! `codegen ROBOT.toml -o FILE.rs [--stats]`: writes the generated dynamics module of any robot file.
+//! `codegen ROBOT.toml|ROBOT.urdf -o FILE.rs [--stats]`: writes the generated dynamics module of any
+//! robot file (TOML DH table, or URDF by the `.urdf` extension).
 //!
 //! Exit codes: 0 success, also when standard output is closed early (a broken pipe, e.g.
 //! `codegen robots/ur5.toml --stats | head -0`: the rest of the output is dropped quietly);
@@ -17,7 +18,8 @@ use clap::Parser;
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
-    /// Robot description file (TOML), e.g. robots/ur10.toml.
+    /// Robot description file: TOML (DH), e.g. robots/ur10.toml, or URDF (`.urdf`), e.g.
+    /// robots/ur5.urdf.
     robot: PathBuf,
     /// Output file; the module is standalone (it contains the `Real` trait) and needs `libm`.
     #[arg(short, long)]

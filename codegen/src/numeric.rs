@@ -92,7 +92,8 @@ impl NumericModel {
         solve_spd((), &m, &rhs)
     }
 
-    /// Flange orientation ^0R_6 and position ^0p_6 (m) in the base frame.
+    /// Flange orientation ^0R_6 and position ^0p_6 (m) in the base frame (for URDF robots the
+    /// tip link's frame, see [`crate::kinematics::flange_pose`]).
     pub fn forward_kinematics(&self, q: &[f64; DOF]) -> ([[f64; 3]; 3], [f64; 3]) {
         kinematics::flange_pose(&self.model, (), &JointTrig::of(q))
     }
