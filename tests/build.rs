@@ -15,27 +15,22 @@ fn main() {
     let robots_dir = manifest.parent().expect("workspace").join("robots");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("set by cargo"));
     println!("cargo:rerun-if-changed={}", robots_dir.display());
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&robots_dir)
-        .expect("robots/ exists")
-        .map(|e| e.expect("readable entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
+    let files = codegen::robot_files::robot_files(&robots_dir).unwrap_or_else(|e| panic!("{e}"));
     let mut registry = String::from(
         "/// Every robot file in `robots/`, generated.\npub const ROBOTS: &[GeneratedRobot] = &[\n",
     );
     let mut modules = String::new();
-    for path in &files {
+    for entry in &files {
+        let path = &entry.path;
         println!("cargo:rerun-if-changed={}", path.display());
-        let stem = path
-            .file_stem()
-            .expect("file name")
-            .to_string_lossy()
-            .to_string();
-        let module = stem.replace('-', "_");
-        let label = format!("robots/{stem}.toml");
+        let module = entry.module();
+        let label = format!(
+            "robots/{}",
+            path.file_name().expect("file name").to_string_lossy()
+        );
         let text = std::fs::read_to_string(path).expect("readable robot file");
-        let robot = codegen::Robot::from_toml_str(&text, &label).unwrap_or_else(|e| panic!("{e}"));
+        let robot = codegen::Robot::from_str_with_extension(&text, &label)
+            .unwrap_or_else(|e| panic!("{e}"));
         let generated =
             codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Parent)
                 .unwrap_or_else(|e| panic!("{e}"));

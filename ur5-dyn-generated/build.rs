@@ -3,7 +3,8 @@
 //! and its dispatch macros) into `OUT_DIR`.
 //!
 //! A robot's name is its file stem (`robots/ur5-paper.toml` → `ur5-paper`, module `ur5_paper`,
-//! variant `Ur5Paper`). Adding an arm is dropping a file into `robots/`; the folder and every file
+//! variant `Ur5Paper`; a URDF file beside a TOML file of its stem is `STEM-urdf`, see
+//! `codegen::robot_files`). Adding an arm is dropping a file into `robots/`; the folder and every file
 //! in it are watched, so editing or adding one regenerates the code on the next build.
 
 use std::fmt::Write as _;
@@ -23,17 +24,6 @@ struct RobotFile {
     display: String,
 }
 
-/// The robot files of `robots/` that codegen reads.
-fn robot_files(robots_dir: &Path) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(robots_dir)
-        .unwrap_or_else(|e| panic!("cannot list {}: {e}", robots_dir.display()))
-        .map(|e| e.expect("readable directory entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    files
-}
-
 /// `ur5-paper` → `Ur5Paper`.
 fn variant_of(name: &str) -> String {
     name.split(['-', '_'])
@@ -47,30 +37,21 @@ fn variant_of(name: &str) -> String {
         .collect()
 }
 
-fn generate(workspace: &Path, out_dir: &Path, path: &Path) -> RobotFile {
-    let name = path
-        .file_stem()
-        .expect("robot file has a name")
-        .to_string_lossy()
-        .to_string();
-    let valid = name.chars().next().is_some_and(|c| c.is_ascii_lowercase())
-        && name
-            .chars()
-            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-');
-    if !valid {
-        panic!(
-            "robots/{}: a robot file name must be lower-case letters, digits and '-', starting \
-             with a letter (it becomes the robot's name and a Rust module)",
-            path.file_name().expect("file name").to_string_lossy()
-        );
-    }
+fn generate(
+    workspace: &Path,
+    out_dir: &Path,
+    entry: &codegen::robot_files::RobotFileEntry,
+) -> RobotFile {
+    let path = entry.path.as_path();
+    let name = entry.name.clone();
     let relative = path.strip_prefix(workspace).unwrap_or(path);
     let label = relative.to_string_lossy().replace('\\', "/");
     println!("cargo:rerun-if-changed={}", path.display());
     let text = std::fs::read_to_string(path)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    let robot = codegen::Robot::from_toml_str(&text, &label).unwrap_or_else(|e| panic!("{e}"));
-    let module_name = name.replace('-', "_");
+    let robot =
+        codegen::Robot::from_str_with_extension(&text, &label).unwrap_or_else(|e| panic!("{e}"));
+    let module_name = entry.module();
     let module = codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Parent)
         .unwrap_or_else(|e| panic!("{e}"));
     std::fs::write(out_dir.join(format!("{module_name}.rs")), module.source)
@@ -246,19 +227,11 @@ fn main() {
     let robots_dir = workspace.join("robots");
     // the folder itself, so that adding or removing a file regenerates
     println!("cargo:rerun-if-changed={}", robots_dir.display());
-    let mut robots: Vec<RobotFile> = robot_files(&robots_dir)
+    let entries = codegen::robot_files::robot_files(&robots_dir).unwrap_or_else(|e| panic!("{e}"));
+    let robots: Vec<RobotFile> = entries
         .iter()
-        .map(|p| generate(&workspace, &out_dir, p))
+        .map(|entry| generate(&workspace, &out_dir, entry))
         .collect();
-    robots.sort_by(|a, b| a.name.cmp(&b.name));
-    for pair in robots.windows(2) {
-        if pair[0].module == pair[1].module {
-            panic!(
-                "{} and {} give the same robot name; rename one",
-                pair[0].label, pair[1].label
-            );
-        }
-    }
     std::fs::write(out_dir.join("registry_generated.rs"), registry(&robots))
         .expect("cannot write registry_generated.rs");
     let runtime = codegen::emit::generate_runtime_with_lanes().expect("runtime tokens parse");

@@ -21,6 +21,7 @@ pub mod poly;
 pub mod regressor;
 pub mod rnea;
 pub mod robot;
+pub mod robot_files;
 pub mod scalar;
 pub mod solve;
 pub mod terms;

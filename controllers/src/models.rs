@@ -127,7 +127,7 @@ impl PerturbedModel {
     }
 
     fn file_robot(robot: GeneratedRobot) -> Result<Robot, RobotError> {
-        Robot::from_toml_str(robot.robot_file_text(), robot.file())
+        Robot::from_str_with_extension(robot.robot_file_text(), robot.file())
     }
 }
 

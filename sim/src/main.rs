@@ -695,7 +695,7 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                     r.display_name(),
                     r.file(),
                     r.base_parameter_count(),
-                    sim::robot::source_line(r.robot_file_text())
+                    sim::robot::source_line(r.robot_file_text(), r.file())
                 )?;
             }
             outln!("controllers (law × preset: paper, tuned):")?;

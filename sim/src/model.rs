@@ -54,7 +54,8 @@ impl RobotName {
     pub fn robot(self) -> Result<Robot, String> {
         match self {
             RobotName::Generated(r) => {
-                Robot::from_toml_str(r.robot_file_text(), r.file()).map_err(|e| e.to_string())
+                Robot::from_str_with_extension(r.robot_file_text(), r.file())
+                    .map_err(|e| e.to_string())
             }
             RobotName::File(f) => Ok(f.robot.clone()),
         }

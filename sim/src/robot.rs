@@ -135,9 +135,10 @@ impl RobotName {
             return Ok(RobotName::File(known));
         }
         let label = path.display().to_string();
-        let robot = Robot::from_toml_str(&text, &label).map_err(|e| RobotSpecError::Invalid {
-            message: e.to_string(),
-        })?;
+        let robot =
+            Robot::from_str_with_extension(&text, &label).map_err(|e| RobotSpecError::Invalid {
+                message: e.to_string(),
+            })?;
         let file: &'static RobotFile = Box::leak(Box::new(RobotFile {
             path,
             text,
@@ -230,8 +231,8 @@ impl RobotName {
 
 /// The citation (`source`) of a robot file's text, cut to its first 90 characters (with `…`),
 /// for listings; empty if the text is not a valid robot file.
-pub fn source_line(text: &str) -> String {
-    let Ok(robot) = Robot::from_toml_str(text, "robot file") else {
+pub fn source_line(text: &str, file: &str) -> String {
+    let Ok(robot) = Robot::from_str_with_extension(text, file) else {
         return String::new();
     };
     let source = robot

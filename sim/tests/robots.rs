@@ -45,13 +45,13 @@ const COMPUTED_TORQUE: &str =
 
 #[test]
 fn every_file_in_robots_is_compiled_in_under_its_stem() {
-    let mut stems: Vec<String> = std::fs::read_dir(workspace().join("robots"))
+    let stems: Vec<String> = codegen::robot_files::robot_files(&workspace().join("robots"))
         .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .into_iter()
+        .map(|e| e.name)
         .collect();
-    stems.sort();
+    // the URDF of the UR5 sits beside its TOML file, so it is named `ur5-urdf`
+    assert!(stems.iter().any(|s| s == "ur5-urdf"), "{stems:?}");
     let compiled: Vec<&str> = GeneratedRobot::ALL.iter().map(|r| r.name()).collect();
     assert_eq!(
         compiled, stems,
@@ -258,4 +258,46 @@ fn the_cli_takes_a_name_or_a_file_and_lists_every_robot() {
     let (code, _, err) = sim_cli(&["identify", &input, "--robot", &file]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("compiled in"), "{err}");
+}
+
+#[test]
+fn the_urdf_of_the_ur5_is_compiled_in_and_tracks_as_the_dh_file_does() {
+    let urdf = RobotName::resolve("ur5-urdf", None).unwrap();
+    assert_eq!(
+        RobotName::resolve(
+            &workspace().join("robots/ur5.urdf").display().to_string(),
+            None
+        )
+        .unwrap(),
+        urdf
+    );
+    let run = |robot: &str| {
+        worst_error(
+            &Scenario::from_toml_str(
+                &format!("robot = {robot:?}\n{COMPUTED_TORQUE}"),
+                "urdf.toml",
+                "urdf",
+                Some(&workspace()),
+            )
+            .unwrap(),
+        )
+    };
+    let dh = run("ur5");
+    let generated_urdf = run("ur5-urdf");
+    // a URDF file that is not compiled in: the numeric model reads the URDF
+    let dir = tmp_dir("urdf");
+    let text = std::fs::read_to_string(workspace().join("robots/ur5.urdf")).unwrap();
+    let copy = dir.join("my-ur5.urdf");
+    std::fs::write(
+        &copy,
+        text.replacen("<robot", "<!-- a user's copy -->\n<robot", 1),
+    )
+    .unwrap();
+    let numeric_urdf = run(&copy.display().to_string());
+    eprintln!(
+        "worst error: DH {dh:e}, URDF generated {generated_urdf:e}, URDF numeric {numeric_urdf:e}"
+    );
+    for e in [generated_urdf, numeric_urdf] {
+        assert!((e - dh).abs() <= 1e-9 * dh, "{e:e} vs {dh:e}");
+    }
 }

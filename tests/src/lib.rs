@@ -144,7 +144,8 @@ pub fn unpack_matrix_and_vector<L: Lanes<Scalar = f64>>(
 impl GeneratedRobot {
     /// The validated robot description of this file.
     pub fn robot(&self) -> codegen::Robot {
-        codegen::Robot::from_toml_str(self.toml, self.file).unwrap_or_else(|e| panic!("{e}"))
+        codegen::Robot::from_str_with_extension(self.toml, self.file)
+            .unwrap_or_else(|e| panic!("{e}"))
     }
 }
 
