@@ -354,6 +354,9 @@ fn torque_by_hand(
             )
         };
         (v_eq[i], v_sw[i]) = match config {
+            ControllerConfig::ZeroTorque(_) | ControllerConfig::GravityCompensation(_) => {
+                unreachable!("tracking laws only")
+            }
             ControllerConfig::ComputedTorque(g) => (r.qdd[i], g.kd[i] * ed + g.kp[i] * e),
             ControllerConfig::Smc(g) => {
                 let s = ed + g.lambda[i] * e;
@@ -444,6 +447,9 @@ fn signals_describe_the_step() {
                 );
                 let (e, ed) = (r.q[i] - state.q[i], r.qd[i] - state.qd[i]);
                 match &config {
+                    ControllerConfig::ZeroTorque(_) | ControllerConfig::GravityCompensation(_) => {
+                        unreachable!("tracking laws only")
+                    }
                     ControllerConfig::ComputedTorque(_) => assert_eq!(sig.s[i], 0.0),
                     ControllerConfig::Smc(g) => {
                         assert_eq!(sig.s[i], ed + g.lambda[i] * e);

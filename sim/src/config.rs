@@ -67,6 +67,11 @@ pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
     ("arc", include_str!("../scenarios/arc.toml")),
     ("continuous", include_str!("../scenarios/continuous.toml")),
     ("gain-range", include_str!("../scenarios/gain-range.toml")),
+    ("free-fall", include_str!("../scenarios/free-fall.toml")),
+    (
+        "gravity-hold",
+        include_str!("../scenarios/gravity-hold.toml"),
+    ),
 ];
 
 pub use crate::robot::{GeneratedRobot, RobotName};
@@ -231,6 +236,9 @@ pub struct PlantFile {
     pub disturbance: Option<DisturbanceFile>,
     /// Rotor inertia (armature) of the plant's joints, replacing the robot file's (kg·m²).
     pub armature: Option<[f64; DOF]>,
+    /// A run stops as diverged when some |q̇_i| exceeds this multiple of the joint's velocity
+    /// limit (default 10; a free fall of the wrist is fast without diverging).
+    pub divergence_factor: Option<f64>,
 }
 
 /// `[model]`: what the controllers believe the arm is (M̂, ĥ, ĝ, the feedforward, d̄): the robot
@@ -371,6 +379,10 @@ pub struct OutputFile {
     pub zoom_start: Option<f64>,
     /// Length of that window (s, default 0.1).
     pub zoom_length: Option<f64>,
+    /// Record the plant's mechanical energy (`kinetic_J`, `potential_J`, `energy_J` in
+    /// timeseries.csv, the energy figure, the drift in summary.json); default: for the
+    /// open-loop laws only (it costs a mass matrix and the link poses per sample).
+    pub energy: Option<bool>,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -604,6 +616,10 @@ pub struct Scenario {
     pub zoom_start: f64,
     /// Zoom window length (s).
     pub zoom_length: f64,
+    /// Energy recording: `Some(on)` as written, `None` = for the open-loop laws only.
+    pub record_energy: Option<bool>,
+    /// Stop a run when some |q̇_i| exceeds this multiple of its velocity limit.
+    pub divergence_factor: f64,
 }
 
 /// The variations of the robot file the controllers' model has (`[model]`).
@@ -1413,6 +1429,11 @@ impl Scenario {
             o.zoom_start.unwrap_or(6.0f64.min(0.75 * duration)),
         )?;
         let zoom_length = c.positive("output.zoom-length", o.zoom_length.unwrap_or(0.1))?;
+        let divergence_factor = c.positive(
+            "plant.divergence-factor",
+            p.divergence_factor
+                .unwrap_or(crate::simulate::DIVERGENCE_VELOCITY_FACTOR),
+        )?;
 
         // the name becomes the folder results/<name>: one safe path component (a default name
         // is a file stem or a built-in name, already a single component)
@@ -1450,6 +1471,8 @@ impl Scenario {
             record_every,
             zoom_start,
             zoom_length,
+            record_energy: o.energy,
+            divergence_factor,
         })
     }
 

@@ -13,6 +13,7 @@
 
 pub mod config;
 pub mod dynamics_io;
+pub mod energy;
 mod error;
 pub mod experiment;
 pub mod identify;

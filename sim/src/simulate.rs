@@ -22,6 +22,7 @@ use serde::Serialize;
 
 use crate::SimError;
 use crate::config::{ControllerRun, MAX_SUBSTEPS, Mode, Scenario, TrajectoryKind};
+use crate::energy::{Energy, EnergyDrift, EnergyProbe};
 use crate::integrate::{Dopri5, Dopri5Options, StepStats, rk4_substeps};
 use crate::metrics::{MetricSample, Metrics, MetricsAccumulator, MetricsConfig};
 use crate::model::RigidBodyModel;
@@ -61,6 +62,9 @@ pub struct Sample {
     pub flange: [f64; 3],
     /// Desired flange position FK(q_d) (m).
     pub flange_desired: [f64; 3],
+    /// The plant's kinetic and potential energy (J), `None` unless the run records it
+    /// ([`Simulation::records_energy`]).
+    pub energy: Option<Energy>,
 }
 
 impl Sample {
@@ -114,7 +118,7 @@ pub enum StopReason {
         /// 1-based joint.
         joint: usize,
     },
-    /// |q̇_i| exceeded 10× the joint's velocity limit.
+    /// |q̇_i| exceeded `plant.divergence-factor` (default 10) × the joint's velocity limit.
     VelocityLimit {
         /// Time (s).
         t: f64,
@@ -122,7 +126,7 @@ pub enum StopReason {
         joint: usize,
         /// The velocity (rad/s).
         velocity: f64,
-        /// 10 × velocity limit (rad/s).
+        /// The divergence factor × velocity limit (rad/s).
         threshold: f64,
     },
     /// The adaptive integrator failed (step-size collapse).
@@ -228,6 +232,9 @@ pub struct RunResult {
     pub reaching_condition_holds: Option<[bool; DOF]>,
     /// Set-up warnings (an unstable substep count allowed with `--allow-unstable`).
     pub warnings: Vec<String>,
+    /// The mechanical energy's first value and largest change over the run, `None` when the
+    /// run did not record energy.
+    pub energy: Option<EnergyDrift>,
 }
 
 /// The smallest switching gain a law applies: K1 (SMC, NTSM) or k1_min (FGSTSM) (rad/s²).
@@ -257,6 +264,7 @@ pub struct Simulation {
     substeps: u32,
     warnings: Vec<String>,
     interrupt: Option<Arc<AtomicBool>>,
+    energy: EnergyProbe,
 }
 
 /// Per-run integration settings (the scenario's, or the convergence check's refinements).
@@ -330,6 +338,22 @@ impl Simulation {
                 })?)
             }
         };
+        // the plant's own robot (with the scenario's variations) for its potential energy
+        let plant_robot = robot
+            .varied_robot(
+                scenario.mismatch.as_ref(),
+                scenario.payload.as_ref(),
+                scenario.armature.as_ref(),
+            )
+            .ok()
+            .flatten()
+            .map_or_else(|| robot.robot(), Ok)
+            .map_err(|message| SimError::Robot {
+                file: scenario.origin.clone(),
+                key: "robot".into(),
+                message,
+            })?;
+        let energy = EnergyProbe::new(plant_model.clone(), &plant_robot);
         // The scenario's friction replaces the robot file's (the UR files have none).
         let friction = scenario.friction.or_else(|| robot.file_friction());
         let plant = Plant {
@@ -361,7 +385,21 @@ impl Simulation {
             substeps,
             warnings,
             interrupt: None,
+            energy,
         })
+    }
+
+    /// Whether `run` records the plant's energy: the scenario's `output.energy`, by default
+    /// only for the open-loop laws.
+    pub fn records_energy(&self, run: &ControllerRun) -> bool {
+        self.scenario
+            .record_energy
+            .unwrap_or_else(|| run.config.law().is_open_loop())
+    }
+
+    /// The plant's energy at (q, q̇) (J).
+    pub fn energy_at(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> Energy {
+        self.energy.energy(q, qd)
     }
 
     /// Stops every run at its next sample once `flag` is set (e.g. by a SIGINT handler); the
@@ -503,12 +541,20 @@ impl Simulation {
         let mut metrics = MetricsAccumulator::new(self.metrics_config(run));
         let start = Instant::now();
         let mut lp = ClosedLoop::new(self, controller, integration);
+        lp.record_energy = self.records_energy(run);
+        let mut energy: Option<EnergyDrift> = None;
         let mut stop = None;
         let mut t_reached;
         loop {
             let sample = lp.sample();
             let last = lp.is_last();
             metrics.push(&lp.metric_sample(&sample, !last));
+            if let Some(e) = sample.energy {
+                match &mut energy {
+                    None => energy = Some(EnergyDrift::start(e)),
+                    Some(drift) => drift.push(e),
+                }
+            }
             sink.record(&sample)?;
             t_reached = sample.t;
             if last {
@@ -550,6 +596,7 @@ impl Simulation {
             switching_gain_floor: floor,
             reaching_condition_holds: floor.map(|k| std::array::from_fn(|i| k[i] > self.d_bar[i])),
             warnings: self.warnings.clone(),
+            energy,
         })
     }
 
@@ -976,6 +1023,7 @@ struct ClosedLoop<'a> {
     period: f64,
     facts: RunFacts,
     last_clipped: bool,
+    record_energy: bool,
 }
 
 impl<'a> ClosedLoop<'a> {
@@ -1019,6 +1067,7 @@ impl<'a> ClosedLoop<'a> {
                 ..RunFacts::default()
             },
             last_clipped: false,
+            record_energy: false,
         }
     }
 
@@ -1069,6 +1118,7 @@ impl<'a> ClosedLoop<'a> {
             signals,
             flange: sim.nominal.forward_kinematics(&q).1,
             flange_desired: sim.nominal.forward_kinematics(&reference.q).1,
+            energy: self.record_energy.then(|| sim.energy.energy(&q, &qd)),
         }
     }
 
@@ -1145,7 +1195,7 @@ impl Simulation {
             }
         }
         for i in 0..DOF {
-            let threshold = DIVERGENCE_VELOCITY_FACTOR * self.velocity_limit[i];
+            let threshold = self.scenario.divergence_factor * self.velocity_limit[i];
             if x[DOF + i].abs() > threshold {
                 return Some(StopReason::VelocityLimit {
                     t,

@@ -6,8 +6,10 @@
 //! `e_i_rad`; `ed_i_rad_s`; `tau_i_Nm` (applied over [t, t + T)); `tau_cmd_i_Nm` (commanded,
 //! before saturation and delay); `s_i` (`s_i_rad_s` for SMC, `s_i_rad` for NTSM/FGSTSM, empty
 //! unit `s_i_none` for computed torque, which has none: 0); `k1_i_rad_s2`; `x_m, y_m, z_m` and
-//! `x_des_m, y_des_m, z_des_m` (flange position actual and desired, base frame). Non-finite
-//! values are written as `NaN`.
+//! `x_des_m, y_des_m, z_des_m` (flange position actual and desired, base frame);
+//! `kinetic_J, potential_J, energy_J` (the plant's mechanical energy T = ½q̇ᵀMq̇, V and E = T + V;
+//! `NaN` = not recorded: by default only the open-loop laws record it, `output.energy` decides).
+//! Non-finite values are written as `NaN`.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -38,7 +40,17 @@ pub fn csv_header(s_unit: &str) -> String {
             cols.push(format!("{name}_{i}_{unit}"));
         }
     }
-    for c in ["x_m", "y_m", "z_m", "x_des_m", "y_des_m", "z_des_m"] {
+    for c in [
+        "x_m",
+        "y_m",
+        "z_m",
+        "x_des_m",
+        "y_des_m",
+        "z_des_m",
+        "kinetic_J",
+        "potential_J",
+        "energy_J",
+    ] {
         cols.push(c.to_string());
     }
     cols.join(",")
@@ -139,6 +151,12 @@ impl SampleSink for CsvWriter {
         }
         for v in s.flange.iter().chain(&s.flange_desired) {
             push_num(line, *v);
+        }
+        let energy = s
+            .energy
+            .map_or([f64::NAN; 3], |e| [e.kinetic, e.potential, e.total()]);
+        for v in energy {
+            push_num(line, v);
         }
         line.push('\n');
         self.rows += 1;

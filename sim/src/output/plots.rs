@@ -101,6 +101,10 @@ pub const FIGURES: &[Figure] = &[
         stem: "flange_path_3d",
         title: "Flange path in 3D (m): actual vs desired (wide grey)",
     },
+    Figure {
+        stem: "energy",
+        title: "Mechanical energy (J): kinetic T, potential V, and the drift E − E(0) of E = T + V",
+    },
 ];
 
 /// One run to draw.
@@ -759,8 +763,53 @@ fn figure_data(fig: &Figure, series: &[PlotSeries], ctx: &FigureContext) -> Figu
                 .collect();
             grid(fig.title, 3, 1, panels)
         }
+        "energy" => energy_figure(fig, series),
         _ => path3d(fig, series),
     }
+}
+
+/// T, V and E − E(0) per run, min/max envelopes; runs that did not record energy are left out.
+fn energy_figure(fig: &Figure, series: &[PlotSeries]) -> FigureData {
+    let styles = series_styles(series);
+    let recorded: Vec<(PlotSeries, (RGBColor, Stroke), f64)> = series
+        .iter()
+        .zip(styles)
+        .filter_map(|(s, st)| {
+            let e0 = s.trace.buckets().first()?.first.energy;
+            e0.is_finite().then_some((*s, st, e0))
+        })
+        .collect();
+    if recorded.is_empty() {
+        return grid(
+            fig.title,
+            1,
+            1,
+            vec![note_panel(
+                "energy not recorded: set output.energy = true (on by default for the open-loop \
+                 laws only)",
+            )],
+        );
+    }
+    let panel = |title: &str, unit: &str, get: &dyn Fn(&TracePoint, f64) -> f64| {
+        let mut pb = PanelBuilder::new(title.to_string(), unit, false);
+        for (s, (color, dash), e0) in &recorded {
+            let pts = envelope(s.trace, &|p| get(p, *e0), false, None);
+            pb.line((s.label, true), color.to_rgba(), *dash, 1, pts);
+        }
+        pb
+    };
+    grid(
+        fig.title,
+        3,
+        1,
+        vec![
+            panel("kinetic energy T", "T (J)", &|p, _| p.kinetic),
+            panel("potential energy V", "V (J)", &|p, _| p.potential),
+            panel("drift of E = T + V", "E − E(0) (J)", &|p, e0| {
+                p.energy - e0
+            }),
+        ],
+    )
 }
 
 /// A linear joint-signal figure without a desired curve.

@@ -96,6 +96,14 @@ pub fn write_report(
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n");
+    let energy = super::table::energy_lines(results);
+    if !energy.is_empty() {
+        h.push_str("<p>Mechanical energy E = T + V of the plant:</p>\n<ul>\n");
+        for n in energy {
+            let _ = writeln!(h, "<li>{}</li>", esc(&n));
+        }
+        h.push_str("</ul>\n");
+    }
     let notes = missing_notes(results);
     if !notes.is_empty() {
         h.push_str("<p>Missing (—):</p>\n<ul>\n");

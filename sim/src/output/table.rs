@@ -299,11 +299,45 @@ fn text_table(head: &[String], rows: &[Vec<String>]) -> String {
     out
 }
 
+/// One line per run that recorded the plant's energy: E(0), the largest |E − E(0)| and that
+/// drift relative to the largest kinetic energy of the run (the conservation check of a
+/// frictionless zero-torque fall).
+pub fn energy_lines(results: &[RunResult]) -> Vec<String> {
+    results
+        .iter()
+        .filter_map(|r| {
+            let e = r.energy?;
+            let relative = e
+                .relative()
+                .map_or("the arm did not move".to_string(), |x| {
+                    format!(
+                        "{x:.2e} of the largest kinetic energy {:.4} J",
+                        e.max_kinetic
+                    )
+                });
+            Some(format!(
+                "{}: E(0) = {:.6} J, max |E − E(0)| = {:.3e} J ({relative})",
+                r.label, e.initial, e.max_abs_change
+            ))
+        })
+        .collect()
+}
+
 /// The summary table of the runs as fixed-width markdown (worst joint named for per-joint
-/// metrics; TV and HF summed over joints), followed by the notes on missing cells.
+/// metrics; TV and HF summed over joints), followed by the energy lines of the runs that
+/// recorded energy and the notes on missing cells.
 pub fn metrics_table(results: &[RunResult]) -> String {
     let (head, rows) = table_cells(results);
     let mut out = text_table(&head, &rows);
+    let energy = energy_lines(results);
+    if !energy.is_empty() {
+        out.push_str("\nMechanical energy E = T + V of the plant:\n");
+        for line in energy {
+            out.push_str("* ");
+            out.push_str(&line);
+            out.push('\n');
+        }
+    }
     let notes = missing_notes(results);
     if !notes.is_empty() {
         out.push_str("\nMissing (—):\n");

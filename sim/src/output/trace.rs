@@ -44,12 +44,21 @@ pub struct TracePoint {
     pub flange_d: [f64; 3],
     /// Flange error ‖p_d − p‖ (m).
     pub flange_error: f64,
+    /// Kinetic energy T (J), NaN when the run does not record energy.
+    pub kinetic: f64,
+    /// Potential energy V (J), NaN when not recorded.
+    pub potential: f64,
+    /// Mechanical energy E = T + V (J), NaN when not recorded.
+    pub energy: f64,
 }
 
 impl TracePoint {
     /// The figure signals of one sample.
     pub fn from_sample(s: &Sample) -> Self {
         let d: [f64; 3] = std::array::from_fn(|a| s.flange_desired[a] - s.flange[a]);
+        let (kinetic, potential, energy) = s.energy.map_or((f64::NAN, f64::NAN, f64::NAN), |e| {
+            (e.kinetic, e.potential, e.total())
+        });
         TracePoint {
             t: s.t,
             q: s.q,
@@ -63,6 +72,9 @@ impl TracePoint {
             flange: s.flange,
             flange_d: s.flange_desired,
             flange_error: (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(),
+            kinetic,
+            potential,
+            energy,
         }
     }
 
@@ -83,6 +95,9 @@ impl TracePoint {
             flange: c(self.flange, o.flange),
             flange_d: c(self.flange_d, o.flange_d),
             flange_error: f(self.flange_error, o.flange_error),
+            kinetic: f(self.kinetic, o.kinetic),
+            potential: f(self.potential, o.potential),
+            energy: f(self.energy, o.energy),
         }
     }
 
