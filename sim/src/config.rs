@@ -97,6 +97,9 @@ pub enum TrajectoryKind {
     Quintic,
     /// Flange arc from `start`, tracked in joint space, then hold.
     Arc,
+    /// Knots (t, q and optionally q̇, q̈) read from the CSV file `file`, then hold
+    /// ([`crate::trajectory::TableTrajectory`]).
+    Csv,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -169,6 +172,8 @@ pub struct TrajectoryFile {
     pub angle: Option<f64>,
     /// Arc: knot spacing (s).
     pub knot_spacing: Option<f64>,
+    /// Csv: the reference file, relative to the scenario file.
+    pub file: Option<String>,
 }
 
 /// `[initial]`.
@@ -524,6 +529,11 @@ pub struct TrajectorySpec {
     pub angle: f64,
     /// Arc knot spacing (s).
     pub knot_spacing: f64,
+    /// Csv: the reference file read (as resolved).
+    pub file: Option<String>,
+    /// Csv: the knots read from `file` (validated against the robot's limits).
+    #[serde(skip)]
+    pub table: Option<std::sync::Arc<crate::trajectory::TableTrajectory>>,
 }
 
 /// Timing of the closed loop.
@@ -1206,7 +1216,77 @@ impl Scenario {
             axis: c.finite("trajectory.axis", tr.axis.unwrap_or([1.0, 0.0, 0.0]))?,
             angle: c.finite("trajectory.angle", [tr.angle.unwrap_or(PI)])?[0],
             knot_spacing: c.positive("trajectory.knot-spacing", tr.knot_spacing.unwrap_or(0.01))?,
+            file: None,
+            table: None,
         };
+        let mut trajectory = trajectory;
+        if kind == TrajectoryKind::Csv {
+            let given: Vec<&str> = [
+                ("start", tr.start.is_some()),
+                ("goal", tr.goal.is_some()),
+                ("move-time", tr.move_time.is_some()),
+                ("center-offset", tr.center_offset.is_some()),
+                ("axis", tr.axis.is_some()),
+                ("angle", tr.angle.is_some()),
+                ("knot-spacing", tr.knot_spacing.is_some()),
+            ]
+            .into_iter()
+            .filter_map(|(k, set)| set.then_some(k))
+            .collect();
+            if !given.is_empty() {
+                return Err(c.err(
+                    "trajectory.kind",
+                    "csv",
+                    &format!(
+                        "a CSV reference takes only `file` (the file gives start, times and \
+                         duration); remove {}",
+                        given.join(", ")
+                    ),
+                ));
+            }
+            let Some(file) = &tr.file else {
+                return Err(c.err(
+                    "trajectory.file",
+                    "(none)",
+                    "kind = \"csv\" needs `file`, the reference's CSV path (relative to the \
+                     scenario file)",
+                ));
+            };
+            let path = match base {
+                Some(dir) if Path::new(file).is_relative() => dir.join(file),
+                _ => PathBuf::from(file),
+            };
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                c.err(
+                    "trajectory.file",
+                    file,
+                    &format!("cannot read {}: {e}", path.display()),
+                )
+            })?;
+            let table = crate::trajectory::TableTrajectory::parse(
+                &text,
+                &robot.position_limit(),
+                &robot.velocity_limit(),
+            )
+            .map_err(|e| {
+                c.err(
+                    "trajectory.file",
+                    file,
+                    &format!("{}:{}: {}", path.display(), e.line, e.message),
+                )
+            })?;
+            trajectory.start = table.start();
+            trajectory.goal = table.start();
+            trajectory.move_time = crate::trajectory::Trajectory::settle_time(&table);
+            trajectory.table = Some(std::sync::Arc::new(table));
+            trajectory.file = Some(path.display().to_string());
+        } else if let Some(file) = &tr.file {
+            return Err(c.err(
+                "trajectory.file",
+                file,
+                "`file` applies only to kind = \"csv\"",
+            ));
+        }
         if kind == TrajectoryKind::Quintic
             && (tr.center_offset.is_some() || tr.axis.is_some() || tr.angle.is_some())
         {

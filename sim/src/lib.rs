@@ -12,6 +12,7 @@
 //! base frame (z up).
 
 pub mod config;
+pub mod csv_table;
 pub mod dynamics_io;
 pub mod energy;
 mod error;

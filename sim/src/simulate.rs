@@ -313,6 +313,17 @@ impl Simulation {
             })?;
         let spec = &scenario.trajectory;
         let trajectory = match spec.kind {
+            TrajectoryKind::Csv => match &spec.table {
+                Some(table) => AnyTrajectory::Table(table.clone()),
+                None => {
+                    return Err(SimError::InvalidValue {
+                        file: scenario.origin.clone(),
+                        key: "trajectory.file".into(),
+                        value: "(none)".into(),
+                        reason: "kind = \"csv\" without a table read".into(),
+                    });
+                }
+            },
             TrajectoryKind::Quintic => {
                 AnyTrajectory::Quintic(Quintic::new(spec.start, spec.goal, spec.move_time))
             }

@@ -11,6 +11,7 @@ use std::path::Path;
 use controllers::DOF;
 
 use super::IdentifyError;
+use crate::csv_table::{CsvTable, TableError};
 
 /// Uniformly sampled joint data (SI units).
 #[derive(Clone, Debug, PartialEq)]
@@ -29,25 +30,6 @@ pub struct Recording {
     pub tau: Vec<[f64; DOF]>,
     /// The file line of each sample (1-based), for messages.
     pub lines: Vec<usize>,
-}
-
-/// The column index of the first of `names` present in `header`.
-fn find(header: &[&str], names: &[String]) -> Option<usize> {
-    names
-        .iter()
-        .find_map(|n| header.iter().position(|h| h.trim() == n))
-}
-
-fn joint_columns(header: &[&str], long: &str, unit: &str, short: &str) -> Option<[usize; DOF]> {
-    let mut out = [0; DOF];
-    for (i, slot) in out.iter_mut().enumerate() {
-        let j = i + 1;
-        *slot = find(
-            header,
-            &[format!("{long}_{j}_{unit}"), format!("{short}{j}")],
-        )?;
-    }
-    Some(out)
 }
 
 impl Recording {
@@ -74,76 +56,33 @@ impl Recording {
             line,
             message,
         };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty());
-        let (header_index, header_line) = lines
-            .next()
-            .ok_or_else(|| err(1, "empty file: expected a header line".into()))?;
-        let h = header_index + 1;
-        let header: Vec<&str> = header_line
-            .trim_start_matches('\u{feff}')
-            .split(',')
-            .collect();
-        if let Some((k, name)) = header
-            .iter()
-            .enumerate()
-            .find(|(k, n)| header[..*k].iter().any(|m| m.trim() == n.trim()))
-        {
-            return Err(err(
-                h,
-                format!("column `{}` appears twice (column {})", name.trim(), k + 1),
-            ));
-        }
-        let t_col = find(&header, &["t_s".into(), "t".into()])
+        let table = CsvTable::parse(text).map_err(|e| err(e.line, e.message))?;
+        let h = table.header_line();
+        let t_col = table
+            .column(&["t_s", "t"])
             .ok_or_else(|| err(h, "no time column `t_s` (or `t`)".into()))?;
-        let q_cols = joint_columns(&header, "q", "rad", "q").ok_or_else(|| {
+        let q_cols = table.joint_columns("q", "rad", "q").ok_or_else(|| {
             err(
                 h,
                 "missing a position column `q_i_rad` (or `qi`), i = 1…6".into(),
             )
         })?;
-        let tau_cols = joint_columns(&header, "tau", "Nm", "tau").ok_or_else(|| {
+        let tau_cols = table.joint_columns("tau", "Nm", "tau").ok_or_else(|| {
             err(
                 h,
                 "missing a torque column `tau_i_Nm` (or `taui`), i = 1…6".into(),
             )
         })?;
-        let qd_cols = joint_columns(&header, "qd", "rad_s", "qd");
+        let qd_cols = table.joint_columns("qd", "rad_s", "qd");
         let mut t = Vec::new();
         let mut q = Vec::new();
         let mut qd = Vec::new();
         let mut tau = Vec::new();
         let mut numbers = Vec::new();
-        for (k, line) in lines {
-            let number = k + 1;
-            let cells: Vec<&str> = line.split(',').collect();
-            let value = |c: usize| -> Result<f64, IdentifyError> {
-                let name = header.get(c).map_or("?", |h| h.trim());
-                let cell = cells.get(c).map(|s| s.trim()).ok_or_else(|| {
-                    err(
-                        number,
-                        format!("column `{name}` missing ({} cells)", cells.len()),
-                    )
-                })?;
-                let v: f64 = cell
-                    .parse()
-                    .map_err(|_| err(number, format!("`{name}` = {cell:?} is not a number")))?;
-                if v.is_finite() {
-                    Ok(v)
-                } else {
-                    Err(err(number, format!("`{name}` = {cell} is not finite")))
-                }
-            };
-            let joints = |cols: &[usize; DOF]| -> Result<[f64; DOF], IdentifyError> {
-                let mut out = [0.0; DOF];
-                for (o, &c) in out.iter_mut().zip(cols) {
-                    *o = value(c)?;
-                }
-                Ok(out)
-            };
-            let time = value(t_col)?;
+        let cell = |e: TableError| err(e.line, e.message);
+        for row in table.rows() {
+            let number = row.line;
+            let time = row.value(t_col).map_err(cell)?;
             if let Some(&last) = t.last()
                 && time <= last
             {
@@ -154,10 +93,10 @@ impl Recording {
             }
             t.push(time);
             numbers.push(number);
-            q.push(joints(&q_cols)?);
-            tau.push(joints(&tau_cols)?);
+            q.push(row.joints(&q_cols).map_err(cell)?);
+            tau.push(row.joints(&tau_cols).map_err(cell)?);
             if let Some(cols) = &qd_cols {
-                qd.push(joints(cols)?);
+                qd.push(row.joints(cols).map_err(cell)?);
             }
         }
         if t.len() < 2 {

@@ -276,7 +276,7 @@ impl CartesianArc {
 /// Quintic Hermite interpolation on one segment of length `h`, `u ∈ [0, 1]`: matches value,
 /// first and second derivative at both ends.
 #[inline]
-fn hermite5(a: &Reference, b: &Reference, u: f64, h: f64) -> Reference {
+pub(crate) fn hermite5(a: &Reference, b: &Reference, u: f64, h: f64) -> Reference {
     let u2 = u * u;
     let u3 = u2 * u;
     let u4 = u3 * u;

@@ -1,5 +1,5 @@
-//! Reference trajectories in joint space: a quintic point-to-point move then a hold, and a
-//! Cartesian arc of the flange tracked in joint space.
+//! Reference trajectories in joint space: a quintic point-to-point move then a hold, a Cartesian
+//! arc of the flange tracked in joint space, and a user's table of knots read from CSV.
 //!
 //! Every trajectory is a pure function of time (`&self`, no hidden state), so the same
 //! reference can be sampled by the ZOH loop, by the adaptive integrator at arbitrary times and
@@ -7,9 +7,11 @@
 
 mod arc;
 mod quintic;
+mod table;
 
 pub use arc::{ArcError, ArcSpec, CartesianArc, MAX_KNOTS as MAX_ARC_KNOTS};
 pub use quintic::{Quintic, quintic_blend};
+pub use table::{MAX_ROWS as MAX_TABLE_ROWS, TableTrajectory};
 
 use controllers::Reference;
 
@@ -30,6 +32,8 @@ pub enum AnyTrajectory {
     Quintic(Quintic),
     /// Flange arc through inverse kinematics, interpolated by quintic Hermite segments.
     Arc(CartesianArc),
+    /// Knots from a CSV file, joined by quintic Hermite segments.
+    Table(std::sync::Arc<TableTrajectory>),
 }
 
 impl Trajectory for AnyTrajectory {
@@ -38,12 +42,14 @@ impl Trajectory for AnyTrajectory {
         match self {
             Self::Quintic(q) => q.sample(t),
             Self::Arc(a) => a.sample(t),
+            Self::Table(k) => k.sample(t),
         }
     }
     fn settle_time(&self) -> f64 {
         match self {
             Self::Quintic(q) => q.settle_time(),
             Self::Arc(a) => a.settle_time(),
+            Self::Table(k) => k.settle_time(),
         }
     }
 }
