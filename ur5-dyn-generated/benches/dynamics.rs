@@ -137,6 +137,45 @@ fn parametric(c: &mut Criterion) {
     );
 }
 
+/// The same arm generated from `robots/ur5.urdf` versus from `robots/ur5.toml`: groups
+/// `urdf_NAME`, functions `dh` and `urdf`.
+fn urdf(c: &mut Criterion) {
+    use ur5_dyn_generated::ur5_urdf;
+    let s = states();
+    bench_two(
+        c,
+        "urdf_forward_dynamics",
+        ("dh", "urdf"),
+        &s,
+        |x| ur5::forward_dynamics(&x.q, &x.qd, &x.tau),
+        |x| ur5_urdf::forward_dynamics(&x.q, &x.qd, &x.tau),
+    );
+    bench_two(
+        c,
+        "urdf_mass_matrix_and_bias",
+        ("dh", "urdf"),
+        &s,
+        |x| ur5::mass_matrix_and_bias(&x.q, &x.qd),
+        |x| ur5_urdf::mass_matrix_and_bias(&x.q, &x.qd),
+    );
+    bench_two(
+        c,
+        "urdf_inverse_dynamics",
+        ("dh", "urdf"),
+        &s,
+        |x| ur5::inverse_dynamics(&x.q, &x.qd, &x.qdd),
+        |x| ur5_urdf::inverse_dynamics(&x.q, &x.qd, &x.qdd),
+    );
+    bench_two(
+        c,
+        "urdf_gravity",
+        ("dh", "urdf"),
+        &s,
+        |x| ur5::gravity(&x.q),
+        |x| ur5_urdf::gravity(&x.q),
+    );
+}
+
 fn dynamics(c: &mut Criterion) {
     let robot =
         codegen::Robot::from_toml_str(ur5::ROBOT_TOML, "robots/ur5.toml").expect("valid robot");
@@ -316,6 +355,6 @@ fn lanes(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
-    targets = dynamics, parametric, lanes
+    targets = dynamics, parametric, lanes, urdf
 }
 criterion_main!(benches);
