@@ -249,7 +249,12 @@ pub fn run_into(
         controllers::Law::Smc => "rad_s",
         controllers::Law::Ntsm | controllers::Law::Fgstsm => "rad",
     };
-    let mut csv = CsvWriter::create(&dir.join("timeseries.csv"), every, s_unit)?;
+    let mut csv = CsvWriter::create(
+        &dir.join("timeseries.csv"),
+        every,
+        s_unit,
+        sim.records_energy(run),
+    )?;
     let mut trace = Trace::new(opts.max_plot_points, sc.zoom_start, sc.zoom_length);
     let result = {
         let mut sinks = (&mut csv, &mut trace);

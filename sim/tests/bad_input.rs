@@ -32,8 +32,8 @@ const CASES: &[(&str, &str, &[&str])] = &[
     ),
     (
         "unknown robot",
-        "robot = \"ur10\"\n",
-        &["bad.toml", "ur10", "ur5-paper"],
+        "robot = \"ur99\"\n",
+        &["bad.toml", "ur99", "ur5-paper", "no such file"],
     ),
     (
         "wrong array length",

@@ -57,6 +57,8 @@ converges! {
     arc_converges => "arc",
     continuous_converges => "continuous",
     gain_range_converges => "gain-range",
+    free_fall_converges => "free-fall",
+    gravity_hold_converges => "gravity-hold",
 }
 
 #[test]

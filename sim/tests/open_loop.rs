@@ -42,30 +42,32 @@ fn worst_error(r: &RunResult) -> f64 {
 
 #[test]
 fn the_free_fall_conserves_energy_to_the_integration_error() {
-    let coarse = run(&scenario("free-fall", &[], ""));
-    let fine = run(&scenario(
-        "free-fall",
-        &[("substeps = \"auto\"", "substeps = 4")],
-        "",
-    ));
-    assert_eq!(
-        coarse.facts.substeps,
-        Some(1),
-        "auto picks one substep at 1 kHz"
-    );
+    let with = |n: &str| {
+        run(&scenario(
+            "free-fall",
+            &[("substeps = 16", &format!("substeps = {n}"))],
+            "",
+        ))
+    };
+    let (coarse, fine) = (with("1"), with("4"));
+    let shipped = run(&scenario("free-fall", &[], ""));
     let (ec, ef) = (
         coarse.energy.expect("recorded"),
         fine.energy.expect("recorded"),
     );
+    let es = shipped.energy.expect("recorded");
     eprintln!(
-        "free fall: E(0) = {} J, max T = {} J, drift {:e} J at h = 1 ms, {:e} J at h = 0.25 ms",
-        ec.initial, ec.max_kinetic, ec.max_abs_change, ef.max_abs_change
+        "free fall: E(0) = {} J, max T = {} J, drift {:e} J at h = 1 ms, {:e} J at h = 0.25 ms, \
+         {:e} J at 1/16 ms",
+        ec.initial, ec.max_kinetic, ec.max_abs_change, ef.max_abs_change, es.max_abs_change
     );
+    assert!(es.relative().unwrap() < 1e-9, "{es:?}");
     // the arm falls: tens of joules move between V and T, the wrist spins
     assert!(ec.max_kinetic > 20.0, "{ec:?}");
     assert!(worst_error(&coarse) > 1.0);
     // conserved to the integration error, which shrinks at about RK4's order (4⁴ = 256)
     assert!(ec.relative().unwrap() < 2e-6, "{ec:?}");
+    assert_eq!(shipped.facts.substeps, Some(16));
     assert!(
         ef.max_abs_change < ec.max_abs_change / 50.0,
         "{:e} vs {:e}",

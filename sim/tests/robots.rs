@@ -301,3 +301,42 @@ fn the_urdf_of_the_ur5_is_compiled_in_and_tracks_as_the_dh_file_does() {
         assert!((e - dh).abs() <= 1e-9 * dh, "{e:e} vs {dh:e}");
     }
 }
+
+#[test]
+fn a_bad_urdf_given_by_path_is_an_error_naming_its_line_and_element() {
+    let dir = tmp_dir("bad-urdf");
+    let text = std::fs::read_to_string(workspace().join("robots/ur5.urdf")).unwrap();
+    let (line, _) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.contains("name=\"elbow_joint\""))
+        .expect("the elbow joint");
+    let bad = text.replacen(
+        "name=\"elbow_joint\" type=\"revolute\"",
+        "name=\"elbow_joint\" type=\"prismatic\"",
+        1,
+    );
+    assert_ne!(bad, text, "the test edits the elbow joint's type");
+    let path = dir.join("bad.urdf");
+    std::fs::write(&path, bad).unwrap();
+    let state = dir.join("state.jsonl");
+    std::fs::write(&state, "{\"q\":[0,0,0,0,0,0]}\n").unwrap();
+    let (code, _, err) = sim_cli(&[
+        "dynamics",
+        "--mode",
+        "kinematics",
+        "--robot",
+        &path.display().to_string(),
+        &state.display().to_string(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    for needle in [
+        "bad.urdf".to_string(),
+        format!(":{}:", line + 1),
+        "elbow_joint".to_string(),
+        "prismatic".to_string(),
+    ] {
+        assert!(err.contains(&needle), "`{needle}` missing from {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}

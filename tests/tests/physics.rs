@@ -40,17 +40,47 @@ fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Matrix4<f64> {
 }
 
 fn frames(robot: &codegen::Robot, q: &V6) -> Frames {
-    assert_eq!(robot.convention, codegen::DhConvention::Standard);
+    let urdf = match robot.convention {
+        codegen::DhConvention::Standard => false,
+        codegen::DhConvention::Urdf => true,
+        other => panic!("{}: no independent kinematics for {other:?}", robot.origin),
+    };
     let mut t = Matrix4::identity();
     let mut joint_origin = [Vector3::zeros(); 6];
     let mut joint_axis = [Vector3::zeros(); 6];
     let mut com = [Vector3::zeros(); 6];
     let mut rot = [Matrix3::identity(); 6];
     for i in 0..6 {
+        let j = &robot.joints[i];
+        if urdf {
+            // URDF form: T_i = C_i·Rz(q_i), the joint turning about z of its own frame
+            let c = &j.origin;
+            t *= Matrix4::new(
+                c.rotation[0][0],
+                c.rotation[0][1],
+                c.rotation[0][2],
+                c.translation[0],
+                c.rotation[1][0],
+                c.rotation[1][1],
+                c.rotation[1][2],
+                c.translation[1],
+                c.rotation[2][0],
+                c.rotation[2][1],
+                c.rotation[2][2],
+                c.translation[2],
+                0.0,
+                0.0,
+                0.0,
+                1.0,
+            );
+        }
         joint_origin[i] = t.fixed_view::<3, 1>(0, 3).into_owned();
         joint_axis[i] = t.fixed_view::<3, 1>(0, 2).into_owned();
-        let j = &robot.joints[i];
-        t *= dh(q[i] + j.offset, j.d, j.a, j.alpha);
+        if urdf {
+            t *= dh(q[i] + j.offset, 0.0, 0.0, 0.0);
+        } else {
+            t *= dh(q[i] + j.offset, j.d, j.a, j.alpha);
+        }
         let c = robot.links[i].com;
         let p = t * nalgebra::Vector4::new(c[0], c[1], c[2], 1.0);
         com[i] = p.xyz();

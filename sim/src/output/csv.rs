@@ -7,9 +7,9 @@
 //! before saturation and delay); `s_i` (`s_i_rad_s` for SMC, `s_i_rad` for NTSM/FGSTSM, empty
 //! unit `s_i_none` for computed torque, which has none: 0); `k1_i_rad_s2`; `x_m, y_m, z_m` and
 //! `x_des_m, y_des_m, z_des_m` (flange position actual and desired, base frame);
-//! `kinetic_J, potential_J, energy_J` (the plant's mechanical energy T = ½q̇ᵀMq̇, V and E = T + V;
-//! `NaN` = not recorded: by default only the open-loop laws record it, `output.energy` decides).
-//! Non-finite values are written as `NaN`.
+//! then, for a run that records energy (the open-loop laws by default, any law with
+//! `output.energy = true`), `kinetic_J, potential_J, energy_J` (the plant's mechanical energy
+//! T = ½q̇ᵀMq̇, V and E = T + V). Non-finite values are written as `NaN`.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -21,8 +21,8 @@ use crate::SimError;
 use crate::simulate::{Sample, SampleSink};
 
 /// The header line (without newline); `s_unit` is the unit suffix of the sliding variable
-/// (`rad_s`, `rad` or `none`).
-pub fn csv_header(s_unit: &str) -> String {
+/// (`rad_s`, `rad` or `none`), `energy` adds the three energy columns.
+pub fn csv_header(s_unit: &str, energy: bool) -> String {
     let mut cols = vec!["t_s".to_string()];
     for (name, unit) in [
         ("q", "rad"),
@@ -40,18 +40,13 @@ pub fn csv_header(s_unit: &str) -> String {
             cols.push(format!("{name}_{i}_{unit}"));
         }
     }
-    for c in [
-        "x_m",
-        "y_m",
-        "z_m",
-        "x_des_m",
-        "y_des_m",
-        "z_des_m",
-        "kinetic_J",
-        "potential_J",
-        "energy_J",
-    ] {
+    for c in ["x_m", "y_m", "z_m", "x_des_m", "y_des_m", "z_des_m"] {
         cols.push(c.to_string());
+    }
+    if energy {
+        for c in ["kinetic_J", "potential_J", "energy_J"] {
+            cols.push(c.to_string());
+        }
     }
     cols.join(",")
 }
@@ -62,6 +57,7 @@ pub struct CsvWriter {
     out: BufWriter<File>,
     path: PathBuf,
     every: u64,
+    energy: bool,
     seen: u64,
     rows: u64,
     line: String,
@@ -82,22 +78,24 @@ fn push_num(line: &mut String, v: f64) {
 }
 
 impl CsvWriter {
-    /// Creates (truncates) `path` and writes the header (`s_unit`: see [`csv_header`]).
+    /// Creates (truncates) `path` and writes the header (`s_unit`, `energy`: see
+    /// [`csv_header`]).
     ///
     /// # Errors
     /// [`SimError::Write`] if the file cannot be created.
-    pub fn create(path: &Path, every: u64, s_unit: &str) -> Result<Self, SimError> {
+    pub fn create(path: &Path, every: u64, s_unit: &str, energy: bool) -> Result<Self, SimError> {
         let err = |source| SimError::Write {
             path: path.to_path_buf(),
             source,
         };
         let file = File::create(path).map_err(err)?;
         let mut out = BufWriter::with_capacity(1 << 16, file);
-        writeln!(out, "{}", csv_header(s_unit)).map_err(err)?;
+        writeln!(out, "{}", csv_header(s_unit, energy)).map_err(err)?;
         Ok(Self {
             out,
             path: path.to_path_buf(),
             every: every.max(1),
+            energy,
             seen: 0,
             rows: 0,
             line: String::with_capacity(1024),
@@ -152,11 +150,13 @@ impl SampleSink for CsvWriter {
         for v in s.flange.iter().chain(&s.flange_desired) {
             push_num(line, *v);
         }
-        let energy = s
-            .energy
-            .map_or([f64::NAN; 3], |e| [e.kinetic, e.potential, e.total()]);
-        for v in energy {
-            push_num(line, v);
+        if self.energy {
+            let energy = s
+                .energy
+                .map_or([f64::NAN; 3], |e| [e.kinetic, e.potential, e.total()]);
+            for v in energy {
+                push_num(line, v);
+            }
         }
         line.push('\n');
         self.rows += 1;
