@@ -11,41 +11,31 @@ use ur5_dyn_generated::{BaseParameterSet, GeneratedRobot};
 
 use crate::{DOF, Dynamics};
 
-impl Dynamics for GeneratedRobot {
-    /// The robot's generated, fused `mass_matrix_and_bias`.
-    #[inline]
-    fn mass_matrix_and_bias(
-        &self,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
-        GeneratedRobot::mass_matrix_and_bias(*self, q, qd)
-    }
+/// `Dynamics` through a generated type's own fused `mass_matrix_and_bias` and `gravity`.
+macro_rules! generated_dynamics {
+    ($ty:ty, $what:literal) => {
+        impl Dynamics for $ty {
+            #[doc = concat!("The ", $what, " fused `mass_matrix_and_bias`.")]
+            #[inline]
+            fn mass_matrix_and_bias(
+                &self,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+            ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+                (*self).mass_matrix_and_bias(q, qd)
+            }
 
-    /// The generated gravity torque.
-    #[inline]
-    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
-        GeneratedRobot::gravity(*self, q)
-    }
+            #[doc = concat!("The ", $what, " gravity torque.")]
+            #[inline]
+            fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+                (*self).gravity(q)
+            }
+        }
+    };
 }
 
-impl Dynamics for BaseParameterSet {
-    /// The robot's parametric generated `mass_matrix_and_bias_p` at these β.
-    #[inline]
-    fn mass_matrix_and_bias(
-        &self,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-    ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
-        BaseParameterSet::mass_matrix_and_bias(self, q, qd)
-    }
-
-    /// The generated gravity torque.
-    #[inline]
-    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
-        BaseParameterSet::gravity(self, q)
-    }
-}
+generated_dynamics!(GeneratedRobot, "robot's generated");
+generated_dynamics!(BaseParameterSet, "parametric generated code's (at these β)");
 
 impl Dynamics for NumericModel {
     /// Numeric RNEA + CRBA of the robot the model was built from.

@@ -95,6 +95,24 @@ impl<'a> CsvTable<'a> {
         Some(out)
     }
 
+    /// The time column `t_s` (or `t`) and the position columns `q_i_rad` (or `qi`).
+    ///
+    /// # Errors
+    /// At the header line, naming the missing column.
+    pub fn time_and_position_columns(&self) -> Result<(usize, [usize; DOF]), TableError> {
+        let err = |message: &str| TableError {
+            line: self.header_line,
+            message: message.to_string(),
+        };
+        let t = self
+            .column(&["t_s", "t"])
+            .ok_or_else(|| err("no time column `t_s` (or `t`)"))?;
+        let q = self
+            .joint_columns("q", "rad", "q")
+            .ok_or_else(|| err("missing a position column `q_i_rad` (or `qi`), i = 1…6"))?;
+        Ok((t, q))
+    }
+
     /// Whether some joint has a `LONG_i_UNIT` or `SHORTi` column (to tell "absent" from
     /// "incomplete").
     pub fn has_any_joint_column(&self, long: &str, unit: &str, short: &str) -> bool {

@@ -58,15 +58,9 @@ impl Recording {
         };
         let table = CsvTable::parse(text).map_err(|e| err(e.line, e.message))?;
         let h = table.header_line();
-        let t_col = table
-            .column(&["t_s", "t"])
-            .ok_or_else(|| err(h, "no time column `t_s` (or `t`)".into()))?;
-        let q_cols = table.joint_columns("q", "rad", "q").ok_or_else(|| {
-            err(
-                h,
-                "missing a position column `q_i_rad` (or `qi`), i = 1…6".into(),
-            )
-        })?;
+        let (t_col, q_cols) = table
+            .time_and_position_columns()
+            .map_err(|e| err(e.line, e.message))?;
         let tau_cols = table.joint_columns("tau", "Nm", "tau").ok_or_else(|| {
             err(
                 h,

@@ -330,17 +330,8 @@ pub(crate) fn hermite5(a: &Reference, b: &Reference, u: f64, h: f64) -> Referenc
 impl Trajectory for CartesianArc {
     fn sample(&self, t: f64) -> Reference {
         let last = self.knots.len() - 1;
-        if t.is_nan() || t <= 0.0 {
-            return Reference {
-                q: self.knots[0].q,
-                ..Reference::default()
-            };
-        }
-        if t >= self.move_time {
-            return Reference {
-                q: self.knots[last].q,
-                ..Reference::default()
-            };
+        if let Some(rest) = super::held(t, self.move_time, &self.knots[0].q, &self.knots[last].q) {
+            return rest;
         }
         let x = t / self.dt;
         let k = (x.floor() as usize).min(last - 1);

@@ -25,6 +25,28 @@ pub trait Trajectory: Send + Sync {
     fn settle_time(&self) -> f64;
 }
 
+/// The reference outside a motion on [0, `end`]: `first` at rest before 0 (and for a NaN time),
+/// `last` at rest from `end` on; `None` inside.
+#[inline]
+pub(crate) fn held(
+    t: f64,
+    end: f64,
+    first: &[f64; controllers::DOF],
+    last: &[f64; controllers::DOF],
+) -> Option<Reference> {
+    let q = if t.is_nan() || t <= 0.0 {
+        *first
+    } else if t >= end {
+        *last
+    } else {
+        return None;
+    };
+    Some(Reference {
+        q,
+        ..Reference::default()
+    })
+}
+
 /// A trajectory chosen at run time (keeps the closed loop monomorphic and `match`-dispatched).
 #[derive(Clone, Debug)]
 pub enum AnyTrajectory {

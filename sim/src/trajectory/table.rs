@@ -19,8 +19,8 @@
 
 use controllers::{DOF, Reference};
 
-use super::Trajectory;
 use super::arc::hermite5;
+use super::{Trajectory, held};
 use crate::csv_table::{CsvTable, TableError};
 
 /// Rows read at most (a reference at 1 kHz for 2.8 hours).
@@ -93,15 +93,7 @@ impl TableTrajectory {
         let table = CsvTable::parse(text)?;
         let h = table.header_line();
         let err = |line, message| TableError { line, message };
-        let t_col = table
-            .column(&["t_s", "t"])
-            .ok_or_else(|| err(h, "no time column `t_s` (or `t`)".into()))?;
-        let q_cols = table.joint_columns("q", "rad", "q").ok_or_else(|| {
-            err(
-                h,
-                "missing a position column `q_i_rad` (or `qi`), i = 1…6".into(),
-            )
-        })?;
+        let (t_col, q_cols) = table.time_and_position_columns()?;
         let optional = |long, unit, short: &str, what: &str| match table
             .joint_columns(long, unit, short)
         {
@@ -251,17 +243,8 @@ impl TableTrajectory {
 impl Trajectory for TableTrajectory {
     fn sample(&self, t: f64) -> Reference {
         let last = self.knots.len() - 1;
-        if t.is_nan() || t <= 0.0 {
-            return Reference {
-                q: self.knots[0].q,
-                ..Reference::default()
-            };
-        }
-        if t >= self.times[last] {
-            return Reference {
-                q: self.knots[last].q,
-                ..Reference::default()
-            };
+        if let Some(rest) = held(t, self.times[last], &self.knots[0].q, &self.knots[last].q) {
+            return rest;
         }
         // the segment [t_k, t_{k+1}) holding t
         let k = self
