@@ -24,19 +24,6 @@ struct RobotFile {
     display: String,
 }
 
-/// `ur5-paper` → `Ur5Paper`.
-fn variant_of(name: &str) -> String {
-    name.split(['-', '_'])
-        .map(|part| {
-            let mut chars = part.chars();
-            match chars.next() {
-                Some(first) => first.to_ascii_uppercase().to_string() + chars.as_str(),
-                None => String::new(),
-            }
-        })
-        .collect()
-}
-
 fn generate(
     workspace: &Path,
     out_dir: &Path,
@@ -57,7 +44,7 @@ fn generate(
     std::fs::write(out_dir.join(format!("{module_name}.rs")), module.source)
         .unwrap_or_else(|e| panic!("cannot write {module_name}.rs: {e}"));
     RobotFile {
-        variant: variant_of(&name),
+        variant: entry.variant(),
         module: module_name,
         name,
         label,

@@ -1,9 +1,11 @@
 //! Potential energy of the arm in gravity, for any [`Scalar`]: V(q) = −Σᵢ gᵀ(mᵢ ⁰pᵢ + ⁰Rᵢ hᵢ).
 //!
-//! ⁰Rᵢ and ⁰pᵢ are the orientation and origin of link frame i in the base frame (from
+//! ⁰Rᵢ and ⁰pᵢ are the orientation and origin of link frame i in frame 0 (from
 //! [`crate::rnea::link_transforms`]), hᵢ = mᵢcᵢ the first moment of link i in its own frame and g
-//! the gravitational acceleration in the base frame (m/s²), so V is in J and zero when every
-//! centre of mass lies in the plane through the base origin normal to g. Its gradient is the
+//! the gravitational acceleration in frame 0 (m/s²); when frame 0 is not the robot's base (a
+//! URDF's first joint origin, `Model::base`), the constant −M·g_baseᵀp_base moves the reference
+//! to the base origin. So V is in J and zero when every centre of mass lies in the plane through
+//! the base origin normal to g, for DH and URDF descriptions of one arm alike. Its gradient is the
 //! gravity torque, ∂V/∂q = g(q), and with the kinetic energy ½q̇ᵀM(q)q̇ it is the mechanical
 //! energy a zero-torque, frictionless arm conserves.
 
@@ -31,7 +33,15 @@ pub fn potential_energy<T: Scalar>(model: &Model, ctx: T::Context, trig: &JointT
         );
         v = v - dot(g, moment);
     }
-    v
+    // frame 0 may sit away from the robot's base (a URDF's first joint origin C₁ = (R_b, p_b)):
+    // measure V from the base origin, −M·g_baseᵀ p_b with g_base = R_b·g₀ and M the total mass
+    let (rb, pb) = (&model.base.rotation, model.base.translation);
+    let g0 = model.gravity;
+    let g_base: [f64; 3] =
+        std::array::from_fn(|r| rb[r][0] * g0[0] + rb[r][1] * g0[1] + rb[r][2] * g0[2]);
+    let total_mass: f64 = model.mass.iter().sum();
+    let offset = -total_mass * (g_base[0] * pb[0] + g_base[1] * pb[1] + g_base[2] * pb[2]);
+    v + T::constant(ctx, offset)
 }
 
 /// V(q) (J) evaluated in f64.

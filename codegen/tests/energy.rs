@@ -33,6 +33,8 @@ fn the_gradient_of_the_potential_energy_is_the_gravity_torque() {
         "robots/ur5.toml",
         "robots/ur10e.toml",
         "robots/ur5-paper.toml",
+        "robots/ur5.urdf",
+        "codegen/tests/data/ur5-turned-axes.urdf",
     ] {
         let robot = robot(file);
         let model = Model::new(&robot);
@@ -55,6 +57,21 @@ fn the_gradient_of_the_potential_energy_is_the_gravity_torque() {
         }
         eprintln!("{file}: worst |∂V/∂q − g| / max|g| = {worst:e}");
         assert!(worst < 1e-9, "{file}: {worst:e}");
+    }
+}
+
+#[test]
+fn the_urdf_and_the_dh_description_of_one_arm_have_one_potential_energy() {
+    let dh = Model::new(&robot("robots/ur5.toml"));
+    for file in ["robots/ur5.urdf", "codegen/tests/data/ur5-turned-axes.urdf"] {
+        let urdf = Model::new(&robot(file));
+        let mut worst = 0.0f64;
+        for q in states(200) {
+            let (a, b) = (potential_energy_at(&urdf, &q), potential_energy_at(&dh, &q));
+            worst = worst.max((a - b).abs());
+        }
+        eprintln!("{file}: worst |V_urdf − V_dh| = {worst:e} J");
+        assert!(worst < 1e-12 * 200.0, "{file}: {worst:e} J");
     }
 }
 

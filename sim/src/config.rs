@@ -1276,7 +1276,7 @@ impl Scenario {
                 )
             })?;
             trajectory.start = table.start();
-            trajectory.goal = table.start();
+            trajectory.goal = table.end();
             trajectory.move_time = crate::trajectory::Trajectory::settle_time(&table);
             trajectory.table = Some(std::sync::Arc::new(table));
             trajectory.file = Some(path.display().to_string());
@@ -1628,6 +1628,12 @@ impl Scenario {
         m.insert(
             "design_disturbance_bound_nm",
             json!(self.design_disturbance_bound),
+        );
+        m.insert("divergence_factor", json!(self.divergence_factor));
+        m.insert(
+            "record_energy",
+            self.record_energy
+                .map_or_else(|| json!("open-loop laws"), |on| json!(on)),
         );
         m
     }

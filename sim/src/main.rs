@@ -742,7 +742,11 @@ fn execute(cli: Cli) -> Result<(), Failure> {
                 code: 2,
                 error: e.into(),
             };
-            let robot = robot_arg(&robot)?
+            let robot = RobotName::resolve(&robot, None)
+                .map_err(|e| Failure {
+                    code: 2,
+                    error: anyhow::anyhow!("--robot: {e}"),
+                })?
                 .generated_robot()
                 .ok_or_else(|| Failure {
                     code: 2,

@@ -339,4 +339,9 @@ impl Dynamics for RigidBodyModel {
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         RigidBodyModel::mass_matrix_and_bias(self, q, qd)
     }
+
+    #[inline]
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        RigidBodyModel::gravity(self, q)
+    }
 }

@@ -5,8 +5,9 @@
 //! file stem of a file in `robots/`, e.g. `ur5`, `ur10e`, `ur5-paper`) or the path of a robot
 //! file. A path whose text is exactly a compiled-in file's is that compiled-in robot; any other
 //! file is validated and run on the numeric recursive model, and [`RobotName::note`] says so and
-//! how to compile it in. Files are read once per process and kept for its lifetime, so a
-//! [`RobotName`] is `Copy` and campaigns validating thousands of scenarios read the file once.
+//! how to compile it in. A file is validated once per process and kept for its lifetime (later
+//! resolutions re-read its text only to see that it is unchanged), so a [`RobotName`] is `Copy`
+//! and campaigns validating thousands of scenarios parse the file once.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};

@@ -172,7 +172,7 @@ impl std::fmt::Display for StopReason {
             } => write!(
                 f,
                 "diverged at t = {t:.4} s: joint {joint} velocity {velocity:.3} rad/s exceeds \
-                 {threshold:.3} rad/s (10 × its limit)"
+                 {threshold:.3} rad/s (`plant.divergence-factor` × its limit)"
             ),
             StopReason::IntegratorFailed { t, message } => {
                 write!(f, "integrator failed at t = {t:.6} s: {message}")

@@ -64,12 +64,17 @@ fn the_reference_passes_every_row_and_its_derivatives_converge() {
                 .unwrap_or_else(|e| panic!("{e:?}"));
             assert_eq!(r.len(), rows);
             assert!((r.settle_time() - 2.0).abs() < 1e-12);
-            // through every row
+            // through every row, with the row's own q̇ and q̈ (the first row included)
             for k in 0..rows - 1 {
-                let (t, _) = r.knot(k).unwrap();
+                let (t, knot) = r.knot(k).unwrap();
                 let s = r.sample(t);
                 for i in 0..DOF {
                     assert!((s.q[i] - wave(t, i).0).abs() < 1e-15, "row {k}");
+                    assert!((s.qd[i] - knot.qd[i]).abs() < 1e-12, "row {k}: q̇");
+                    assert!((s.qdd[i] - knot.qdd[i]).abs() < 1e-9, "row {k}: q̈");
+                    if derivatives >= 1 {
+                        assert_eq!(knot.qd[i], wave(t, i).1, "row {k}: the file's q̇");
+                    }
                 }
             }
             // between rows, away from the natural ends (where q̈ = 0 is imposed), against the
@@ -102,6 +107,19 @@ fn the_reference_passes_every_row_and_its_derivatives_converge() {
             "{worst:?}"
         );
     }
+}
+
+#[test]
+fn a_reference_that_starts_moving_keeps_its_first_velocity() {
+    let csv = "t,q1,q2,q3,q4,q5,q6,qd1,qd2,qd3,qd4,qd5,qd6\n\
+               0,0,0,0,0,0,0,0.5,0,0,0,0,0\n\
+               1,0.5,0,0,0,0,0,0.5,0,0,0,0,0\n\
+               2,1.0,0,0,0,0,0,0,0,0,0,0,0\n";
+    let r = TableTrajectory::parse(csv, &FREE, &FAST).unwrap();
+    assert_eq!(r.sample(0.0).qd[0], 0.5);
+    assert_eq!(r.sample(-1e-9).qd[0], 0.0, "at rest before the start");
+    assert_eq!(r.sample(2.0).q[0], 1.0);
+    assert_eq!(r.end()[0], 1.0);
 }
 
 #[test]

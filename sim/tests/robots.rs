@@ -340,3 +340,31 @@ fn a_bad_urdf_given_by_path_is_an_error_naming_its_line_and_element() {
     }
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn a_campaign_names_its_robot_once_at_the_top() {
+    use sim::sweep::spec::{Campaign, SpecSource};
+    let load = |text: &str| {
+        Campaign::from_toml_str(
+            text,
+            "spec.toml",
+            "spec",
+            None,
+            SpecSource::Builtin("test".into()),
+            None,
+        )
+    };
+    let base = "scenario = \"paper\"\ncontrollers = [\"smc\"]\n";
+    let top = load(&format!("robot = \"ur10e\"\n{base}[set]\nduration = 0.1\n")).unwrap();
+    assert_eq!(
+        top.base.get("robot").and_then(|v| v.as_str()),
+        Some("ur10e")
+    );
+    for set in [
+        "[set]\nrobot = \"ur10e\"\n",
+        "[[grid]]\nname = \"r\"\npath = \"robot\"\nvalues = [\"ur5\", \"ur10e\"]\n",
+    ] {
+        let err = load(&format!("{base}{set}")).unwrap_err().to_string();
+        assert!(err.contains("robot") && err.contains("top-level"), "{err}");
+    }
+}

@@ -14,7 +14,7 @@ use crate::SimError;
 pub enum RunStatus {
     /// Ran to `duration`.
     Completed,
-    /// A state became non-finite or a joint exceeded 10× its velocity limit.
+    /// A state became non-finite or a joint exceeded `plant.divergence-factor` (default 10) × its velocity limit.
     Diverged,
     /// The adaptive integrator's step size collapsed.
     IntegratorFailed,

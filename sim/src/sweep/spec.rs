@@ -542,7 +542,14 @@ impl Campaign {
                     )
                 })?
             }
-            (None, None, _) => RobotName::default(),
+            (None, None, None) => RobotName::default(),
+            (None, None, Some(other)) => {
+                return Err(c.err(
+                    &format!("scenario `{}`: robot", raw.scenario),
+                    other.to_string(),
+                    "expected a string: a compiled-in robot name or a robot file path",
+                ));
+            }
         };
         base.insert("robot".into(), Value::String(robot.name()));
         base.insert("name".into(), Value::String(name.clone()));
@@ -620,6 +627,12 @@ impl Campaign {
                         format!("{path:?}"),
                         "the campaign sets this itself (seeds derive from the spec seed; \
                      controllers come from `controllers`)",
+                    )),
+                    "robot" => Err(c.err(
+                        key,
+                        format!("{path:?}"),
+                        "a campaign has one robot: set it with the spec's top-level `robot = …` \
+                         (or --robot), which also designs the `tuned` presets for it",
                     )),
                     "controller" => {
                         let tail = kp.tail().ok_or_else(|| {
@@ -1062,16 +1075,30 @@ impl Campaign {
             .collect()
     }
 
-    /// The robot of the runs as text: its name and its file's text (a robot file edited between
-    /// a run and its resume changes the runs).
+    /// The input files of the runs as text: the robot's name and file text, and a CSV
+    /// reference's text (a file edited between a run and its resume changes the runs).
     fn robot_fingerprint(&self) -> String {
         let robot = self.robot.or_else(|| {
             let spec = self.base.get("robot").and_then(Value::as_str)?;
             RobotName::resolve(spec, self.base_dir.as_deref()).ok()
         });
-        robot.map_or_else(String::new, |r| {
+        let robot = robot.map_or_else(String::new, |r| {
             format!("{} {}", r.name(), r.robot_file_text())
-        })
+        });
+        // a CSV reference: its text too (an edited file changes the runs)
+        let reference = self
+            .base
+            .get("trajectory")
+            .and_then(|t| t.get("file"))
+            .and_then(Value::as_str)
+            .map_or_else(String::new, |file| {
+                let path = match &self.base_dir {
+                    Some(dir) if Path::new(file).is_relative() => dir.join(file),
+                    _ => PathBuf::from(file),
+                };
+                std::fs::read_to_string(&path).unwrap_or_default()
+            });
+        format!("{robot}\n{reference}")
     }
 
     /// A fingerprint of everything that determines the runs (not the shard or thread count):

@@ -9,13 +9,15 @@
 //! spline through the positions gives q̇ and q̈ at every knot (q̈ = 0 at the first and the last);
 //! with q̇ but no q̈, the spline through the velocities gives q̈. Between knots the reference is the
 //! quintic Hermite polynomial matching q, q̇ and q̈ at both ends, so it is twice continuously
-//! differentiable and passes through every row. Before t = 0 it is the first row's position at
-//! rest, after the last row the last position at rest (a file that does not end at rest jumps to
-//! rest there; the settle time is the last row's time).
+//! differentiable and passes through every row (q, q̇ and q̈ at the row's time, from t = 0 on).
+//! Before t = 0 it is the first row's position at rest, from the last row on the last position at
+//! rest (a file that does not end at rest jumps to rest there; the settle time is the last row's
+//! time).
 //!
-//! Every position must lie in its joint's position range (±100 rad for a continuous joint) and
-//! every velocity, given or interpolated, within the joint's velocity limit; a violation names the
-//! line, the joint and the value.
+//! Every row's position must lie in its joint's position range (±100 rad for a continuous joint)
+//! and every row's velocity, given or interpolated, within the joint's velocity limit (checked at
+//! the rows; the quintic between rows may overshoot them slightly); a violation names the line,
+//! the joint and the value.
 
 use controllers::{DOF, Reference};
 
@@ -224,6 +226,11 @@ impl TableTrajectory {
         self.knots[0].q
     }
 
+    /// The last row's position (rad), held afterwards.
+    pub fn end(&self) -> [f64; DOF] {
+        self.knots[self.knots.len() - 1].q
+    }
+
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.knots.len()
@@ -243,7 +250,12 @@ impl TableTrajectory {
 impl Trajectory for TableTrajectory {
     fn sample(&self, t: f64) -> Reference {
         let last = self.knots.len() - 1;
-        if let Some(rest) = held(t, self.times[last], &self.knots[0].q, &self.knots[last].q) {
+        // t = 0 is the first row with its q̇ and q̈ (a file may start moving); before 0, NaN and
+        // from the last row on, the held positions at rest
+        let inside = t >= 0.0 && t < self.times[last];
+        if !inside
+            && let Some(rest) = held(t, self.times[last], &self.knots[0].q, &self.knots[last].q)
+        {
             return rest;
         }
         // the segment [t_k, t_{k+1}) holding t
