@@ -500,6 +500,16 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
     let spec = args.spec.unwrap_or_default();
     let robot = optional_robot_arg(args.robot.as_deref())?;
     let campaign = Campaign::load(&spec, robot)?;
+    if robot.is_none()
+        && let Some(note) = campaign
+            .base
+            .get("robot")
+            .and_then(|v| v.as_str())
+            .and_then(|name| RobotName::resolve(name, None).ok())
+            .and_then(RobotName::note)
+    {
+        eprintln!("{note}");
+    }
     let name = campaign.info.name.clone();
     let runs_total = campaign.samples() * campaign.info.controllers.len() as u64;
     let default_dir = || {
