@@ -93,8 +93,36 @@ impl EnergyDrift {
         self.max_kinetic = self.max_kinetic.max(e.kinetic);
     }
 
-    /// max|E − E(0)| / max T, `None` for a run that never moved.
+    /// max|E − E(0)| / max T, `None` for a run that held still (max T at most 1e-9 of
+    /// max(|E(0)|, 1 J): a ratio to rounding-level motion says nothing).
     pub fn relative(&self) -> Option<f64> {
-        (self.max_kinetic > 0.0).then(|| self.max_abs_change / self.max_kinetic)
+        (self.max_kinetic > 1e-9 * self.initial.abs().max(1.0))
+            .then(|| self.max_abs_change / self.max_kinetic)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_drift_is_relative_to_the_motion_and_missing_for_an_arm_that_held_still() {
+        let at = |kinetic, potential| Energy { kinetic, potential };
+        let mut d = EnergyDrift::start(at(0.0, 12.5));
+        d.push(at(1e-28, 12.5 + 3e-13));
+        assert_eq!(d.relative(), None, "rounding-level motion");
+        assert!(
+            (d.max_abs_change - 3e-13).abs() < 4e-15,
+            "{}",
+            d.max_abs_change
+        );
+        d.push(at(50.0, -37.5 + 1e-6));
+        assert_eq!(d.max_kinetic, 50.0);
+        let r = d.relative().unwrap();
+        assert!(
+            (r - (d.max_abs_change / 50.0)).abs() < 1e-20 && r > 0.0,
+            "{r}"
+        );
+        assert!((d.last - (12.5 + 1e-6)).abs() < 1e-12, "{}", d.last);
     }
 }

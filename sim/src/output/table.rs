@@ -307,14 +307,15 @@ pub fn energy_lines(results: &[RunResult]) -> Vec<String> {
         .iter()
         .filter_map(|r| {
             let e = r.energy?;
-            let relative = e
-                .relative()
-                .map_or("the arm did not move".to_string(), |x| {
+            let relative = e.relative().map_or_else(
+                || format!("the arm held still: max T = {:.1e} J", e.max_kinetic),
+                |x| {
                     format!(
                         "{x:.2e} of the largest kinetic energy {:.4} J",
                         e.max_kinetic
                     )
-                });
+                },
+            );
             Some(format!(
                 "{}: E(0) = {:.6} J, max |E − E(0)| = {:.3e} J ({relative})",
                 r.label, e.initial, e.max_abs_change
