@@ -233,14 +233,20 @@ impl RobotName {
         payload: Option<&Payload>,
         armature: Option<&[f64; DOF]>,
     ) -> Result<RigidBodyModel, VariationError> {
-        Ok(
-            match self.varied_robot_in(section, mismatch, payload, armature)? {
-                None => self.generated(),
-                Some(robot) => self.parametric(&robot).unwrap_or_else(|| {
-                    RigidBodyModel::Numeric(Arc::new(NumericModel::new(&robot)))
-                }),
-            },
-        )
+        let varied = self.varied_robot_in(section, mismatch, payload, armature)?;
+        Ok(self.model_of(varied.as_ref()))
+    }
+
+    /// The model of this robot varied into `varied` (from [`RobotName::varied_robot_in`]):
+    /// the generated code if `None`, else the parametric generated code at its base parameters,
+    /// else (drive terms the file has no place for) its numeric model.
+    pub fn model_of(self, varied: Option<&Robot>) -> RigidBodyModel {
+        match varied {
+            None => self.generated(),
+            Some(robot) => self
+                .parametric(robot)
+                .unwrap_or_else(|| RigidBodyModel::Numeric(Arc::new(NumericModel::new(robot)))),
+        }
     }
 }
 

@@ -13,10 +13,11 @@
 //! rejected steps leave no trace (see [`ClosedLoopRhs`]).
 
 use std::collections::VecDeque;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
+use codegen::Robot;
 use controllers::{Controller, ControllerConfig, ControllerSignals, DOF, JointState, Reference};
 use serde::Serialize;
 
@@ -264,7 +265,10 @@ pub struct Simulation {
     substeps: u32,
     warnings: Vec<String>,
     interrupt: Option<Arc<AtomicBool>>,
-    energy: EnergyProbe,
+    /// The plant's varied robot (`None`: the robot file), for the energy probe.
+    plant_robot: Option<Robot>,
+    /// Built on the first run that records energy; `None` inside if the robot cannot be read.
+    energy: OnceLock<Option<EnergyProbe>>,
 }
 
 /// Per-run integration settings (the scenario's, or the convergence check's refinements).
@@ -285,8 +289,10 @@ impl Simulation {
     /// region (unless `timing.allow-unstable`), or if no admissible substep count is stable.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
         let robot = scenario.robot;
-        let plant_model = robot
-            .plant_model(
+        // the plant's robot with the scenario's variations (`None`: the robot file itself), read
+        // once for the plant model and, if a run records energy, its potential energy
+        let plant_robot = robot
+            .varied_robot(
                 scenario.mismatch.as_ref(),
                 scenario.payload.as_ref(),
                 scenario.armature.as_ref(),
@@ -296,6 +302,7 @@ impl Simulation {
                 key: e.key,
                 message: e.message,
             })?;
+        let plant_model = robot.model_of(plant_robot.as_ref());
         // the controllers' belief: the same generated code at its own β when `[model]` varies
         // the robot file
         let belief = &scenario.belief;
@@ -349,22 +356,6 @@ impl Simulation {
                 })?)
             }
         };
-        // the plant's own robot (with the scenario's variations) for its potential energy
-        let plant_robot = robot
-            .varied_robot(
-                scenario.mismatch.as_ref(),
-                scenario.payload.as_ref(),
-                scenario.armature.as_ref(),
-            )
-            .ok()
-            .flatten()
-            .map_or_else(|| robot.robot(), Ok)
-            .map_err(|message| SimError::Robot {
-                file: scenario.origin.clone(),
-                key: "robot".into(),
-                message,
-            })?;
-        let energy = EnergyProbe::new(plant_model.clone(), &plant_robot);
         // The scenario's friction replaces the robot file's (the UR files have none).
         let friction = scenario.friction.or_else(|| robot.file_friction());
         let plant = Plant {
@@ -396,7 +387,8 @@ impl Simulation {
             substeps,
             warnings,
             interrupt: None,
-            energy,
+            plant_robot,
+            energy: OnceLock::new(),
         })
     }
 
@@ -408,9 +400,19 @@ impl Simulation {
             .unwrap_or_else(|| run.config.law().is_open_loop())
     }
 
-    /// The plant's energy at (q, q̇) (J).
-    pub fn energy_at(&self, q: &[f64; DOF], qd: &[f64; DOF]) -> Energy {
-        self.energy.energy(q, qd)
+    /// The plant's energy probe, built on first use (most runs never record energy).
+    fn energy_probe(&self) -> Option<&EnergyProbe> {
+        self.energy
+            .get_or_init(|| {
+                let robot = match &self.plant_robot {
+                    Some(varied) => Ok(varied.clone()),
+                    None => self.scenario.robot.robot(),
+                };
+                robot
+                    .ok()
+                    .map(|r| EnergyProbe::new(self.plant.model.clone(), &r))
+            })
+            .as_ref()
     }
 
     /// Stops every run at its next sample once `flag` is set (e.g. by a SIGINT handler); the
@@ -552,7 +554,9 @@ impl Simulation {
         let mut metrics = MetricsAccumulator::new(self.metrics_config(run));
         let start = Instant::now();
         let mut lp = ClosedLoop::new(self, controller, integration);
-        lp.record_energy = self.records_energy(run);
+        if self.records_energy(run) {
+            lp.energy = self.energy_probe();
+        }
         let mut energy: Option<EnergyDrift> = None;
         let mut stop = None;
         let mut t_reached;
@@ -1034,7 +1038,8 @@ struct ClosedLoop<'a> {
     period: f64,
     facts: RunFacts,
     last_clipped: bool,
-    record_energy: bool,
+    /// The probe of a run that records energy.
+    energy: Option<&'a EnergyProbe>,
 }
 
 impl<'a> ClosedLoop<'a> {
@@ -1078,7 +1083,7 @@ impl<'a> ClosedLoop<'a> {
                 ..RunFacts::default()
             },
             last_clipped: false,
-            record_energy: false,
+            energy: None,
         }
     }
 
@@ -1129,7 +1134,7 @@ impl<'a> ClosedLoop<'a> {
             signals,
             flange: sim.nominal.forward_kinematics(&q).1,
             flange_desired: sim.nominal.forward_kinematics(&reference.q).1,
-            energy: self.record_energy.then(|| sim.energy.energy(&q, &qd)),
+            energy: self.energy.map(|probe| probe.energy(&q, &qd)),
         }
     }
 
