@@ -117,6 +117,16 @@ fn registry(robots: &[RobotFile]) -> String {
     writeln!(w, "        }}\n    }}\n}}\n").unwrap();
     writeln!(
         w,
+        "/// The largest base-parameter count B of the compiled-in robots.\npub const MAX_BASE_PARAMETERS: usize = {{\n    let all = [{}];\n    let mut max = 0;\n    let mut i = 0;\n    while i < all.len() {{\n        if all[i] > max {{\n            max = all[i];\n        }}\n        i += 1;\n    }}\n    max\n}};\n",
+        robots
+            .iter()
+            .map(|r| format!("{}::BASE_PARAMETERS", r.module))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
+    .unwrap();
+    writeln!(
+        w,
         "impl GeneratedRobot {{\n    /// Every compiled-in robot, sorted by name.\n    pub const ALL: [GeneratedRobot; {}] = [{}];\n",
         robots.len(),
         robots

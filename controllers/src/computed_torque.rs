@@ -11,6 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::gains::{self, GainError};
+use crate::lane::Lane;
 use crate::linearizing::{linearizing_torque, memoryless_steps};
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference};
 
@@ -92,14 +93,20 @@ impl<M: Dynamics> ComputedTorque<M> {
         reference: &Reference,
         signals: &mut ControllerSignals,
     ) -> [f64; DOF] {
-        let mut v_fb = [0.0; DOF];
-        for (i, v) in v_fb.iter_mut().enumerate() {
+        let g = &self.gains;
+        let v_fb = std::array::from_fn(|i| {
             let e = reference.q[i] - state.q[i];
             let ed = reference.qd[i] - state.qd[i];
-            *v = self.gains.kd[i] * ed + self.gains.kp[i] * e;
-        }
+            pd_feedback(g.kp[i], g.kd[i], e, ed)
+        });
         linearizing_torque(&self.model, state, &reference.qdd, &v_fb, signals)
     }
+}
+
+/// The PD feedback acceleration `Kd·ė + Kp·e` (rad/s²) of one joint, lane-wise.
+#[inline(always)]
+pub(crate) fn pd_feedback<T: Lane>(kp: T, kd: T, e: T, ed: T) -> T {
+    kd * ed + kp * e
 }
 
 impl<M: Dynamics> Controller for ComputedTorque<M> {

@@ -348,25 +348,36 @@ impl ControllerConfig {
             Self::ComputedTorque(g) => Box::new(ComputedTorque::new(model, g.clone())?),
             Self::Smc(g) => Box::new(Smc::new(model, g.clone())?),
             Self::Ntsm(g) => Box::new(Ntsm::new(model, g.clone())?),
-            Self::Fgstsm(g) => {
-                let surface = match &g.fis_file {
-                    None => g.table_surface()?,
-                    Some(path) => {
-                        let text =
-                            std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-                                path: path.clone(),
-                                source,
-                            })?;
-                        let origin = path.display().to_string();
-                        let system = SugenoSystem::from_fis_str(&text, &origin)?;
-                        system.check_normalized_scheduler(&origin)?;
-                        GainSurface::Fis(system)
-                    }
-                };
-                Box::new(Fgstsm::with_surface(model, g.clone(), surface)?)
-            }
+            Self::Fgstsm(g) => Box::new(Fgstsm::with_surface(
+                model,
+                g.clone(),
+                Self::fgstsm_surface(g)?,
+            )?),
             Self::ZeroTorque(_) => Box::new(ZeroTorque::new()),
             Self::GravityCompensation(_) => Box::new(GravityCompensation::new(model)),
+        })
+    }
+}
+
+impl ControllerConfig {
+    /// The FGSTSM gain surface: the built-in table, or the `.fis` file `gains.fis_file` names
+    /// (read and checked here).
+    ///
+    /// # Errors
+    /// [`ConfigError::Io`] naming the file, the `.fis` parser's error, or an invalid table.
+    pub(crate) fn fgstsm_surface(gains: &FgstsmGains) -> Result<GainSurface, ConfigError> {
+        Ok(match &gains.fis_file {
+            None => gains.table_surface()?,
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+                let origin = path.display().to_string();
+                let system = SugenoSystem::from_fis_str(&text, &origin)?;
+                system.check_normalized_scheduler(&origin)?;
+                GainSurface::Fis(system)
+            }
         })
     }
 }

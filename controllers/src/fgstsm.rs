@@ -16,12 +16,15 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use crate::fuzzy::{FuzzyGainScheduler, GainSurface, RuleTable, TERMS, TableScheduler};
+use crate::fuzzy::{
+    FuzzyGainScheduler, GainSurface, RuleTable, SchedulerConstants, TERMS, TableScheduler,
+};
 use crate::gains::{self, GainError};
+use crate::lane::{AllJoints, Joints, Lane, Spread, joint_array, joints};
 use crate::linearizing::linearizing_torque;
 use crate::ntsm::{
     DEFAULT_SAMPLE_PERIOD, PAPER_BETA, PAPER_GAMMA, PAPER_K1_REF, PAPER_K2, Regularization,
-    TerminalSurface, tuned_phi, validate_terminal,
+    SurfaceConstants, TerminalSurface, tuned_phi, validate_terminal,
 };
 use crate::smc::TUNED_K1;
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
@@ -34,50 +37,52 @@ pub const DEFAULT_S_DOT_TIME_CONSTANT: f64 = 5e-3;
 /// `ṡ_f[k] = a·ṡ_f[k−1] + (1−a)·(s[k] − s[k−1])/T` with `a = exp(−T/τ_f)`; the first sample
 /// gives `ṡ_f[0] = 0` (`s[−1] = s[0]`). This is controller state: [`Self::reset`] it per run.
 #[derive(Clone, Debug, PartialEq)]
-pub struct SDotFilter {
+pub struct SDotFilter<T = f64> {
     a: f64,
     inv_t: f64,
-    previous: [f64; DOF],
-    value: [f64; DOF],
+    previous: [T; DOF],
+    value: [T; DOF],
     primed: bool,
 }
 
-impl SDotFilter {
+impl<T: Lane> SDotFilter<T> {
     /// Filter for sample period `sample_period` = T (s) and time constant `time_constant` = τ_f
-    /// (s); both must be > 0 (validated by the controller configs).
+    /// (s); both must be > 0 (validated by the controller configs). Over lanes, every lane is
+    /// one run's filter (all primed by the same first sample).
     pub fn new(sample_period: f64, time_constant: f64) -> Self {
         Self {
             a: (-sample_period / time_constant).exp(),
             inv_t: 1.0 / sample_period,
-            previous: [0.0; DOF],
-            value: [0.0; DOF],
+            previous: [T::lit(0.0); DOF],
+            value: [T::lit(0.0); DOF],
             primed: false,
         }
     }
 
     /// Feeds `s[k]` and returns `ṡ_f[k]` (units of s per second).
     #[inline]
-    pub fn update(&mut self, s: &[f64; DOF]) -> &[f64; DOF] {
+    pub fn update(&mut self, s: &[T; DOF]) -> &[T; DOF] {
         if !self.primed {
             self.previous = *s;
             self.primed = true;
         }
+        let (a, b, inv_t) = (T::lit(self.a), T::lit(1.0 - self.a), T::lit(self.inv_t));
         for ((v, &si), &prev) in self.value.iter_mut().zip(s).zip(&self.previous) {
-            *v = self.a * *v + (1.0 - self.a) * (si - prev) * self.inv_t;
+            *v = a * *v + b * (si - prev) * inv_t;
         }
         self.previous = *s;
         &self.value
     }
 
     /// The latest estimate.
-    pub fn value(&self) -> &[f64; DOF] {
+    pub fn value(&self) -> &[T; DOF] {
         &self.value
     }
 
     /// Forgets the history (ṡ_f = 0, next sample primes s[−1]).
     pub fn reset(&mut self) {
-        self.previous = [0.0; DOF];
-        self.value = [0.0; DOF];
+        self.previous = [T::lit(0.0); DOF];
+        self.value = [T::lit(0.0); DOF];
         self.primed = false;
     }
 }
@@ -273,7 +278,7 @@ pub struct Fgstsm<M> {
     surface: TerminalSurface,
     scheduler: FuzzyGainScheduler,
     filter: SDotFilter,
-    inv_phi: [f64; DOF],
+    joints: FgstsmConstants<Joints>,
     signals: ControllerSignals,
 }
 
@@ -301,14 +306,14 @@ impl<M: Dynamics> Fgstsm<M> {
             gains.sample_period,
         );
         let filter = SDotFilter::new(gains.sample_period, gains.s_dot_time_constant);
-        let inv_phi = gains::reciprocal(&gains.phi);
+        let joints = FgstsmConstants::new(&gains, &terminal).spread(&AllJoints);
         Ok(Self {
             model,
+            joints,
             gains,
             surface: terminal,
             scheduler,
             filter,
-            inv_phi,
             signals: ControllerSignals::default(),
         })
     }
@@ -330,22 +335,19 @@ impl<M: Dynamics> Fgstsm<M> {
 }
 
 impl<M: Dynamics> Fgstsm<M> {
-    /// s (rad) and the equivalent acceleration `q̈_d + (BΓ)⁻¹ sig(ė, 2−Γ)` (rad/s²).
+    /// s (rad) and the equivalent acceleration `q̈_d + (BΓ)⁻¹ sig(ė, 2−Γ)` (rad/s²), all
+    /// joints at once in lanes.
     fn surface_and_equivalent(
         &self,
         state: &JointState,
         reference: &Reference,
     ) -> ([f64; DOF], [f64; DOF]) {
-        let mut v_eq = [0.0; DOF];
-        let mut s = [0.0; DOF];
-        for i in 0..DOF {
-            let e = reference.q[i] - state.q[i];
-            let ed = reference.qd[i] - state.qd[i];
-            let (si, a) = self.surface.evaluate(i, e, ed);
-            s[i] = si;
-            v_eq[i] = reference.qdd[i] + a;
-        }
-        (s, v_eq)
+        let e: [f64; DOF] = std::array::from_fn(|i| reference.q[i] - state.q[i]);
+        let ed: [f64; DOF] = std::array::from_fn(|i| reference.qd[i] - state.qd[i]);
+        let (s, v_eq) =
+            self.joints
+                .surface_and_equivalent(joints(&e), joints(&ed), joints(&reference.qdd));
+        (joint_array(s), joint_array(v_eq))
     }
 
     /// Schedules k1 from (s, ṡ) and returns τ = M̂(v_eq + k1 sw(s) + K2 s) + ĥ.
@@ -357,16 +359,69 @@ impl<M: Dynamics> Fgstsm<M> {
         v_eq: &[f64; DOF],
         signals: &mut ControllerSignals,
     ) -> [f64; DOF] {
-        let k1 = self.scheduler.k1_all(s, s_dot);
-        let mut v_sw = [0.0; DOF];
-        for i in 0..DOF {
-            v_sw[i] =
-                k1[i] * self.gains.switching.eval(s[i], self.inv_phi[i]) + self.gains.k2[i] * s[i];
-        }
-        signals.k1 = k1;
+        let (k1, v_sw) = self.joints.switching_acceleration(
+            &self.scheduler,
+            self.scheduler.joint_constants(),
+            self.gains.switching,
+            joints(s),
+            joints(s_dot),
+        );
+        signals.k1 = joint_array(k1);
         signals.s = *s;
         signals.s_dot = *s_dot;
-        linearizing_torque(&self.model, state, v_eq, &v_sw, signals)
+        linearizing_torque(&self.model, state, v_eq, &joint_array(v_sw), signals)
+    }
+}
+
+/// The FGSTSM law's constants of one joint or of all joints in lanes (the scheduler's own
+/// constants are spread by the scheduler).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FgstsmConstants<T> {
+    surface: SurfaceConstants<T>,
+    k2: T,
+    inv_phi: T,
+}
+
+impl FgstsmConstants<[f64; DOF]> {
+    /// The law's constants of `gains` (validated) over their `surface`.
+    pub(crate) fn new(gains: &FgstsmGains, surface: &TerminalSurface) -> Self {
+        Self {
+            surface: *surface.per_joint(),
+            k2: gains.k2,
+            inv_phi: gains::reciprocal(&gains.phi),
+        }
+    }
+
+    /// The per-joint constants spread over lanes as `how` says.
+    pub(crate) fn spread<T, S: Spread<T>>(&self, how: &S) -> FgstsmConstants<T> {
+        FgstsmConstants {
+            surface: self.surface.spread(how),
+            k2: how.spread(&self.k2),
+            inv_phi: how.spread(&self.inv_phi),
+        }
+    }
+}
+
+impl<T: Lane> FgstsmConstants<T> {
+    /// `(s, v_eq)`: the surface (rad) and `q̈_d + (βγ)⁻¹ sig_ε(ė, 2−γ)` (rad/s²).
+    #[inline(always)]
+    pub(crate) fn surface_and_equivalent(&self, e: T, ed: T, qdd: T) -> (T, T) {
+        let (s, a) = self.surface.evaluate(e, ed);
+        (s, qdd + a)
+    }
+
+    /// `(k1, v_sw)`: the scheduled gain `k1(s, ṡ)` and `k1·sw(s; φ) + k2·s` (rad/s²).
+    #[inline(always)]
+    pub(crate) fn switching_acceleration(
+        &self,
+        scheduler: &FuzzyGainScheduler,
+        constants: &SchedulerConstants<T>,
+        switching: Switching,
+        s: T,
+        s_dot: T,
+    ) -> (T, T) {
+        let k1 = scheduler.k1_lanes(constants, s, s_dot);
+        (k1, k1 * switching.eval(s, self.inv_phi) + self.k2 * s)
     }
 }
 

@@ -17,13 +17,16 @@
 //! computes docs/controllers.md's d̄. [`Dynamics`] is implemented for `ur5_dyn_generated::GeneratedRobot` (every compiled-in robot),
 //! `ur5_dyn_generated::BaseParameterSet`, `codegen::NumericModel` and [`PerturbedModel`]. The fuzzy scheduler is the reusable [`fuzzy`] module.
 
+mod batch;
 mod bound;
 mod computed_torque;
 mod config;
+pub mod fast_math;
 mod fgstsm;
 pub mod fuzzy;
 mod gains;
 mod interface;
+pub mod lane;
 mod linearizing;
 mod models;
 mod ntsm;
@@ -32,12 +35,16 @@ mod reaching;
 mod smc;
 mod switching;
 
+pub use batch::{
+    LaneController, LaneDynamics, LaneLawError, LaneReference, LaneSignals, LaneState,
+};
 pub use bound::{NotPositiveDefinite, acceleration_bound, spd_inverse};
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains};
 pub use config::{ConfigError, ControllerConfig, Law, Preset};
 pub use fgstsm::{DEFAULT_S_DOT_TIME_CONSTANT, Fgstsm, FgstsmGains, SDotFilter};
 pub use gains::GainError;
 pub use interface::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference};
+pub use lane::Lane;
 pub use models::PerturbedModel;
 pub use ntsm::{DEFAULT_SAMPLE_PERIOD, Ntsm, NtsmGains, Regularization};
 pub use open_loop::{GravityCompensation, OpenLoopSettings, ZeroTorque};

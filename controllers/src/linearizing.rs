@@ -1,5 +1,6 @@
 //! The step every law shares: `τ = M̂(q)·v + ĥ(q, q̇)`, split into its equivalent and switching parts.
 
+use crate::lane::Lane;
 use crate::{ControllerSignals, DOF, Dynamics, JointState};
 
 /// Evaluates the model once and returns `τ = M̂·(v_eq + v_sw) + ĥ` (N·m).
@@ -16,18 +17,35 @@ pub(crate) fn linearizing_torque<M: Dynamics + ?Sized>(
     signals: &mut ControllerSignals,
 ) -> [f64; DOF] {
     let (m, h) = model.mass_matrix_and_bias(&state.q, &state.qd);
-    let mut tau = [0.0; DOF];
+    let (tau, tau_equivalent, tau_switching) = linearize(&m, &h, v_eq, v_sw);
+    signals.tau_equivalent = tau_equivalent;
+    signals.tau_switching = tau_switching;
+    tau
+}
+
+/// `(τ, τ_eq, τ_sw)` with `τ_eq = M̂·v_eq + ĥ`, `τ_sw = M̂·v_sw` and `τ = τ_eq + τ_sw` (N·m),
+/// lane-wise (every law's last step, for one state or a batch of states in lanes).
+#[inline(always)]
+pub(crate) fn linearize<T: Lane>(
+    m: &[[T; DOF]; DOF],
+    h: &[T; DOF],
+    v_eq: &[T; DOF],
+    v_sw: &[T; DOF],
+) -> ([T; DOF], [T; DOF], [T; DOF]) {
+    let mut tau = [T::lit(0.0); DOF];
+    let mut tau_eq = [T::lit(0.0); DOF];
+    let mut tau_sw = [T::lit(0.0); DOF];
     for i in 0..DOF {
-        let (mut eq, mut sw) = (h[i], 0.0);
+        let (mut eq, mut sw) = (h[i], T::lit(0.0));
         for j in 0..DOF {
-            eq += m[i][j] * v_eq[j];
-            sw += m[i][j] * v_sw[j];
+            eq = eq + m[i][j] * v_eq[j];
+            sw = sw + m[i][j] * v_sw[j];
         }
-        signals.tau_equivalent[i] = eq;
-        signals.tau_switching[i] = sw;
+        tau_eq[i] = eq;
+        tau_sw[i] = sw;
         tau[i] = eq + sw;
     }
-    tau
+    (tau, tau_eq, tau_sw)
 }
 
 /// The two `Controller` steps of a memoryless law (no state between samples) with an inherent

@@ -18,9 +18,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::gains::{self, GainError};
+use crate::lane::{AllJoints, Joints, Lane, Spread, joint_array, joints};
 use crate::linearizing::{linearizing_torque, memoryless_steps};
 use crate::smc::TUNED_K1;
-use crate::switching::{sig, sig_regularized};
+use crate::switching::sig_pair;
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
 /// Default controller sample period T (s): 1 kHz.
@@ -190,16 +191,49 @@ pub(crate) fn validate_terminal(
     Ok(())
 }
 
-/// Precomputed per-joint constants of the terminal surface and its equivalent term.
+/// Constants of the terminal surface of one joint (`T = f64`, or one joint splat over a batch of
+/// states) or of all six joints in lanes (`T = Joints`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SurfaceConstants<T> {
+    beta: T,
+    gamma: T,
+    inv_beta_gamma: T,
+    /// Regularisation threshold ε (rad/s); 0 = off.
+    eps: T,
+    /// ε^{1−γ} (0 when ε = 0).
+    slope: T,
+}
+
+impl<T: Lane> SurfaceConstants<T> {
+    /// `(s, a)`: `s = e + β sig(ė, γ)` (rad) and the equivalent acceleration
+    /// `a = (βγ)⁻¹·sig_ε(ė, 2−γ)` (rad/s²). Finite for every finite input; lane-wise and
+    /// branch-free: one `ln` and one `exp` give both powers ([`sig_pair`]), and inside the band
+    /// |ė| < ε the linear `ė·ε^{1−γ}` replaces `sig(ė, 2−γ)` by a select.
+    #[inline(always)]
+    pub(crate) fn evaluate(&self, e: T, ed: T) -> (T, T) {
+        let (sig_gamma, sig_two_minus_gamma) = sig_pair(ed, self.gamma);
+        let sig_eq = T::select(ed.abs().lt(self.eps), ed * self.slope, sig_two_minus_gamma);
+        (e + self.beta * sig_gamma, self.inv_beta_gamma * sig_eq)
+    }
+}
+
+impl SurfaceConstants<[f64; DOF]> {
+    /// The per-joint constants spread over lanes as `how` says.
+    pub(crate) fn spread<T, S: Spread<T>>(&self, how: &S) -> SurfaceConstants<T> {
+        SurfaceConstants {
+            beta: how.spread(&self.beta),
+            gamma: how.spread(&self.gamma),
+            inv_beta_gamma: how.spread(&self.inv_beta_gamma),
+            eps: how.spread(&self.eps),
+            slope: how.spread(&self.slope),
+        }
+    }
+}
+
+/// The terminal surface `s = e + B ⊙ sig(ė, Γ)` and the equivalent term of NTSM and FGSTSM.
 #[derive(Clone, Debug)]
 pub(crate) struct TerminalSurface {
-    beta: [f64; DOF],
-    gamma: [f64; DOF],
-    inv_beta_gamma: [f64; DOF],
-    /// Regularisation threshold ε (rad/s); 0 = off.
-    eps: [f64; DOF],
-    /// ε^{1−γ} (0 when ε = 0).
-    slope: [f64; DOF],
+    per_joint: SurfaceConstants<[f64; DOF]>,
 }
 
 impl TerminalSurface {
@@ -211,7 +245,7 @@ impl TerminalSurface {
         sample_period: f64,
     ) -> Self {
         let eps = regularization.epsilon(beta, gamma, sample_period);
-        Self {
+        let per_joint = SurfaceConstants {
             beta: *beta,
             gamma: *gamma,
             inv_beta_gamma: std::array::from_fn(|i| 1.0 / (beta[i] * gamma[i])),
@@ -223,38 +257,67 @@ impl TerminalSurface {
                     0.0
                 }
             }),
-        }
+        };
+        Self { per_joint }
+    }
+
+    /// The per-joint constants.
+    pub(crate) fn per_joint(&self) -> &SurfaceConstants<[f64; DOF]> {
+        &self.per_joint
     }
 
     /// Regularisation thresholds ε in use (rad/s).
     pub(crate) fn epsilon(&self) -> &[f64; DOF] {
-        &self.eps
-    }
-
-    /// Returns `(s_i, a_i)` for joint `i`: `s = e + β sig(ė, γ)` (rad) and the equivalent
-    /// acceleration `a = (βγ)⁻¹·sig_ε(ė, 2−γ)` (rad/s²). Finite for every finite input.
-    #[inline]
-    pub(crate) fn evaluate(&self, i: usize, e: f64, ed: f64) -> (f64, f64) {
-        let gamma = self.gamma[i];
-        let sig_eq = sig_regularized(ed, 2.0 - gamma, self.eps[i], self.slope[i]);
-        // Outside the band sig_eq is the bare |ė|^{2−γ}·sgn ė, so |ė|^γ = (|ė|/sig_eq)·|ė| with
-        // one power for both (the identity and the no-underflow argument of `sig_pair`).
-        let sig_gamma = if ed == 0.0 || ed.abs() < self.eps[i] {
-            sig(ed, gamma)
-        } else {
-            ed.abs() / sig_eq * ed.abs()
-        };
-        (
-            e + self.beta[i] * sig_gamma,
-            self.inv_beta_gamma[i] * sig_eq,
-        )
+        &self.per_joint.eps
     }
 
     /// Diagnostic `ψ_i = β_iγ_i|ė_i|^{γ_i−1}` (≥ 0, finite; never used as a divisor).
     pub(crate) fn psi(&self, ed: &[f64; DOF]) -> [f64; DOF] {
-        std::array::from_fn(|i| {
-            self.beta[i] * self.gamma[i] * ed[i].abs().powf(self.gamma[i] - 1.0)
-        })
+        let c = &self.per_joint;
+        std::array::from_fn(|i| c.beta[i] * c.gamma[i] * ed[i].abs().powf(c.gamma[i] - 1.0))
+    }
+}
+
+/// The NTSM law's constants of one joint or of all joints in lanes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct NtsmConstants<T> {
+    surface: SurfaceConstants<T>,
+    k1: T,
+    k2: T,
+    inv_phi: T,
+}
+
+impl NtsmConstants<[f64; DOF]> {
+    /// The law's constants of `gains` (validated) over their `surface`.
+    pub(crate) fn new(gains: &NtsmGains, surface: &TerminalSurface) -> Self {
+        Self {
+            surface: *surface.per_joint(),
+            k1: gains.k1,
+            k2: gains.k2,
+            inv_phi: gains::reciprocal(&gains.phi),
+        }
+    }
+
+    /// The per-joint constants spread over lanes as `how` says.
+    pub(crate) fn spread<T, S: Spread<T>>(&self, how: &S) -> NtsmConstants<T> {
+        NtsmConstants {
+            surface: self.surface.spread(how),
+            k1: how.spread(&self.k1),
+            k2: how.spread(&self.k2),
+            inv_phi: how.spread(&self.inv_phi),
+        }
+    }
+}
+
+impl<T: Lane> NtsmConstants<T> {
+    /// `(s, v_eq, v_sw)` from `e`, `ė` and `q̈_d`: the surface (rad), the equivalent
+    /// acceleration `q̈_d + (βγ)⁻¹ sig_ε(ė, 2−γ)` and the switching acceleration
+    /// `k1·sw(s; φ) + k2·s` (rad/s²).
+    #[inline(always)]
+    pub(crate) fn accelerations(&self, switching: Switching, e: T, ed: T, qdd: T) -> (T, T, T) {
+        let (s, a) = self.surface.evaluate(e, ed);
+        let v_sw = self.k1 * switching.eval(s, self.inv_phi) + self.k2 * s;
+        (s, qdd + a, v_sw)
     }
 }
 
@@ -264,7 +327,7 @@ pub struct Ntsm<M> {
     model: M,
     gains: NtsmGains,
     surface: TerminalSurface,
-    inv_phi: [f64; DOF],
+    joints: NtsmConstants<Joints>,
     signals: ControllerSignals,
 }
 
@@ -278,13 +341,13 @@ impl<M: Dynamics> Ntsm<M> {
             &gains.regularization,
             gains.sample_period,
         );
-        let inv_phi = gains::reciprocal(&gains.phi);
+        let joints = NtsmConstants::new(&gains, &surface).spread(&AllJoints);
         let signals = ControllerSignals::at_rest(gains.k1);
         Ok(Self {
             model,
+            joints,
             gains,
             surface,
-            inv_phi,
             signals,
         })
     }
@@ -306,25 +369,29 @@ impl<M: Dynamics> Ntsm<M> {
 }
 
 impl<M: Dynamics> Ntsm<M> {
-    /// The law (memoryless): τ and its signals for one state.
+    /// The law (memoryless): τ and its signals for one state, all joints at once in lanes.
     fn evaluate(
         &self,
         state: &JointState,
         reference: &Reference,
         signals: &mut ControllerSignals,
     ) -> [f64; DOF] {
-        let g = &self.gains;
-        let mut v_eq = [0.0; DOF];
-        let mut v_sw = [0.0; DOF];
-        for i in 0..DOF {
-            let e = reference.q[i] - state.q[i];
-            let ed = reference.qd[i] - state.qd[i];
-            let (s, a) = self.surface.evaluate(i, e, ed);
-            signals.s[i] = s;
-            v_eq[i] = reference.qdd[i] + a;
-            v_sw[i] = g.k1[i] * g.switching.eval(s, self.inv_phi[i]) + g.k2[i] * s;
-        }
-        linearizing_torque(&self.model, state, &v_eq, &v_sw, signals)
+        let e: [f64; DOF] = std::array::from_fn(|i| reference.q[i] - state.q[i]);
+        let ed: [f64; DOF] = std::array::from_fn(|i| reference.qd[i] - state.qd[i]);
+        let (s, v_eq, v_sw) = self.joints.accelerations(
+            self.gains.switching,
+            joints(&e),
+            joints(&ed),
+            joints(&reference.qdd),
+        );
+        signals.s = joint_array(s);
+        linearizing_torque(
+            &self.model,
+            state,
+            &joint_array(v_eq),
+            &joint_array(v_sw),
+            signals,
+        )
     }
 }
 
@@ -351,6 +418,7 @@ impl<M: Dynamics> Controller for Ntsm<M> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lane::OneJoint;
 
     #[test]
     fn auto_epsilon_matches_note_values() {
@@ -375,7 +443,7 @@ mod tests {
         let surface = TerminalSurface::new(&PAPER_BETA, &PAPER_GAMMA, &Regularization::Auto, t);
         for i in 0..DOF {
             let ed = 0.5 * surface.epsilon()[i];
-            let (_, a) = surface.evaluate(i, 0.0, ed);
+            let (_, a) = surface.per_joint().spread(&OneJoint(i)).evaluate(0.0, ed);
             assert!(((a / ed) * t - 0.5).abs() < 1e-9);
         }
     }
@@ -385,7 +453,8 @@ mod tests {
         let surface = TerminalSurface::new(&PAPER_BETA, &PAPER_GAMMA, &Regularization::Off, 1e-3);
         for i in 0..DOF {
             for (e, ed) in [(0.0, 0.0), (-0.0, -0.0), (0.0, -0.0)] {
-                assert_eq!(surface.evaluate(i, e, ed), (0.0, 0.0));
+                let joint: SurfaceConstants<f64> = surface.per_joint().spread(&OneJoint(i));
+                assert_eq!(joint.evaluate(e, ed), (0.0, 0.0));
             }
         }
     }

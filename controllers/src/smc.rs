@@ -13,6 +13,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::gains::{self, GainError};
+use crate::lane::Lane;
 use crate::linearizing::{linearizing_torque, memoryless_steps};
 use crate::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference, Switching};
 
@@ -132,13 +133,38 @@ impl<M: Dynamics> Smc<M> {
         for i in 0..DOF {
             let e = reference.q[i] - state.q[i];
             let ed = reference.qd[i] - state.qd[i];
-            let s = ed + g.lambda[i] * e;
+            let (s, eq, sw) = smc_accelerations(
+                (g.lambda[i], g.k1[i], g.k2[i], self.inv_phi[i]),
+                g.switching,
+                e,
+                ed,
+                reference.qdd[i],
+            );
             signals.s[i] = s;
-            v_eq[i] = reference.qdd[i] + g.lambda[i] * ed;
-            v_sw[i] = g.k1[i] * g.switching.eval(s, self.inv_phi[i]) + g.k2[i] * s;
+            v_eq[i] = eq;
+            v_sw[i] = sw;
         }
         linearizing_torque(&self.model, state, &v_eq, &v_sw, signals)
     }
+}
+
+/// One joint of the SMC law, lane-wise: `(s, v_eq, v_sw)` with `s = ė + λe` (rad/s),
+/// `v_eq = q̈_d + λė` and `v_sw = k1·sw(s; φ) + k2·s` (rad/s²); `(λ, k1, k2, 1/φ)` are the
+/// joint's gains.
+#[inline(always)]
+pub(crate) fn smc_accelerations<T: Lane>(
+    (lambda, k1, k2, inv_phi): (T, T, T, T),
+    switching: Switching,
+    e: T,
+    ed: T,
+    qdd: T,
+) -> (T, T, T) {
+    let s = ed + lambda * e;
+    (
+        s,
+        qdd + lambda * ed,
+        k1 * switching.eval(s, inv_phi) + k2 * s,
+    )
 }
 
 impl<M: Dynamics> Controller for Smc<M> {

@@ -6,31 +6,31 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::fast_math;
+use crate::lane::Lane;
+
 /// Sign function with `sgn(0) = sgn(−0) = 0`: +1 for x > 0, −1 for x < 0, 0 otherwise.
 ///
-/// NaN maps to 0 (a NaN input is a caller bug; this keeps the output bounded).
+/// NaN maps to 0 (a NaN input is a caller bug; this keeps the output bounded). Lane-wise.
 #[inline]
-pub fn sgn(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+pub fn sgn<T: Lane>(x: T) -> T {
+    let zero = T::lit(0.0);
+    T::select(
+        x.gt(zero),
+        T::lit(1.0),
+        T::select(x.lt(zero), T::lit(-1.0), zero),
+    )
 }
 
-/// Signed power `sig(x, a) = |x|^a·sgn(x)` for `a > 0`.
+/// Signed power `sig(x, a) = |x|^a·sgn(x)` for `a > 0`, as `exp(a·ln|x|)` with the sign of x
+/// ([`fast_math`]'s branch-free exp and ln; a few ulp per unit of |a·ln|x||).
 ///
-/// Returns exactly `0.0` at `x = ±0.0`; odd in `x`; `sig(x, 1) = x`. For `a > 1` its derivative
-/// is `a·|x|^{a−1}` (continuous, 0 at the origin, no sign factor).
+/// Returns exactly `0.0` at `x = ±0.0`; odd in `x`; `sig(x, 1) = x` exactly (by a select). For
+/// `a > 1` its derivative is `a·|x|^{a−1}` (continuous, 0 at the origin, no sign factor).
+/// Lane-wise in both arguments (a lane may hold another joint's exponent).
 #[inline]
-pub fn sig(x: f64, a: f64) -> f64 {
-    if x == 0.0 {
-        0.0
-    } else {
-        x.abs().powf(a).copysign(x)
-    }
+pub fn sig<T: Lane>(x: T, a: T) -> T {
+    T::select(a.eq(T::lit(1.0)), x, fast_math::pow(x.abs(), a).copysign(x))
 }
 
 /// The two signed powers of the NTSM law, `(sig(x, γ), sig(x, 2−γ))`, from one `ln` and one `exp`.
@@ -39,45 +39,36 @@ pub fn sig(x: f64, a: f64) -> f64 {
 /// numerics rule forbids `ė/|ė|^{γ−1}`: the divisor is the *positive*-power term, and for
 /// 1 < γ < 2 and x ≠ 0 it is `b ≥ |x|` (|x| ≤ 1) or `b > 1` (|x| > 1), so it never underflows
 /// to 0 (even `(5e-324)^{2−γ} > 0`); the quotient `|x|/b = |x|^{γ−1}` is bounded (≤ 1 for
-/// |x| ≤ 1) and only ever multiplies. Half the cost of two `powf` calls; relative error a few ulp
-/// per unit of |ln|x|| (≤ 6e-15 for |x| ∈ [1e-12, 10] rad/s; tested against [`sig`]). Exactly `(0, 0)` at `x = ±0`.
+/// |x| ≤ 1) and only ever multiplies. Half the cost of two powers; relative error a few ulp per
+/// unit of |ln|x|| (≤ 6e-15 for |x| ∈ [1e-12, 10] rad/s; tested against `powf`). Exactly
+/// `(0, 0)` at `x = ±0`. Lane-wise in both arguments and branch-free.
 #[inline]
-pub fn sig_pair(x: f64, gamma: f64) -> (f64, f64) {
-    if x == 0.0 {
-        return (0.0, 0.0);
-    }
-    let b = ((2.0 - gamma) * x.abs().ln()).exp();
+pub fn sig_pair<T: Lane>(x: T, gamma: T) -> (T, T) {
     let ax = x.abs();
-    ((ax / b * ax).copysign(x), b.copysign(x))
+    let zero = x.eq(T::lit(0.0));
+    // at x = 0, ln gives a finite −746.5; the select drops whatever b and the quotient are
+    let b = fast_math::exp((T::lit(2.0) - gamma) * fast_math::ln(ax));
+    (
+        T::select(zero, T::lit(0.0), (ax / b * ax).copysign(x)),
+        T::select(zero, T::lit(0.0), b.copysign(x)),
+    )
 }
 
-/// `tanh x`, odd, relative error ≤ 1e-14: `(1 − e^{−2|x|})/(1 + e^{−2|x|})` with one `exp`
-/// (about twice as fast as libm `tanh`), and the Taylor polynomial `x − x³/3 + 2x⁵/15 −
-/// 17x⁷/315` below |x| = 0.01, where the quotient would cancel.
+/// `tanh x`, odd, relative error ≤ 1e-14 ([`fast_math::tanh`]).
 #[inline]
-pub fn tanh(x: f64) -> f64 {
-    let a = x.abs();
-    if a < 0.01 {
-        let z = x * x;
-        x * (1.0 + z * (-1.0 / 3.0 + z * (2.0 / 15.0 + z * (-17.0 / 315.0))))
-    } else {
-        let e = (-2.0 * a).exp();
-        ((1.0 - e) / (1.0 + e)).copysign(x)
-    }
+pub fn tanh<T: Lane>(x: T) -> T {
+    fast_math::tanh(x)
 }
 
-/// Saturation `sat(x) = clamp(x, −1, 1)` (NaN maps to 0, like [`sgn`]).
+/// Saturation `sat(x) = clamp(x, −1, 1)` (NaN maps to 0, like [`sgn`]). Lane-wise.
 #[inline]
-pub fn sat(x: f64) -> f64 {
-    if x > 1.0 {
-        1.0
-    } else if x < -1.0 {
-        -1.0
-    } else if x.is_nan() {
-        0.0
-    } else {
-        x
-    }
+pub fn sat<T: Lane>(x: T) -> T {
+    let inside = T::select(x.eq(x), x, T::lit(0.0));
+    T::select(
+        x.gt(T::lit(1.0)),
+        T::lit(1.0),
+        T::select(x.lt(T::lit(-1.0)), T::lit(-1.0), inside),
+    )
 }
 
 /// The switching function `sw(s; φ)` of a sliding-mode law (`docs/controllers.md` §0).
@@ -99,14 +90,15 @@ pub enum Switching {
 }
 
 impl Switching {
-    /// Evaluates `sw(s; φ)` given `inv_phi = 1/φ` (precomputed by the controller).
+    /// Evaluates `sw(s; φ)` given `inv_phi = 1/φ` (precomputed by the controller), lane-wise
+    /// (the match is on the configuration, never on the data).
     #[inline]
-    pub fn eval(self, s: f64, inv_phi: f64) -> f64 {
+    pub fn eval<T: Lane>(self, s: T, inv_phi: T) -> T {
         match self {
             Switching::Sgn => sgn(s),
             Switching::Sat => sat(s * inv_phi),
             Switching::Tanh => tanh(s * inv_phi),
-            Switching::Pow(rho) => sig(s * inv_phi, rho),
+            Switching::Pow(rho) => sig(s * inv_phi, T::lit(rho)),
         }
     }
 
@@ -123,12 +115,8 @@ impl Switching {
 /// `0·∞` can appear). The two branches agree at `|ė| = ε`, so the result is continuous and,
 /// unlike the bare `sig(ė, 2−γ)`, Lipschitz at the origin.
 #[inline]
-pub fn sig_regularized(x: f64, exponent: f64, eps: f64, slope: f64) -> f64 {
-    if x.abs() < eps {
-        x * slope
-    } else {
-        sig(x, exponent)
-    }
+pub fn sig_regularized<T: Lane>(x: T, exponent: T, eps: T, slope: T) -> T {
+    T::select(x.abs().lt(eps), x * slope, sig(x, exponent))
 }
 
 #[cfg(test)]
@@ -164,6 +152,25 @@ mod tests {
     }
 
     #[test]
+    fn sig_matches_powf_within_its_bound() {
+        for a in [0.1, 0.5, 1.2, 1.88, 3.0] {
+            let mut x = 1e-300f64;
+            while x < 1e100 {
+                let exact = x.powf(a);
+                let tol = 4.5e-16 * (2.0 + 2.0 * (a * x.ln()).abs());
+                for x in [x, -x] {
+                    let v: f64 = sig(x, a);
+                    assert!(
+                        (v - exact.copysign(x)).abs() <= tol * exact + 1e-300,
+                        "sig({x}, {a}) = {v} vs {exact}"
+                    );
+                }
+                x *= 3.7;
+            }
+        }
+    }
+
+    #[test]
     fn sig_derivative_matches_finite_difference() {
         for gamma in [1.2, 1.5, 1.88] {
             for x in [-0.7, -0.01, 0.003, 0.2, 1.3] {
@@ -188,7 +195,8 @@ mod tests {
             while x < 1e100 {
                 for x in [x, -x] {
                     let (a, b) = sig_pair(x, gamma);
-                    let (ea, eb) = (sig(x, gamma), sig(x, 2.0 - gamma));
+                    let powf = |a: f64| x.abs().powf(a).copysign(x);
+                    let (ea, eb) = (powf(gamma), powf(2.0 - gamma));
                     assert!(
                         a.is_finite() && b.is_finite() && b != 0.0,
                         "x = {x}, γ = {gamma}"
@@ -200,8 +208,9 @@ mod tests {
                         (a - ea).abs() <= tol * ea.abs() + 1e-300,
                         "x = {x}, γ = {gamma}: {a} vs {ea}"
                     );
+                    // (b is subnormal only for |x| < 1e-300: one subnormal ulp there)
                     assert!(
-                        (b - eb).abs() <= tol * eb.abs(),
+                        (b - eb).abs() <= tol * eb.abs() + 1e-300,
                         "x = {x}, γ = {gamma}: {b} vs {eb}"
                     );
                 }

@@ -11,6 +11,7 @@
 //! Units everywhere: SI, joint angles in rad, torques in N·m, flange positions in m in the
 //! base frame (z up).
 
+pub mod batch;
 pub mod config;
 pub mod csv_table;
 pub mod dynamics_io;

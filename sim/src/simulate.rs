@@ -515,7 +515,7 @@ impl Simulation {
         self.run_integrated(run, controller, sink, progress, self.integration())
     }
 
-    fn metrics_config(&self, run: &ControllerRun) -> MetricsConfig {
+    pub(crate) fn metrics_config(&self, run: &ControllerRun) -> MetricsConfig {
         let sc = &self.scenario;
         let period = sc.timing.period();
         let law_bands = controllers::reaching_band(&run.config, &self.d_bar, period);
@@ -589,7 +589,23 @@ impl Simulation {
         }
         progress(t_reached);
         let wall = start.elapsed().as_secs_f64();
-        let mut facts = lp.finish();
+        let facts = lp.finish();
+        Ok(self.run_result(run, stop, metrics, facts, t_reached, wall, energy))
+    }
+
+    /// The result of `run` from its finished loop: metrics closed at the stop time, the facts
+    /// completed with the time reached (s) and the wall time (s).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run_result(
+        &self,
+        run: &ControllerRun,
+        stop: Option<StopReason>,
+        metrics: MetricsAccumulator,
+        mut facts: RunFacts,
+        t_reached: f64,
+        wall: f64,
+        energy: Option<EnergyDrift>,
+    ) -> RunResult {
         let m = metrics.finish(stop.as_ref().map(StopReason::time));
         facts.simulated_time_s = t_reached;
         facts.wall_time_s = wall;
@@ -600,7 +616,7 @@ impl Simulation {
         };
         facts.saturation_engaged = m.saturated_samples > 0;
         let floor = switching_gain_floor(&run.config);
-        Ok(RunResult {
+        RunResult {
             label: run.label.clone(),
             law: run.config.law().name().to_string(),
             stop,
@@ -612,10 +628,51 @@ impl Simulation {
             reaching_condition_holds: floor.map(|k| std::array::from_fn(|i| k[i] > self.d_bar[i])),
             warnings: self.warnings.clone(),
             energy,
+        }
+    }
+
+    /// The plant state (q, q̇) at t = 0: the reference's plus the scenario's offsets, plus
+    /// `perturbation` (rad) on every q (the convergence check's rounding probe; 0 otherwise).
+    pub(crate) fn initial_plant_state(&self, perturbation: f64) -> [f64; STATE] {
+        let sc = &self.scenario;
+        let r0 = self.trajectory.sample(0.0);
+        std::array::from_fn(|i| {
+            if i < DOF {
+                r0.q[i] + sc.initial_offset[i] + perturbation
+            } else {
+                r0.qd[i - DOF] + sc.initial_velocity[i - DOF]
+            }
         })
     }
 
-    fn interrupted(&self) -> bool {
+    /// The computation delay's initial queue: until the first command arrives, the drive holds
+    /// the nominal bias torque of the initial state.
+    pub(crate) fn initial_delay_queue(&self, x0: &[f64; STATE]) -> VecDeque<[f64; DOF]> {
+        let samples = self.scenario.timing.delay_samples as usize;
+        let mut delay = VecDeque::with_capacity(samples + 1);
+        if samples > 0 {
+            let (q0, qd0) = split(x0);
+            let hold = self.nominal.mass_matrix_and_bias(&q0, &qd0).1;
+            delay.extend(std::iter::repeat_n(hold, samples));
+        }
+        delay
+    }
+
+    /// The torque applied at this sample: `limited` after the computation delay.
+    pub(crate) fn delayed(
+        &self,
+        delay: &mut VecDeque<[f64; DOF]>,
+        limited: [f64; DOF],
+    ) -> [f64; DOF] {
+        if self.scenario.timing.delay_samples > 0 {
+            delay.push_back(limited);
+            delay.pop_front().unwrap_or(limited)
+        } else {
+            limited
+        }
+    }
+
+    pub(crate) fn interrupted(&self) -> bool {
         self.interrupt
             .as_ref()
             .is_some_and(|f| f.load(Ordering::Relaxed))
@@ -1052,21 +1109,14 @@ impl<'a> ClosedLoop<'a> {
         let sc = &sim.scenario;
         let period = sc.timing.period();
         let r0 = sim.trajectory.sample(0.0);
+        let x0 = sim.initial_plant_state(integration.initial_perturbation);
         let mut y = [0.0; AUGMENTED];
-        for i in 0..DOF {
-            y[i] = r0.q[i] + sc.initial_offset[i] + integration.initial_perturbation;
-            y[DOF + i] = r0.qd[i] + sc.initial_velocity[i];
-        }
-        let (q0, qd0) = split(&std::array::from_fn(|i| y[i]));
+        y[..STATE].copy_from_slice(&x0);
+        let (q0, qd0) = split(&x0);
         let z0 = controller.initial_continuous_state(&JointState { q: q0, qd: qd0 }, &r0);
         y[STATE..].copy_from_slice(&z0);
-        // Computation delay: the command computed at step k is applied at step k + d. Until the
-        // first command arrives, the drive holds the nominal gravity/bias torque of q(0).
-        let mut delay = VecDeque::with_capacity(sc.timing.delay_samples as usize + 1);
-        if sc.timing.delay_samples > 0 {
-            let hold = sim.nominal.mass_matrix_and_bias(&q0, &qd0).1;
-            delay.extend(std::iter::repeat_n(hold, sc.timing.delay_samples as usize));
-        }
+        // Computation delay: the command computed at step k is applied at step k + d.
+        let delay = sim.initial_delay_queue(&x0);
         Self {
             sim,
             controller,
@@ -1118,12 +1168,7 @@ impl<'a> ClosedLoop<'a> {
         self.facts.controller_evaluations += 1;
         let (limited, clipped) = sim.plant.saturate(&command);
         self.last_clipped = clipped;
-        let applied = if sim.scenario.timing.delay_samples > 0 {
-            self.delay.push_back(limited);
-            self.delay.pop_front().unwrap_or(limited)
-        } else {
-            limited
-        };
+        let applied = sim.delayed(&mut self.delay, limited);
         Sample {
             t,
             q,
@@ -1141,21 +1186,7 @@ impl<'a> ClosedLoop<'a> {
     fn metric_sample(&self, sample: &Sample, applied: bool) -> MetricSample {
         let r = &sample.reference;
         let tau_ff = self.sim.nominal.inverse_dynamics(&r.q, &r.qd, &r.qdd);
-        let (p, pd) = (sample.flange, sample.flange_desired);
-        let cart =
-            ((p[0] - pd[0]).powi(2) + (p[1] - pd[1]).powi(2) + (p[2] - pd[2]).powi(2)).sqrt();
-        MetricSample {
-            t: sample.t,
-            e: sample.error(),
-            tau: sample.tau,
-            tau_command: sample.tau_command,
-            tau_ff,
-            s: sample.signals.s,
-            k1: sample.signals.k1,
-            cartesian_error: cart,
-            saturated: self.last_clipped,
-            applied,
-        }
+        metric_sample(sample, tau_ff, self.last_clipped, applied)
     }
 
     /// Integrates the plant over [t_k, t_k+1) with the held torque `applied` (digital mode) or
@@ -1203,8 +1234,35 @@ impl<'a> ClosedLoop<'a> {
     }
 }
 
+/// The metrics' view of a sample: `tau_ff` the nominal inverse dynamics of its reference (N·m),
+/// `saturated` whether its command was clipped, `applied` whether its torque acts on the plant
+/// (not the last sample).
+pub(crate) fn metric_sample(
+    sample: &Sample,
+    tau_ff: [f64; DOF],
+    saturated: bool,
+    applied: bool,
+) -> MetricSample {
+    let (p, pd) = (sample.flange, sample.flange_desired);
+    let cart = ((p[0] - pd[0]).powi(2) + (p[1] - pd[1]).powi(2) + (p[2] - pd[2]).powi(2)).sqrt();
+    MetricSample {
+        t: sample.t,
+        e: sample.error(),
+        tau: sample.tau,
+        tau_command: sample.tau_command,
+        tau_ff,
+        s: sample.signals.s,
+        k1: sample.signals.k1,
+        cartesian_error: cart,
+        saturated,
+        applied,
+    }
+}
+
 impl Simulation {
-    fn divergence(&self, x: &[f64; STATE], t: f64) -> Option<StopReason> {
+    /// Why the run must stop at t (s) with plant state `x`, if it must: a non-finite state or a
+    /// joint speed beyond `divergence-factor` × its limit.
+    pub(crate) fn divergence(&self, x: &[f64; STATE], t: f64) -> Option<StopReason> {
         for i in 0..DOF {
             if !(x[i].is_finite() && x[DOF + i].is_finite()) {
                 return Some(StopReason::NonFinite { t, joint: i + 1 });
@@ -1226,7 +1284,7 @@ impl Simulation {
 }
 
 #[inline]
-fn split(x: &[f64; STATE]) -> ([f64; DOF], [f64; DOF]) {
+pub(crate) fn split(x: &[f64; STATE]) -> ([f64; DOF], [f64; DOF]) {
     (
         std::array::from_fn(|i| x[i]),
         std::array::from_fn(|i| x[DOF + i]),

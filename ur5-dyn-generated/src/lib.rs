@@ -64,7 +64,7 @@ pub use real::{Real, sin_cos_f64};
 include!(concat!(env!("OUT_DIR"), "/registry_generated.rs"));
 
 mod registry;
-pub use registry::BaseParameterLengthError;
+pub use registry::{BaseParameterLanes, BaseParameterLengthError};
 
 /// The fitted set that reproduces the study's printed gravity torque (`robots/ur5-paper.toml`);
 /// use it only to reproduce the study. The same module as [`ur5_paper`].

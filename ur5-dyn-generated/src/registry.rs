@@ -4,7 +4,7 @@
 //! Units and frames as in every generated module: q in rad, q̇ in rad/s, q̈ in rad/s², τ in N·m,
 //! standard frames of the robot file, base z up. All functions evaluate f64 and allocate nothing.
 
-use crate::{BaseParameterSet, GeneratedRobot};
+use crate::{BaseParameterSet, GeneratedRobot, Real};
 
 /// Flange rotation (base frame) and position (m).
 pub type Pose = ([[f64; 3]; 3], [f64; 3]);
@@ -292,5 +292,93 @@ impl BaseParameterSet {
     #[inline]
     pub fn forward_kinematics(&self, q: &[f64; 6]) -> Pose {
         self.robot().forward_kinematics(q)
+    }
+}
+
+/// The generic generated functions of a compiled-in robot over any [`Real`] type, e.g. a SIMD
+/// type holding 4 or 8 states: lane k of the result is, bit for bit, the `f64` function of
+/// lane k's state.
+impl GeneratedRobot {
+    /// (M, h) of every lane's state (kg·m², N·m).
+    #[inline]
+    pub fn mass_matrix_and_bias_lanes<T: Real>(
+        self,
+        q: &[T; 6],
+        qd: &[T; 6],
+    ) -> ([[T; 6]; 6], [T; 6]) {
+        for_robot!(self, m => m::mass_matrix_and_bias::<T>(q, qd))
+    }
+
+    /// q̈ = M⁻¹(τ − h) of every lane's state (rad/s²).
+    #[inline]
+    pub fn forward_dynamics_lanes<T: Real>(self, q: &[T; 6], qd: &[T; 6], tau: &[T; 6]) -> [T; 6] {
+        for_robot!(self, m => m::forward_dynamics::<T>(q, qd, tau))
+    }
+
+    /// τ = M q̈ + C q̇ + g of every lane's state (N·m).
+    #[inline]
+    pub fn inverse_dynamics_lanes<T: Real>(self, q: &[T; 6], qd: &[T; 6], qdd: &[T; 6]) -> [T; 6] {
+        for_robot!(self, m => m::inverse_dynamics::<T>(q, qd, qdd))
+    }
+}
+
+/// Base parameters of several models of one compiled-in robot, one model per lane of `T`
+/// (e.g. a batch of perturbed plants, each lane its own β), for the parametric generated code.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaseParameterLanes<T> {
+    robot: GeneratedRobot,
+    /// β in the first B entries; the rest unused.
+    beta: [T; crate::MAX_BASE_PARAMETERS],
+}
+
+impl<T: Real> BaseParameterLanes<T> {
+    /// β of `robot` with entry j's lanes `beta[j]`.
+    ///
+    /// # Errors
+    /// [`BaseParameterLengthError`] unless `beta.len()` is the robot's B.
+    pub fn new(robot: GeneratedRobot, beta: &[T]) -> Result<Self, BaseParameterLengthError> {
+        let expected = robot.base_parameter_count();
+        if beta.len() != expected {
+            return Err(BaseParameterLengthError {
+                robot,
+                expected,
+                found: beta.len(),
+            });
+        }
+        let mut all = [T::lit(0.0); crate::MAX_BASE_PARAMETERS];
+        all[..expected].copy_from_slice(beta);
+        Ok(Self { robot, beta: all })
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> GeneratedRobot {
+        self.robot
+    }
+
+    /// (M, h) of every lane's state at that lane's β (kg·m², N·m).
+    #[inline]
+    pub fn mass_matrix_and_bias(&self, q: &[T; 6], qd: &[T; 6]) -> ([[T; 6]; 6], [T; 6]) {
+        for_robot!(self.robot, m => m::mass_matrix_and_bias_p::<T>(self.beta_of::<{ m::BASE_PARAMETERS }>(), q, qd))
+    }
+
+    /// q̈ = M⁻¹(τ − h) of every lane's state at that lane's β (rad/s²).
+    #[inline]
+    pub fn forward_dynamics(&self, q: &[T; 6], qd: &[T; 6], tau: &[T; 6]) -> [T; 6] {
+        for_robot!(self.robot, m => m::forward_dynamics_p::<T>(self.beta_of::<{ m::BASE_PARAMETERS }>(), q, qd, tau))
+    }
+
+    /// τ = M q̈ + C q̇ + g of every lane's state at that lane's β (N·m).
+    #[inline]
+    pub fn inverse_dynamics(&self, q: &[T; 6], qd: &[T; 6], qdd: &[T; 6]) -> [T; 6] {
+        for_robot!(self.robot, m => m::inverse_dynamics_p::<T>(self.beta_of::<{ m::BASE_PARAMETERS }>(), q, qd, qdd))
+    }
+
+    /// The first `B` entries as the array the parametric functions take (`B` ≤ the maximum by
+    /// construction of the constant).
+    #[inline(always)]
+    fn beta_of<const B: usize>(&self) -> &[T; B] {
+        self.beta
+            .first_chunk::<B>()
+            .expect("every robot's B is at most MAX_BASE_PARAMETERS")
     }
 }

@@ -120,6 +120,15 @@ impl UniformPartition {
         std::array::from_fn(|k| Self::triangle(k).eval(x))
     }
 
+    /// [`Self::memberships`] lane-wise and branch-free: with `t = 2(sat(x) + 1) ∈ [0, 4]`,
+    /// `μ_j = max(0, 1 − |t − j|)`, the uniform triangles peaking at t = j. At most two are
+    /// non-zero, and they sum to 1 up to rounding.
+    #[inline(always)]
+    pub fn memberships_lanes<T: crate::Lane>(x: T) -> [T; TERMS] {
+        let t = (crate::sat(x) + T::lit(1.0)) * T::lit(2.0);
+        std::array::from_fn(|j| T::lit(0.0).max(T::lit(1.0) - (t - T::lit(j as f64)).abs()))
+    }
+
     /// Sparse form of [`Self::memberships`]: `(k, [μ_k, μ_{k+1}])` with k ∈ 0..=3, the only
     /// terms that can be non-zero. O(1), no loop over terms.
     #[inline]

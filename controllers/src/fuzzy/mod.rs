@@ -20,4 +20,5 @@ pub use membership::{
     MembershipFunction, TERM_NAMES, TERMS, Trapezoid, Triangle, UniformPartition,
 };
 pub use rules::{OutputLabel, RuleTable};
+pub(crate) use scheduler::SchedulerConstants;
 pub use scheduler::{DEFAULT_SINGLETONS, FuzzyGainScheduler, GainSurface, TableScheduler};

@@ -5,6 +5,7 @@ use super::membership::{TERMS, UniformPartition};
 use super::rules::RuleTable;
 use crate::DOF;
 use crate::gains::{self, GainError};
+use crate::lane::{Joints, Lane, OneJoint, Spread, joint_array, joints};
 
 /// Default output singletons (VS, S, ME, L, VL) as fractions of `[k1_min, k1_max]`.
 pub const DEFAULT_SINGLETONS: [f64; TERMS] = [0.0, 0.25, 0.5, 0.75, 1.0];
@@ -72,24 +73,30 @@ impl TableScheduler {
         std::array::from_fn(|a| std::array::from_fn(|b| mx[a] * my[b]))
     }
 
-    /// Normalised gain `u(x, y) ∈ [0, 1]`, evaluating only the ≤ 4 rules that can fire.
+    /// Normalised gain `u(x, y) ∈ [0, 1]`: the weighted average
+    /// `Σ_ab μ_a(x)μ_b(y)·z_ab / Σ_ab μ_a(x)μ_b(y)` over all 25 rules, lane-wise and branch-free.
     ///
-    /// With `(k, [μ_k, μ_{k+1}])` the active pair of each input, the weighted average is
-    /// `Σ_ab μ_a(x)μ_b(y)·z_ab / Σ_ab μ_a(x)μ_b(y)` over a ∈ {k_x, k_x+1}, b ∈ {k_y, k_y+1};
-    /// the denominator `(μ_kx + μ_kx+1)(μ_ky + μ_ky+1)` is that sum (1 up to rounding).
+    /// At most two terms of each input are non-zero ([`UniformPartition::memberships_lanes`]);
+    /// the others contribute exact zeros, so this is the ≤ 4-rule sum evaluated densely (no
+    /// index depends on the data). The denominator `(Σμ_a)(Σμ_b)` is 1 up to rounding.
     #[inline]
-    pub fn eval(&self, x: f64, y: f64) -> f64 {
-        let (ka, [a0, a1]) = UniformPartition::activation(x);
-        let (kb, [b0, b1]) = UniformPartition::activation(y);
-        let (r0, r1) = (&self.consequents[ka], &self.consequents[ka + 1]);
-        let num = a0 * (b0 * r0[kb] + b1 * r0[kb + 1]) + a1 * (b0 * r1[kb] + b1 * r1[kb + 1]);
-        let den = (a0 + a1) * (b0 + b1);
-        // Σw = 1 analytically; the guard only protects against a degenerate future change.
-        if den > 0.0 {
-            (num / den).clamp(0.0, 1.0)
-        } else {
-            self.singletons[0]
+    pub fn eval<T: Lane>(&self, x: T, y: T) -> T {
+        let mx = UniformPartition::memberships_lanes(x);
+        let my = UniformPartition::memberships_lanes(y);
+        let zero = T::lit(0.0);
+        let mut num = zero;
+        for (ma, row) in mx.iter().zip(&self.consequents) {
+            let mut inner = zero;
+            for (mb, &z) in my.iter().zip(row) {
+                inner = inner + *mb * T::lit(z);
+            }
+            num = num + *ma * inner;
         }
+        let sum = |m: &[T; TERMS]| m.iter().fold(zero, |acc, &v| acc + v);
+        let den = sum(&mx) * sum(&my);
+        let u = T::lit(1.0).min(zero.max(num / den));
+        // Σw > 0 analytically; the select only guards a degenerate future change.
+        T::select(den.gt(zero), u, T::lit(self.singletons[0]))
     }
 
     /// The same surface as a MATLAB zero-order Sugeno system (inputs `s`, `sdot` on [−1, 1],
@@ -111,12 +118,13 @@ pub enum GainSurface {
 }
 
 impl GainSurface {
-    /// Normalised gain in [0, 1] at normalised inputs `(x, y)`.
+    /// Normalised gain in [0, 1] at normalised inputs `(x, y)`, lane-wise: the table densely
+    /// over lanes; a `.fis` system (general membership shapes and rule bases) lane by lane.
     #[inline]
-    pub fn eval(&self, x: f64, y: f64) -> f64 {
+    pub fn eval<T: Lane>(&self, x: T, y: T) -> T {
         match self {
             GainSurface::Table(t) => t.eval(x, y),
-            GainSurface::Fis(f) => f.eval2(x, y).clamp(0.0, 1.0),
+            GainSurface::Fis(f) => T::from_lanes(|k| f.eval2(x.lane(k), y.lane(k)).clamp(0.0, 1.0)),
         }
     }
 }
@@ -134,6 +142,8 @@ pub struct FuzzyGainScheduler {
     inv_d: [f64; DOF],
     k1_min: [f64; DOF],
     k1_span: [f64; DOF],
+    /// The constants of all joints in lanes.
+    joints: SchedulerConstants<Joints>,
 }
 
 impl FuzzyGainScheduler {
@@ -162,12 +172,21 @@ impl FuzzyGainScheduler {
         if let GainSurface::Fis(fis) = &surface {
             fis.check_normalized_scheduler(&format!("fis '{}'", fis.name))?;
         }
+        let inv_s = gains::reciprocal(s_universe);
+        let inv_d = gains::reciprocal(s_dot_universe);
+        let k1_span = std::array::from_fn(|i| k1_max[i] - k1_min[i]);
         Ok(Self {
             surface,
-            inv_s: gains::reciprocal(s_universe),
-            inv_d: gains::reciprocal(s_dot_universe),
+            inv_s,
+            inv_d,
             k1_min: *k1_min,
-            k1_span: std::array::from_fn(|i| k1_max[i] - k1_min[i]),
+            k1_span,
+            joints: SchedulerConstants {
+                inv_s: joints(&inv_s),
+                inv_d: joints(&inv_d),
+                k1_min: joints(k1_min),
+                k1_span: joints(&k1_span),
+            },
         })
     }
 
@@ -180,19 +199,44 @@ impl FuzzyGainScheduler {
     /// Always in `[k1_min,i, k1_max,i]`.
     #[inline]
     pub fn k1(&self, i: usize, s: f64, s_dot: f64) -> f64 {
-        let u = self.surface.eval(s * self.inv_s[i], s_dot * self.inv_d[i]);
-        self.k1_min[i] + self.k1_span[i] * u
+        self.k1_lanes(&self.constants(&OneJoint(i)), s, s_dot)
     }
 
-    /// [`Self::k1`] for all joints at once (one dispatch on the surface kind).
+    /// [`Self::k1`] for all joints at once (in lanes, one dispatch on the surface kind).
     #[inline]
     pub fn k1_all(&self, s: &[f64; DOF], s_dot: &[f64; DOF]) -> [f64; DOF] {
-        let x: [f64; DOF] = std::array::from_fn(|i| s[i] * self.inv_s[i]);
-        let y: [f64; DOF] = std::array::from_fn(|i| s_dot[i] * self.inv_d[i]);
-        let u: [f64; DOF] = match &self.surface {
-            GainSurface::Table(t) => std::array::from_fn(|i| t.eval(x[i], y[i])),
-            GainSurface::Fis(f) => std::array::from_fn(|i| f.eval2(x[i], y[i]).clamp(0.0, 1.0)),
-        };
-        std::array::from_fn(|i| self.k1_min[i] + self.k1_span[i] * u[i])
+        joint_array(self.k1_lanes(&self.joints, joints(s), joints(s_dot)))
     }
+
+    /// The constants of all joints in lanes.
+    pub(crate) fn joint_constants(&self) -> &SchedulerConstants<Joints> {
+        &self.joints
+    }
+
+    /// The per-joint constants spread over lanes as `how` says.
+    pub(crate) fn constants<T, S: Spread<T>>(&self, how: &S) -> SchedulerConstants<T> {
+        SchedulerConstants {
+            inv_s: how.spread(&self.inv_s),
+            inv_d: how.spread(&self.inv_d),
+            k1_min: how.spread(&self.k1_min),
+            k1_span: how.spread(&self.k1_span),
+        }
+    }
+
+    /// `k1 = k1_min + (k1_max − k1_min)·u(s/S, ṡ/D)` lane-wise, with the constants `c` of the
+    /// joint (or joints) each lane holds.
+    #[inline(always)]
+    pub(crate) fn k1_lanes<T: Lane>(&self, c: &SchedulerConstants<T>, s: T, s_dot: T) -> T {
+        let u = self.surface.eval(s * c.inv_s, s_dot * c.inv_d);
+        c.k1_min + c.k1_span * u
+    }
+}
+
+/// The scheduler's per-joint constants over lanes (see [`FuzzyGainScheduler::constants`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct SchedulerConstants<T> {
+    inv_s: T,
+    inv_d: T,
+    k1_min: T,
+    k1_span: T,
 }

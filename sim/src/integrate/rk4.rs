@@ -1,33 +1,39 @@
-//! Classical fourth-order Runge–Kutta with a fixed step.
+//! Classical fourth-order Runge–Kutta with a fixed step, for one state (`f64`) or a batch of
+//! states in SIMD lanes (any [`Lane`] type; lane k is then, bit for bit, the `f64` integration
+//! of state k).
+
+use controllers::Lane;
 
 /// One RK4 step of `ẋ = f(t, x)` from `(t, x)` with step `h`:
 /// `x⁺ = x + h/6 (k₁ + 2k₂ + 2k₃ + k₄)`, local error O(h⁵). Four evaluations of `f`.
 #[inline]
-pub fn rk4_step<const N: usize, F>(f: &mut F, t: f64, x: &[f64; N], h: f64) -> [f64; N]
+pub fn rk4_step<T: Lane, const N: usize, F>(f: &mut F, t: f64, x: &[T; N], h: f64) -> [T; N]
 where
-    F: FnMut(f64, &[f64; N]) -> [f64; N],
+    F: FnMut(f64, &[T; N]) -> [T; N],
 {
+    let (half_h, full_h, sixth_h) = (T::lit(0.5 * h), T::lit(h), T::lit(h / 6.0));
+    let two = T::lit(2.0);
     let k1 = f(t, x);
-    let x2: [f64; N] = std::array::from_fn(|i| x[i] + 0.5 * h * k1[i]);
+    let x2: [T; N] = std::array::from_fn(|i| x[i] + half_h * k1[i]);
     let k2 = f(t + 0.5 * h, &x2);
-    let x3: [f64; N] = std::array::from_fn(|i| x[i] + 0.5 * h * k2[i]);
+    let x3: [T; N] = std::array::from_fn(|i| x[i] + half_h * k2[i]);
     let k3 = f(t + 0.5 * h, &x3);
-    let x4: [f64; N] = std::array::from_fn(|i| x[i] + h * k3[i]);
+    let x4: [T; N] = std::array::from_fn(|i| x[i] + full_h * k3[i]);
     let k4 = f(t + h, &x4);
-    std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
+    std::array::from_fn(|i| x[i] + sixth_h * (k1[i] + two * (k2[i] + k3[i]) + k4[i]))
 }
 
 /// Integrates from `t` over `span` seconds with `substeps` equal RK4 steps (`substeps ≥ 1`).
 #[inline]
-pub fn rk4_substeps<const N: usize, F>(
+pub fn rk4_substeps<T: Lane, const N: usize, F>(
     f: &mut F,
     t: f64,
-    x: &[f64; N],
+    x: &[T; N],
     span: f64,
     substeps: u32,
-) -> [f64; N]
+) -> [T; N]
 where
-    F: FnMut(f64, &[f64; N]) -> [f64; N],
+    F: FnMut(f64, &[T; N]) -> [T; N],
 {
     let n = substeps.max(1);
     let h = span / f64::from(n);

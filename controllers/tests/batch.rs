@@ -1,0 +1,234 @@
+//! Every law over SIMD lanes against the scalar law, lane by lane and bit for bit: 4 and 8
+//! lanes, every preset and switching function, regularisation on and off, a `.fis` scheduler,
+//! the fixed generated belief and a different β per lane, over 200 steps of evolving states
+//! (so the FGSTSM filter's history is compared too).
+
+mod common;
+
+use common::{Q_FINAL, Q_INITIAL, Rng};
+use controllers::{
+    Controller, ControllerConfig, DOF, FgstsmGains, JointState, Lane, LaneController, LaneDynamics,
+    LaneLawError, LaneReference, LaneState, Law, NtsmGains, Preset, Reference, Regularization,
+    SmcGains, Switching,
+};
+use ur5_dyn_generated::{BaseParameterLanes, BaseParameterSet, GeneratedRobot};
+use wide::{f64x4, f64x8};
+
+fn configs() -> Vec<ControllerConfig> {
+    let mut v: Vec<ControllerConfig> = Law::ALL
+        .iter()
+        .flat_map(|&l| Preset::ALL.map(|p| ControllerConfig::preset(l, p)))
+        .collect();
+    for sw in [Switching::Sat, Switching::Tanh, Switching::Pow(0.5)] {
+        v.push(ControllerConfig::Smc(SmcGains {
+            switching: sw,
+            ..SmcGains::paper()
+        }));
+    }
+    for sw in [Switching::Sgn, Switching::Sat, Switching::Pow(0.5)] {
+        v.push(ControllerConfig::Ntsm(NtsmGains {
+            switching: sw,
+            ..NtsmGains::tuned()
+        }));
+        v.push(ControllerConfig::Fgstsm(FgstsmGains {
+            switching: sw,
+            ..FgstsmGains::tuned()
+        }));
+    }
+    v.push(ControllerConfig::Ntsm(NtsmGains {
+        regularization: Regularization::Epsilon([1e-3, 0.0, 2e-2, 1e-4, 0.0, 5e-3]),
+        ..NtsmGains::paper()
+    }));
+    v.push(ControllerConfig::Fgstsm(FgstsmGains {
+        regularization: Regularization::Auto,
+        ..FgstsmGains::paper()
+    }));
+    v
+}
+
+/// The state of lane k at step n: near the study's path, with rates that cross zero (so
+/// sig's zero handling and the ε-band are exercised), and exact zeros now and then.
+fn state_of(rng: &mut Rng, n: usize) -> (JointState, Reference) {
+    let mid: [f64; DOF] = std::array::from_fn(|i| 0.5 * (Q_INITIAL[i] + Q_FINAL[i]));
+    let q = std::array::from_fn(|i| mid[i] + rng.uniform(-0.3, 0.3));
+    let mut qd: [f64; DOF] = rng.vector(-0.5, 0.5);
+    let r_q = std::array::from_fn(|i| q[i] + rng.uniform(-0.05, 0.05) * rng.uniform(0.0, 1.0));
+    let mut r_qd: [f64; DOF] =
+        std::array::from_fn(|i| qd[i] + rng.uniform(-1e-2, 1e-2) * rng.uniform(0.0, 1.0).powi(4));
+    if n.is_multiple_of(7) {
+        // ė = 0 exactly on some joints, ±0 mixed
+        r_qd[1] = qd[1];
+        qd[4] = -0.0;
+        r_qd[4] = 0.0;
+    }
+    (
+        JointState { q, qd },
+        Reference {
+            q: r_q,
+            qd: r_qd,
+            qdd: rng.vector(-2.0, 2.0),
+        },
+    )
+}
+
+fn pack<T: Lane>(lanes: &[[f64; DOF]]) -> [T; DOF] {
+    std::array::from_fn(|i| T::from_lanes(|k| lanes[k][i]))
+}
+
+/// Runs the scalar law on every lane's state with `scalar_model(k)` and the lane law with
+/// `lane_model`; asserts every torque and signal equal bit for bit.
+fn assert_lanes_equal_scalar<T: Lane, M: LaneDynamics<T>, D>(
+    config: &ControllerConfig,
+    lane_model: M,
+    scalar_model: impl Fn(usize) -> D,
+    seed: u64,
+) where
+    D: controllers::Dynamics + Send + 'static,
+{
+    let n = T::LANES;
+    let mut lanes = LaneController::<T, M>::new(config, lane_model).unwrap();
+    let mut scalars: Vec<_> = (0..n)
+        .map(|k| config.build(scalar_model(k)).unwrap())
+        .collect();
+    let mut rng = Rng::new(seed);
+    for step in 0..200 {
+        if step == 120 {
+            lanes.reset();
+            scalars.iter_mut().for_each(|c| c.reset());
+        }
+        let drawn: Vec<_> = (0..n).map(|_| state_of(&mut rng, step)).collect();
+        let pick = |f: &dyn Fn(&(JointState, Reference)) -> [f64; DOF]| -> Vec<[f64; DOF]> {
+            drawn.iter().map(f).collect()
+        };
+        let state = LaneState {
+            q: pack(&pick(&|d| d.0.q)),
+            qd: pack(&pick(&|d| d.0.qd)),
+        };
+        let reference = LaneReference {
+            q: pack(&pick(&|d| d.1.q)),
+            qd: pack(&pick(&|d| d.1.qd)),
+            qdd: pack(&pick(&|d| d.1.qdd)),
+        };
+        let tau = lanes.torque(&state, &reference);
+        let signals = *lanes.signals();
+        for (k, scalar) in scalars.iter_mut().enumerate() {
+            let expected = scalar.torque(0.0, &drawn[k].0, &drawn[k].1);
+            let es = scalar.signals();
+            let what = format!("{} lane {k} of {n}, step {step}", config.law().name());
+            for i in 0..DOF {
+                let pairs = [
+                    ("tau", tau[i].lane(k), expected[i]),
+                    ("s", signals.s[i].lane(k), es.s[i]),
+                    ("s_dot", signals.s_dot[i].lane(k), es.s_dot[i]),
+                    ("k1", signals.k1[i].lane(k), es.k1[i]),
+                    (
+                        "tau_equivalent",
+                        signals.tau_equivalent[i].lane(k),
+                        es.tau_equivalent[i],
+                    ),
+                    (
+                        "tau_switching",
+                        signals.tau_switching[i].lane(k),
+                        es.tau_switching[i],
+                    ),
+                ];
+                for (name, got, want) in pairs {
+                    assert!(
+                        got.to_bits() == want.to_bits(),
+                        "{what}: {name}[{i}] = {got:e}, scalar {want:e}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn every_law_over_lanes_equals_the_scalar_law_with_the_fixed_model() {
+    let robot = GeneratedRobot::Ur5;
+    for (c, config) in configs().iter().enumerate() {
+        if config.law().is_open_loop() {
+            continue;
+        }
+        assert_lanes_equal_scalar::<f64x4, _, _>(config, robot, |_| robot, 10 + c as u64);
+        assert_lanes_equal_scalar::<f64x8, _, _>(config, robot, |_| robot, 40 + c as u64);
+    }
+}
+
+/// β of lane k: the nominal β with every entry scaled by 1 + 0.1·sin(k + j).
+fn perturbed_beta(robot: GeneratedRobot, k: usize) -> Vec<f64> {
+    robot
+        .nominal_base_parameters()
+        .iter()
+        .enumerate()
+        .map(|(j, b)| b * (1.0 + 0.1 * ((k + j) as f64).sin()))
+        .collect()
+}
+
+fn beta_lanes<T: Lane>(robot: GeneratedRobot) -> BaseParameterLanes<T> {
+    let per_lane: Vec<Vec<f64>> = (0..T::LANES).map(|k| perturbed_beta(robot, k)).collect();
+    let packed: Vec<T> = (0..robot.base_parameter_count())
+        .map(|j| T::from_lanes(|k| per_lane[k][j]))
+        .collect();
+    BaseParameterLanes::new(robot, &packed).unwrap()
+}
+
+#[test]
+fn every_law_over_lanes_equals_the_scalar_law_with_a_beta_per_lane() {
+    for robot in [GeneratedRobot::Ur5, GeneratedRobot::Ur10e] {
+        let scalar = |k: usize| -> BaseParameterSet {
+            robot.base_parameter_set(&perturbed_beta(robot, k)).unwrap()
+        };
+        for (c, config) in configs().iter().enumerate() {
+            if config.law().is_open_loop() {
+                continue;
+            }
+            assert_lanes_equal_scalar::<f64x4, _, _>(
+                config,
+                beta_lanes::<f64x4>(robot),
+                scalar,
+                70 + c as u64,
+            );
+            assert_lanes_equal_scalar::<f64x8, _, _>(
+                config,
+                beta_lanes::<f64x8>(robot),
+                scalar,
+                90 + c as u64,
+            );
+        }
+    }
+}
+
+#[test]
+fn a_fis_scheduler_over_lanes_equals_the_scalar_law() {
+    let fis = controllers::fuzzy::TableScheduler::default()
+        .to_sugeno_system()
+        .to_fis_string();
+    let path = std::env::temp_dir().join(format!("controllers-batch-{}.fis", std::process::id()));
+    std::fs::write(&path, fis).unwrap();
+    let mut config = ControllerConfig::preset(Law::Fgstsm, Preset::Tuned);
+    let ControllerConfig::Fgstsm(g) = &mut config else {
+        panic!()
+    };
+    g.fis_file = Some(path.clone());
+    let robot = GeneratedRobot::Ur5;
+    assert_lanes_equal_scalar::<f64x8, _, _>(&config, robot, |_| robot, 3);
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn open_loop_laws_and_invalid_gains_are_refused_by_name() {
+    for law in Law::OPEN_LOOP {
+        let config = ControllerConfig::preset(law, Preset::Paper);
+        let err = LaneController::<f64x4, _>::new(&config, GeneratedRobot::Ur5).unwrap_err();
+        assert!(matches!(err, LaneLawError::Unsupported(_)));
+        assert!(err.to_string().contains(law.name()), "{err}");
+    }
+    let bad = ControllerConfig::Ntsm(NtsmGains {
+        gamma: [2.5; DOF],
+        ..NtsmGains::paper()
+    });
+    let err = LaneController::<f64x4, _>::new(&bad, GeneratedRobot::Ur5).unwrap_err();
+    assert!(matches!(err, LaneLawError::Config(_)));
+    assert!(err.to_string().contains("gamma"), "{err}");
+}

@@ -1,0 +1,175 @@
+//! Batched closed loops against single runs: every member of a batch gets, bit for bit, the
+//! metrics, stop reason and counters of its own `Simulation::run`, for every law, 4 and 8
+//! lanes, full and partial batches, perturbed plants (parametric code, a β per lane), sensor
+//! noise, disturbances, friction and a run that diverges while the others go on.
+
+use sim::batch::{BatchMember, NotBatchable, batch_key, simulate_batch};
+use sim::config::{ControllerRun, DisturbanceSpec, Mismatch, Scenario};
+use sim::simulate::{NoSink, RunResult, Simulation};
+use wide::{f64x4, f64x8};
+
+/// `paper` for `duration` s with plant k's link masses and inertias scaled by 1 ± 0.15 (a
+/// parametric plant per member), and the members' own noise seeds.
+fn perturbed(k: usize, duration: f64, base: &str) -> Scenario {
+    let mut scenario = Scenario::load(base).unwrap();
+    scenario.duration = duration;
+    scenario.seed = 100 + k as u64;
+    let f = |j: usize| 1.0 + 0.15 * ((3 * k + j) as f64).sin();
+    scenario.mismatch = Some(Mismatch {
+        mass_scale: std::array::from_fn(f),
+        inertia_scale: std::array::from_fn(|j| f(j + 7)),
+        com_shift: [[0.0; 3]; 6],
+        inertia_axis_scale: [[1.0; 3]; 6],
+        inertia_rotation: [[0.0; 3]; 6],
+    });
+    scenario
+}
+
+/// The result without the wall-clock facts (the only part a batch shares).
+fn comparable(mut r: RunResult) -> RunResult {
+    r.facts.wall_time_s = 0.0;
+    r.facts.real_time_factor = 0.0;
+    r
+}
+
+fn single(sim: &Simulation, run: &ControllerRun) -> RunResult {
+    comparable(sim.run(run, &mut NoSink, &mut |_| {}).unwrap())
+}
+
+/// Every member of `sims` × each of the scenario's runs, batched with `T` in chunks of
+/// `chunk`, equals its single run.
+fn assert_batches_equal_single_runs<T: controllers::Lane>(sims: &[Simulation], chunk: usize) {
+    let runs = sims[0].scenario().compare.clone();
+    for run in &runs {
+        for group in sims.chunks(chunk) {
+            let members: Vec<BatchMember<'_>> = group
+                .iter()
+                .map(|simulation| BatchMember { simulation, run })
+                .collect();
+            let batched = simulate_batch::<T>(&members).unwrap();
+            assert_eq!(batched.len(), group.len());
+            for (k, (b, sim)) in batched.into_iter().zip(group).enumerate() {
+                let alone = single(sim, run);
+                let b = comparable(b);
+                assert!(
+                    b == alone,
+                    "{} lane {k} of {}: batched {:?}\nalone {:?}",
+                    run.label,
+                    T::LANES,
+                    b.metrics,
+                    alone.metrics
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn perturbed_plants_in_lanes_equal_their_single_runs() {
+    let sims: Vec<Simulation> = (0..8)
+        .map(|k| Simulation::new(&perturbed(k, 1.0, "paper")).unwrap())
+        .collect();
+    assert!(
+        sims.iter()
+            .all(|s| matches!(s.plant().model, sim::model::RigidBodyModel::Parametric(_)))
+    );
+    assert_batches_equal_single_runs::<f64x4>(&sims, 4);
+    assert_batches_equal_single_runs::<f64x8>(&sims, 8);
+    // a partial batch: 3 members in 8 lanes
+    assert_batches_equal_single_runs::<f64x8>(&sims[..3], 3);
+}
+
+#[test]
+fn noise_disturbance_and_friction_per_lane_equal_their_single_runs() {
+    let sims: Vec<Simulation> = (0..4)
+        .map(|k| {
+            let mut s = perturbed(k, 0.6, "noise");
+            s.disturbance = Some(DisturbanceSpec::Noise {
+                rms: [1.0, 1.0, 1.0, 0.01, 0.01, 0.01],
+                bandwidth: 20.0,
+                components: 8,
+            });
+            s.robot = sim::robot::RobotName::resolve("ur5-geared", None).unwrap();
+            s.friction = s.robot.file_friction();
+            Simulation::new(&s).unwrap()
+        })
+        .collect();
+    assert!(sims[0].plant().friction.is_some());
+    assert_batches_equal_single_runs::<f64x4>(&sims, 4);
+}
+
+#[test]
+fn the_nominal_plant_in_lanes_equals_its_single_run() {
+    let sims: Vec<Simulation> = (0..4)
+        .map(|k| {
+            let mut s = Scenario::load("paper").unwrap();
+            s.duration = 1.0;
+            s.initial_offset = [0.01 * k as f64; 6];
+            Simulation::new(&s).unwrap()
+        })
+        .collect();
+    assert!(matches!(
+        sims[0].plant().model,
+        sim::model::RigidBodyModel::Generated(_)
+    ));
+    assert_batches_equal_single_runs::<f64x4>(&sims, 4);
+}
+
+#[test]
+fn a_diverging_lane_stops_as_alone_and_the_others_go_on() {
+    let mut sims: Vec<Simulation> = (0..4)
+        .map(|k| Simulation::new(&perturbed(k, 1.0, "paper")).unwrap())
+        .collect();
+    // member 2 trips the velocity guard early (its factor is tiny); the others run to the end
+    let mut tight = perturbed(2, 1.0, "paper");
+    tight.divergence_factor = 0.02;
+    sims[2] = Simulation::new(&tight).unwrap();
+    let run = &sims[0].scenario().compare[3].clone();
+    let members: Vec<BatchMember<'_>> = sims
+        .iter()
+        .map(|simulation| BatchMember { simulation, run })
+        .collect();
+    let batched = simulate_batch::<f64x4>(&members).unwrap();
+    for (k, (b, sim)) in batched.into_iter().zip(&sims).enumerate() {
+        let alone = single(sim, run);
+        assert_eq!(alone.stop.is_some(), k == 2, "lane {k}: {:?}", alone.stop);
+        assert!(comparable(b) == alone, "lane {k}");
+    }
+}
+
+#[test]
+fn runs_a_batch_cannot_take_are_named() {
+    let mut s = Scenario::load("free-fall").unwrap();
+    s.duration = 0.1;
+    let sim = Simulation::new(&s).unwrap();
+    let run = &s.compare[0];
+    assert!(matches!(
+        batch_key(&sim, run),
+        Err(NotBatchable::Law(_) | NotBatchable::RecordsEnergy)
+    ));
+    let mut c = Scenario::load("paper").unwrap();
+    c.timing.mode = sim::config::Mode::Continuous;
+    let continuous = Simulation::new(&c).unwrap();
+    assert_eq!(
+        batch_key(&continuous, &c.compare[0]),
+        Err(NotBatchable::ContinuousMode)
+    );
+    // members that differ (law) are refused with a message naming the member
+    let p = Scenario::load("paper").unwrap();
+    let a = Simulation::new(&p).unwrap();
+    let members = [
+        BatchMember {
+            simulation: &a,
+            run: &p.compare[0],
+        },
+        BatchMember {
+            simulation: &a,
+            run: &p.compare[1],
+        },
+    ];
+    let err = simulate_batch::<f64x4>(&members).unwrap_err().to_string();
+    assert!(err.contains("member 1"), "{err}");
+    let too_many = vec![members[0]; 5];
+    let err = simulate_batch::<f64x4>(&too_many).unwrap_err().to_string();
+    assert!(err.contains("5 members"), "{err}");
+}
