@@ -1,11 +1,17 @@
 //! Closed-loop throughput of each controller on the `paper` scenario at 1 kHz (ZOH + RK4,
 //! metrics included, no file output): one iteration simulates 1 s, so the reported time per
 //! iteration is the inverse of the real-time factor (e.g. 0.5 ms ⇔ 2000× real time).
+//!
+//! The batched groups run 4 or 8 such runs in SIMD lanes per iteration (`simulate_batch`):
+//! criterion's throughput (elements/s) is then the aggregate real-time factor of one core —
+//! on the nominal plant (the fixed generated code) and on eight perturbed plants (the
+//! parametric code, a β per lane, as in `monte-carlo-params`).
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
-use sim::config::Scenario;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use sim::batch::{BatchMember, simulate_batch};
+use sim::config::{Mismatch, Scenario};
 use sim::simulate::{NoSink, Simulation};
 
 fn closed_loop(c: &mut Criterion) {
@@ -25,6 +31,48 @@ fn closed_loop(c: &mut Criterion) {
         });
     }
     group.finish();
+
+    // eight perturbed plants: link masses and inertias scaled by 1 ± 0.15
+    let perturbed: Vec<Simulation> = (0..8)
+        .map(|k| {
+            let mut s = scenario.clone();
+            let f = |j: usize| 1.0 + 0.15 * ((3 * k + j) as f64).sin();
+            s.mismatch = Some(Mismatch {
+                mass_scale: std::array::from_fn(f),
+                inertia_scale: std::array::from_fn(|j| f(j + 7)),
+                com_shift: [[0.0; 3]; 6],
+                inertia_axis_scale: [[1.0; 3]; 6],
+                inertia_rotation: [[0.0; 3]; 6],
+            });
+            Simulation::new(&s).expect("perturbed paper scenario builds")
+        })
+        .collect();
+    let nominal: Vec<&Simulation> = vec![&sim; 8];
+    let perturbed: Vec<&Simulation> = perturbed.iter().collect();
+    for (plants, sims) in [("nominal", &nominal), ("perturbed", &perturbed)] {
+        for lanes in [4usize, 8] {
+            let mut group = c.benchmark_group(format!("closed_loop_batch_{plants}_x{lanes}"));
+            group.throughput(Throughput::Elements(lanes as u64));
+            for run in &scenario.compare {
+                let members: Vec<BatchMember<'_>> = sims[..lanes]
+                    .iter()
+                    .map(|&simulation| BatchMember { simulation, run })
+                    .collect();
+                group.bench_function(run.label.as_str(), |b| {
+                    b.iter(|| {
+                        let r = if lanes == 4 {
+                            simulate_batch::<wide::f64x4>(&members)
+                        } else {
+                            simulate_batch::<wide::f64x8>(&members)
+                        }
+                        .expect("runs");
+                        black_box(r[0].metrics.rms_error)
+                    })
+                });
+            }
+            group.finish();
+        }
+    }
 
     let model = sim.nominal().clone();
     let q = [0.3, -0.8, 0.5, 0.2, 0.4, 0.1];

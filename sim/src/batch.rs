@@ -79,6 +79,14 @@ impl<T: Lane> LaneModel<T> {
         }
     }
 
+    /// The robot.
+    pub fn robot(&self) -> GeneratedRobot {
+        match self {
+            LaneModel::Generated(r) => *r,
+            LaneModel::Parametric(b) => b.robot(),
+        }
+    }
+
     /// q̈ = M⁻¹(τ − h) of every lane (rad/s²).
     #[inline]
     pub fn forward_dynamics(&self, q: &[T; DOF], qd: &[T; DOF], tau: &[T; DOF]) -> [T; DOF] {
@@ -96,6 +104,15 @@ impl<T: Lane> LaneDynamics<T> for LaneModel<T> {
             LaneModel::Generated(r) => r.mass_matrix_and_bias_lanes(q, qd),
             LaneModel::Parametric(b) => b.mass_matrix_and_bias(q, qd),
         }
+    }
+}
+
+/// Whether two generated models are the same code at the same parameters.
+fn same_model(a: &RigidBodyModel, b: &RigidBodyModel) -> bool {
+    match (a, b) {
+        (RigidBodyModel::Generated(x), RigidBodyModel::Generated(y)) => x == y,
+        (RigidBodyModel::Parametric(x), RigidBodyModel::Parametric(y)) => x == y,
+        _ => false,
     }
 }
 
@@ -260,6 +277,7 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
     else {
         return Err(invalid("the members' models are not one robot's".into()));
     };
+    let nominal_robot = belief.robot();
     let mut controller =
         LaneController::new(&first.run.config, belief).map_err(|error| match error {
             LaneLawError::Config(source) => SimError::Controller {
@@ -298,22 +316,44 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         .collect();
     let mut x: [T; STATE] = std::array::from_fn(|i| T::from_lanes(|k| lanes[k].x0[i]));
 
+    // The reference, its flange position and the feed-forward torque of the metrics are
+    // computed once per sample instant when every member tracks the same reference with the
+    // same nominal model (a Monte Carlo over plants), else per member.
+    let shared = members.iter().all(|m| {
+        m.simulation.scenario().trajectory == sc0.trajectory
+            && same_model(m.simulation.nominal(), first.simulation.nominal())
+    });
     let start = Instant::now();
     let mut samples = [Sample::default(); MAX_LANES];
     let mut applied: [[f64; DOF]; MAX_LANES] = [[0.0; DOF]; MAX_LANES];
     let mut references = [Reference::default(); MAX_LANES];
+    let mut desired = [[0.0; 3]; MAX_LANES];
+    let mut feed_forward = [[0.0; DOF]; MAX_LANES];
     let mut measured = [JointState::default(); MAX_LANES];
     for k in 0..=n_steps {
         let t = k as f64 * period;
         let last = k >= n_steps;
         for (l, lane) in lanes.iter_mut().enumerate() {
-            references[l] = lane.sim.trajectory().sample(t);
+            if !shared || l == 0 {
+                let r = lane.sim.trajectory().sample(t);
+                let nominal = lane.sim.nominal();
+                references[l] = r;
+                desired[l] = nominal.forward_kinematics(&r.q).1;
+                feed_forward[l] = nominal.inverse_dynamics(&r.q, &r.qd, &r.qdd);
+            } else {
+                references[l] = references[0];
+                desired[l] = desired[0];
+                feed_forward[l] = feed_forward[0];
+            }
             let q = std::array::from_fn(|i| x[i].lane(l));
             let qd = std::array::from_fn(|i| x[DOF + i].lane(l));
             measured[l] = lane.sensor.measure(&q, &qd);
             samples[l].q = q;
             samples[l].qd = qd;
         }
+        let flange = nominal_robot
+            .forward_kinematics_lanes(&std::array::from_fn(|i| x[i]))
+            .1;
         let state = LaneState {
             q: std::array::from_fn(|i| T::from_lanes(|l| measured[l].q[i])),
             qd: std::array::from_fn(|i| T::from_lanes(|l| measured[l].qd[i])),
@@ -336,7 +376,6 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             lane.facts.controller_steps += 1;
             lane.facts.controller_evaluations += 1;
             let reference = references[l];
-            let nominal = sim.nominal();
             let sample = Sample {
                 t,
                 q: samples[l].q,
@@ -351,13 +390,12 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                     tau_equivalent: std::array::from_fn(|i| signals.tau_equivalent[i].lane(l)),
                     tau_switching: std::array::from_fn(|i| signals.tau_switching[i].lane(l)),
                 },
-                flange: nominal.forward_kinematics(&samples[l].q).1,
-                flange_desired: nominal.forward_kinematics(&reference.q).1,
+                flange: std::array::from_fn(|i| flange[i].lane(l)),
+                flange_desired: desired[l],
                 energy: None,
             };
-            let tau_ff = nominal.inverse_dynamics(&reference.q, &reference.qd, &reference.qdd);
             lane.metrics
-                .push(&metric_sample(&sample, tau_ff, clipped, !last));
+                .push(&metric_sample(&sample, feed_forward[l], clipped, !last));
             lane.t_reached = t;
         }
         if last || lanes.iter().all(|l| l.stop.is_some()) {

@@ -259,6 +259,10 @@ struct SweepArgs {
     /// Worker threads [default: every core].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1024))]
     threads: Option<u64>,
+    /// Runs advanced together in SIMD lanes per thread: 1 (one run at a time), 4 or 8. Every
+    /// row is the same whatever the count; only the speed differs.
+    #[arg(long, value_name = "N", default_value_t = sim::sweep::runner::DEFAULT_LANES, value_parser = parse_lanes)]
+    lanes: usize,
     /// Rerun and keep the time series of the K best and K worst runs per controller.
     #[arg(long, value_name = "K", default_value_t = 0)]
     keep_timeseries: usize,
@@ -557,7 +561,7 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         return Ok(());
     }
     if args.bench {
-        return sweep_bench(&campaign, args.bench_samples, args.threads);
+        return sweep_bench(&campaign, args.bench_samples, args.threads, args.lanes);
     }
     let opts = SweepOptions {
         threads: args.threads.map(|n| n as usize),
@@ -568,6 +572,7 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         progress: !args.quiet,
         interrupt: interrupt_flag(),
         limit: None,
+        lanes: Some(args.lanes),
     };
     let outcome = run_sweep(&campaign, &dir, &opts)?;
     let rate = outcome.simulated_s / outcome.wall_s.max(1e-9);
@@ -606,7 +611,12 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
 /// `sim sweep --bench`: bare runs (each sample's scenario, set-up and the simulation of each
 /// controller, nothing else) versus the campaign runner on one and on all threads, over the
 /// first `n` samples; three interleaved repetitions, medians reported (the machine is shared).
-fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), Failure> {
+fn sweep_bench(
+    campaign: &Campaign,
+    n: u64,
+    threads: Option<u64>,
+    lanes: usize,
+) -> Result<(), Failure> {
     const REPEATS: usize = 3;
     let n = n.min(campaign.samples()).max(1);
     let start = std::time::Instant::now();
@@ -618,7 +628,8 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
     let wide = threads.map_or(cores, |t| t as usize);
     let tmp = std::env::temp_dir().join(format!("sim-sweep-bench-{}", std::process::id()));
     let mut simulated = 0.0;
-    let (mut bare, mut one, mut many) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut bare, mut one_scalar, mut one, mut many) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut accounted = Vec::new();
     for _ in 0..REPEATS {
         let start = std::time::Instant::now();
@@ -632,18 +643,23 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
             }
         }
         bare.push(start.elapsed().as_secs_f64());
-        for (t, times) in [(1, &mut one), (wide, &mut many)] {
-            let dir = tmp.join(format!("threads-{t}"));
+        for (t, l, times) in [
+            (1, 1, &mut one_scalar),
+            (1, lanes, &mut one),
+            (wide, lanes, &mut many),
+        ] {
+            let dir = tmp.join(format!("threads-{t}-lanes-{l}"));
             let opts = SweepOptions {
                 threads: Some(t),
                 limit: Some(n),
                 force: true,
+                lanes: Some(l),
                 ..SweepOptions::default()
             };
             let start = std::time::Instant::now();
             let out = run_sweep(campaign, &dir, &opts)?;
             times.push(start.elapsed().as_secs_f64());
-            if t == 1 {
+            if t == 1 && l == 1 {
                 accounted.push(out.machinery_s / out.bare_run_s);
             }
             let _ = std::fs::remove_dir_all(&dir);
@@ -654,7 +670,12 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    let (bare, one, many) = (median(&mut bare), median(&mut one), median(&mut many));
+    let (bare, one_scalar, one, many) = (
+        median(&mut bare),
+        median(&mut one_scalar),
+        median(&mut one),
+        median(&mut many),
+    );
     let accounted = median(&mut accounted);
     let runs = n * campaign.info.controllers.len() as u64;
     outln!(
@@ -662,15 +683,19 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
         campaign.info.name
     )?;
     outln!(
-        "  bare runs, 1 thread          {bare:8.2} s wall {:8.0} simulated s / wall s",
+        "  bare runs, 1 thread                     {bare:8.2} s wall {:8.0} simulated s / wall s",
         simulated / bare
     )?;
     outln!(
-        "  campaign runner, 1 thread    {one:8.2} s wall {:8.0} simulated s / wall s",
+        "  campaign runner, 1 thread, 1 lane       {one_scalar:8.2} s wall {:8.0} simulated s / wall s",
+        simulated / one_scalar
+    )?;
+    outln!(
+        "  campaign runner, 1 thread, {lanes} lanes      {one:8.2} s wall {:8.0} simulated s / wall s",
         simulated / one
     )?;
     outln!(
-        "  campaign runner, {wide} threads   {many:8.2} s wall {:8.0} simulated s / wall s",
+        "  campaign runner, {wide} threads, {lanes} lanes     {many:8.2} s wall {:8.0} simulated s / wall s",
         simulated / many
     )?;
     outln!("  building one sample's scenario: {:.3} ms", 1e3 * planning)?;
@@ -680,15 +705,24 @@ fn sweep_bench(campaign: &Campaign, n: u64, threads: Option<u64>) -> Result<(), 
         100.0 * accounted
     )?;
     outln!(
-        "  wall-time difference, runner on 1 thread versus bare runs: {:+.1} % (noisy on a \
-         shared machine)",
-        100.0 * (one / bare - 1.0)
+        "  wall-time difference, runner on 1 thread, 1 lane versus bare runs: {:+.1} % (noisy \
+         on a shared machine)",
+        100.0 * (one_scalar / bare - 1.0)
     )?;
     outln!(
-        "  parallel speed-up, {wide} threads over 1: {:.2}×",
+        "  lanes: {lanes} lanes over 1 on one thread: {:.2}×; parallel speed-up, {wide} threads \
+         over 1: {:.2}×",
+        one_scalar / one,
         one / many
     )?;
     Ok(())
+}
+
+fn parse_lanes(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if sim::sweep::runner::LANE_CHOICES.contains(&n) => Ok(n),
+        _ => Err(format!("one of {:?}", sim::sweep::runner::LANE_CHOICES)),
+    }
 }
 
 fn execute(cli: Cli) -> Result<(), Failure> {

@@ -382,3 +382,11 @@ impl<T: Real> BaseParameterLanes<T> {
             .expect("every robot's B is at most MAX_BASE_PARAMETERS")
     }
 }
+
+impl GeneratedRobot {
+    /// Flange orientation and position (m) of every lane's state, base frame.
+    #[inline]
+    pub fn forward_kinematics_lanes<T: Real>(self, q: &[T; 6]) -> ([[T; 3]; 3], [T; 3]) {
+        for_robot!(self, m => m::forward_kinematics::<T>(q))
+    }
+}

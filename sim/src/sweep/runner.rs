@@ -4,9 +4,12 @@
 //! and the final outputs (sorted `runs.csv`, `summary.json`, `metrics.md`, figures, report and
 //! the `--keep-timeseries` reruns) once every run of the shard is present.
 //!
-//! The unit of work is one sample: its plant, reference and noise are built once and shared by
-//! its controllers (common random numbers). [`simulate_sample`] is the seam where a batch of
-//! lanes (several samples per instruction) can replace the scalar runs without changing a row.
+//! The unit of work is a chunk of up to `--lanes` consecutive samples: each sample's plant,
+//! reference and noise are built once and shared by its controllers (common random numbers),
+//! and each controller's runs over the chunk's samples advance together in SIMD lanes
+//! ([`crate::batch::simulate_batch`]), which gives every row exactly as a single run would
+//! (`sim/tests/batch.rs`, `sim/tests/sweep.rs`). Runs the batch cannot take (continuous mode,
+//! open-loop laws, numeric models, …) run alone.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -22,7 +25,8 @@ use super::plan::SamplePlan;
 use super::runs::{RunRow, RunStatus, RunTable, RunsWriter};
 use super::spec::Campaign;
 use crate::SimError;
-use crate::config::Mode;
+use crate::batch::{BatchKey, BatchMember, batch_key, simulate_batch};
+use crate::config::{ControllerRun, Mode};
 use crate::simulate::{NoSink, Simulation, StopReason};
 
 /// Options of `sim sweep`.
@@ -44,7 +48,16 @@ pub struct SweepOptions {
     pub interrupt: Option<Arc<AtomicBool>>,
     /// Only the first N samples of the shard (`--bench`).
     pub limit: Option<u64>,
+    /// Runs advanced together in SIMD lanes (1, 4 or 8; `None`: [`DEFAULT_LANES`]).
+    pub lanes: Option<usize>,
 }
+
+/// SIMD lanes per batch unless `--lanes` says otherwise: 8 f64 lanes (one AVX-512 register,
+/// two AVX2 registers).
+pub const DEFAULT_LANES: usize = 8;
+
+/// The lane counts a sweep takes.
+pub const LANE_CHOICES: [usize; 3] = [1, 4, 8];
 
 /// What a sweep did.
 #[derive(Clone, Debug, PartialEq)]
@@ -230,34 +243,213 @@ pub fn simulate_sample(
             continue;
         }
         let start = Instant::now();
-        let result = sim.run(run, &mut NoSink, &mut |_| {});
+        let result = sim
+            .run(run, &mut NoSink, &mut |_| {})
+            .map_err(|e| e.to_string());
         let bare_s = start.elapsed().as_secs_f64() + std::mem::take(&mut setup);
-        let law = run.config.law().name();
-        out.push(match result {
-            Err(e) => RunOutcome {
-                row: Some(setup_failed_row(campaign, plan, &run.label, law)),
-                bare_s,
-                setup_error: Some(e.to_string()),
-            },
-            Ok(result) => RunOutcome {
-                row: match &result.stop {
-                    Some(StopReason::Interrupted { .. }) => None,
-                    stop => Some(row_of(
-                        plan,
-                        &sim,
-                        &run.label,
-                        law,
-                        stop.as_ref(),
-                        &result.metrics,
-                        &campaign.bands,
-                    )),
-                },
-                bare_s,
-                setup_error: None,
-            },
-        });
+        out.push(outcome_of(campaign, plan, &sim, run, result, bare_s));
     }
     out
+}
+
+/// The outcomes of the controllers `missing[k]` of each sample `plans[k]`, in the order
+/// [`simulate_sample`] gives them, with each controller's runs of the chunk advanced together
+/// in `lanes` SIMD lanes where they can be (the rows are those of single runs).
+pub fn simulate_samples(
+    campaign: &Campaign,
+    plans: &[(SamplePlan, Vec<String>)],
+    interrupt: Option<&Arc<AtomicBool>>,
+    lanes: usize,
+) -> Vec<Vec<RunOutcome>> {
+    if lanes <= 1 {
+        return plans
+            .iter()
+            .map(|(plan, missing)| simulate_sample(campaign, plan, missing, interrupt))
+            .collect();
+    }
+    // set-up: one simulation per sample
+    let mut setup_s = vec![0.0; plans.len()];
+    let sims: Vec<Result<Simulation, String>> = plans
+        .iter()
+        .zip(&mut setup_s)
+        .map(|((plan, _), setup)| {
+            let start = Instant::now();
+            let sim = Simulation::new(&plan.scenario).map_err(|e| e.to_string());
+            *setup = start.elapsed().as_secs_f64();
+            sim.map(|sim| match interrupt {
+                Some(flag) => sim.with_interrupt(flag.clone()),
+                None => sim,
+            })
+        })
+        .collect();
+    let mut outcomes: Vec<Vec<Option<RunOutcome>>> = plans
+        .iter()
+        .map(|(plan, missing)| {
+            let n = plan
+                .scenario
+                .compare
+                .iter()
+                .filter(|r| missing.contains(&r.label))
+                .count();
+            vec![None; n]
+        })
+        .collect();
+    // (sample, slot in its outcomes, run) of every run to do
+    let mut todo: Vec<Pending<'_>> = Vec::new();
+    for (k, ((plan, missing), sim)) in plans.iter().zip(&sims).enumerate() {
+        let runs = plan
+            .scenario
+            .compare
+            .iter()
+            .filter(|r| missing.contains(&r.label));
+        for (slot, run) in runs.enumerate() {
+            match sim {
+                Ok(_) => todo.push((k, slot, run)),
+                Err(e) => {
+                    outcomes[k][slot] = Some(RunOutcome {
+                        row: Some(setup_failed_row(
+                            campaign,
+                            plan,
+                            &run.label,
+                            run.config.law().name(),
+                        )),
+                        bare_s: 0.0,
+                        setup_error: Some(e.clone()),
+                    });
+                }
+            }
+        }
+    }
+    let sim_of = |k: usize| sims[k].as_ref().expect("only set-up samples are to do");
+    // group the runs by batch key, in order; the rest run alone
+    let mut groups: Vec<(BatchKey, Vec<Pending<'_>>)> = Vec::new();
+    let mut alone = Vec::new();
+    for item in todo {
+        match batch_key(sim_of(item.0), item.2) {
+            Ok(key) => match groups
+                .iter_mut()
+                .find(|(k, g)| *k == key && g.len() < lanes)
+            {
+                Some((_, g)) => g.push(item),
+                None => groups.push((key, vec![item])),
+            },
+            Err(_) => alone.push(item),
+        }
+    }
+    let interrupted = || interrupt.is_some_and(|f| f.load(Ordering::Relaxed));
+    let skipped = || RunOutcome {
+        row: None,
+        bare_s: 0.0,
+        setup_error: None,
+    };
+    for (_, group) in &groups {
+        if interrupted() {
+            for &(k, slot, _) in group {
+                outcomes[k][slot] = Some(skipped());
+            }
+            continue;
+        }
+        let members: Vec<BatchMember<'_>> = group
+            .iter()
+            .map(|&(k, _, run)| BatchMember {
+                simulation: sim_of(k),
+                run,
+            })
+            .collect();
+        let batched = match lanes {
+            4 => simulate_batch::<wide::f64x4>(&members),
+            _ => simulate_batch::<wide::f64x8>(&members),
+        };
+        match batched {
+            Ok(results) => {
+                for (&(k, slot, run), result) in group.iter().zip(results) {
+                    let bare_s = result.facts.wall_time_s;
+                    outcomes[k][slot] = Some(outcome_of(
+                        campaign,
+                        &plans[k].0,
+                        sim_of(k),
+                        run,
+                        Ok(result),
+                        bare_s,
+                    ));
+                }
+            }
+            Err(e) => {
+                for &(k, slot, run) in group {
+                    outcomes[k][slot] = Some(outcome_of(
+                        campaign,
+                        &plans[k].0,
+                        sim_of(k),
+                        run,
+                        Err(e.to_string()),
+                        0.0,
+                    ));
+                }
+            }
+        }
+    }
+    for (k, slot, run) in alone {
+        if interrupted() {
+            outcomes[k][slot] = Some(skipped());
+            continue;
+        }
+        let sim = sim_of(k);
+        let start = Instant::now();
+        let result = sim
+            .run(run, &mut NoSink, &mut |_| {})
+            .map_err(|e| e.to_string());
+        let bare_s = start.elapsed().as_secs_f64();
+        outcomes[k][slot] = Some(outcome_of(campaign, &plans[k].0, sim, run, result, bare_s));
+    }
+    outcomes
+        .into_iter()
+        .zip(setup_s)
+        .map(|(sample, setup)| {
+            let mut sample: Vec<RunOutcome> = sample.into_iter().flatten().collect();
+            if let Some(first) = sample.first_mut() {
+                first.bare_s += setup;
+            }
+            sample
+        })
+        .collect()
+}
+
+/// A run to do: (sample index in the chunk, slot in that sample's outcomes, the run).
+type Pending<'a> = (usize, usize, &'a ControllerRun);
+
+/// A run's outcome from its result (`bare_s` its simulation time).
+fn outcome_of(
+    campaign: &Campaign,
+    plan: &SamplePlan,
+    sim: &Simulation,
+    run: &ControllerRun,
+    result: Result<crate::simulate::RunResult, String>,
+    bare_s: f64,
+) -> RunOutcome {
+    let law = run.config.law().name();
+    match result {
+        Err(e) => RunOutcome {
+            row: Some(setup_failed_row(campaign, plan, &run.label, law)),
+            bare_s,
+            setup_error: Some(e),
+        },
+        Ok(result) => RunOutcome {
+            row: match &result.stop {
+                Some(StopReason::Interrupted { .. }) => None,
+                stop => Some(row_of(
+                    plan,
+                    sim,
+                    &run.label,
+                    law,
+                    stop.as_ref(),
+                    &result.metrics,
+                    &campaign.bands,
+                )),
+            },
+            bare_s,
+            setup_error: None,
+        },
+    }
 }
 
 /// Set-up failures printed as warnings (the rest are only counted in the summary).
@@ -282,6 +474,15 @@ pub fn run_sweep(
         .map(|c| c.label.clone())
         .collect();
     let runs_expected = samples.len() as u64 * labels.len() as u64;
+    let lanes = opts.lanes.unwrap_or(DEFAULT_LANES);
+    if !LANE_CHOICES.contains(&lanes) {
+        return Err(SimError::InvalidValue {
+            file: "command line".into(),
+            key: "--lanes".into(),
+            value: lanes.to_string(),
+            reason: format!("one of {LANE_CHOICES:?}"),
+        });
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or(0))
         .build()
@@ -340,52 +541,58 @@ pub fn run_sweep(
     let last_log = Mutex::new(Instant::now());
     let setup_warnings = AtomicU64::new(0);
     pool.install(|| {
-        pending.par_iter().for_each(|(s, missing)| {
+        pending.par_chunks(lanes).for_each(|chunk| {
             if interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
                 || first_error.lock().map(|e| e.is_some()).unwrap_or(true)
             {
                 return;
             }
             let plan_start = Instant::now();
-            let plan = campaign.sample(*s);
-            machinery_ns.fetch_add(ns(plan_start), Ordering::Relaxed);
-            match plan {
-                Ok(plan) => {
-                    for outcome in simulate_sample(campaign, &plan, missing, interrupt) {
-                        bare_ns.fetch_add((outcome.bare_s * 1e9) as u64, Ordering::Relaxed);
-                        if let Some(reason) = &outcome.setup_error
-                            && setup_warnings.fetch_add(1, Ordering::Relaxed) < MAX_SETUP_WARNINGS
-                        {
-                            eprintln!("warning: sample {s}: recorded as setup-failed: {reason}");
+            let mut plans = Vec::with_capacity(chunk.len());
+            for (s, missing) in chunk {
+                match campaign.sample(*s) {
+                    Ok(plan) => plans.push((plan, missing.clone())),
+                    Err(e) => {
+                        if let Ok(mut slot) = first_error.lock() {
+                            slot.get_or_insert(e);
                         }
-                        let Some(row) = outcome.row else { continue };
-                        let write_start = Instant::now();
-                        let appended = writer
-                            .lock()
-                            .map_err(|_| SimError::Parse {
-                                file: runs_path.display().to_string(),
-                                message: "a worker panicked while writing".into(),
-                            })
-                            .and_then(|mut w| w.append(&row));
-                        machinery_ns.fetch_add(ns(write_start), Ordering::Relaxed);
-                        if let Err(e) = appended {
-                            if let Ok(mut slot) = first_error.lock() {
-                                slot.get_or_insert(e);
-                            }
-                            return;
-                        }
-                        simulated_ns.fetch_add((row.stop_time_s * 1e9) as u64, Ordering::Relaxed);
-                        done_now.fetch_add(1, Ordering::Relaxed);
-                        if let Some(b) = &bar {
-                            b.inc(1);
-                        } else if opts.progress {
-                            log_progress(&last_log, &done_now, runs_expected, runs_skipped, start);
-                        }
+                        return;
                     }
                 }
-                Err(e) => {
-                    if let Ok(mut slot) = first_error.lock() {
-                        slot.get_or_insert(e);
+            }
+            machinery_ns.fetch_add(ns(plan_start), Ordering::Relaxed);
+            let outcomes = simulate_samples(campaign, &plans, interrupt, lanes);
+            for ((plan, _), sample_outcomes) in plans.iter().zip(outcomes) {
+                let s = plan.sample;
+                for outcome in sample_outcomes {
+                    bare_ns.fetch_add((outcome.bare_s * 1e9) as u64, Ordering::Relaxed);
+                    if let Some(reason) = &outcome.setup_error
+                        && setup_warnings.fetch_add(1, Ordering::Relaxed) < MAX_SETUP_WARNINGS
+                    {
+                        eprintln!("warning: sample {s}: recorded as setup-failed: {reason}");
+                    }
+                    let Some(row) = outcome.row else { continue };
+                    let write_start = Instant::now();
+                    let appended = writer
+                        .lock()
+                        .map_err(|_| SimError::Parse {
+                            file: runs_path.display().to_string(),
+                            message: "a worker panicked while writing".into(),
+                        })
+                        .and_then(|mut w| w.append(&row));
+                    machinery_ns.fetch_add(ns(write_start), Ordering::Relaxed);
+                    if let Err(e) = appended {
+                        if let Ok(mut slot) = first_error.lock() {
+                            slot.get_or_insert(e);
+                        }
+                        return;
+                    }
+                    simulated_ns.fetch_add((row.stop_time_s * 1e9) as u64, Ordering::Relaxed);
+                    done_now.fetch_add(1, Ordering::Relaxed);
+                    if let Some(b) = &bar {
+                        b.inc(1);
+                    } else if opts.progress {
+                        log_progress(&last_log, &done_now, runs_expected, runs_skipped, start);
                     }
                 }
             }
