@@ -4,9 +4,11 @@
 
 use std::hint::black_box;
 
+use controllers::lane::{Joints, joint_array, joints};
 use controllers::{Controller, ControllerConfig, JointState, Law, Preset, Reference};
 use criterion::{Criterion, criterion_group, criterion_main};
 use ur5_dyn_generated::GeneratedRobot;
+use ur5_dyn_generated::Real;
 
 /// A state/reference pair near the middle of the study's move, with non-zero errors.
 fn sample() -> (JointState, Reference) {
@@ -55,15 +57,11 @@ fn step_parts(c: &mut Criterion) {
     let ed = [0.013, -0.2, 0.0007, -0.04, 0.3, 0.00001];
     let gamma = [1.88, 1.88, 1.75, 1.65, 1.48, 1.4];
     let mut group = c.benchmark_group("step_parts");
-    group.bench_function("sig_pair x6", |b| {
+    group.bench_function("sig_pair x6 (joints in lanes)", |b| {
         b.iter(|| {
-            let ed = black_box(&ed);
-            (0..6)
-                .map(|i| {
-                    let (a, b) = controllers::sig_pair(ed[i], gamma[i]);
-                    a + b
-                })
-                .sum::<f64>()
+            let (x, g) = (joints(black_box(&ed)), joints(&gamma));
+            let (a, b) = controllers::sig_pair(x, g);
+            joint_array(a + b)
         })
     });
     group.bench_function("sig via powf x12", |b| {
@@ -76,12 +74,10 @@ fn step_parts(c: &mut Criterion) {
                 .sum::<f64>()
         })
     });
-    group.bench_function("tanh x6", |b| {
+    group.bench_function("tanh x6 (joints in lanes)", |b| {
         b.iter(|| {
-            black_box(&ed)
-                .iter()
-                .map(|&x| controllers::tanh(100.0 * x))
-                .sum::<f64>()
+            let x = joints(black_box(&ed));
+            joint_array(controllers::tanh(x * Joints::lit(100.0)))
         })
     });
     let gains = controllers::FgstsmGains::tuned();

@@ -196,20 +196,185 @@ wide_lane!(wide::f64x8, wide::u64x8, 8);
 /// The six joints of one state in the lanes of one SIMD value: the scalar laws evaluate their
 /// per-joint functions once over this type instead of six times over `f64`, with the same
 /// per-lane operations (and bits) as a batch of states evaluating joint i over `f64x4`/`f64x8`.
-pub type Joints = wide::f64x8;
+///
+/// Eight f64 lanes held as two AVX2-wide halves ([`JointLanes`]), not one AVX-512 register: on
+/// this Xeon the 512-bit instructions lower the core's clock for the whole scalar loop around
+/// them (measured: the single-run closed loop was 8 % slower with the joints in one `f64x8`).
+pub type Joints = JointLanes;
+
+/// Eight f64 lanes as two `wide::f64x4` halves (lanes 0–3, 4–7); every operation is the
+/// `f64x4` operation on each half. See [`Joints`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointLanes([wide::f64x4; 2]);
+
+/// A lane mask of [`JointLanes`].
+#[derive(Clone, Copy, Debug)]
+pub struct JointMask([wide::f64x4; 2]);
+
+impl BitAnd for JointMask {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, o: Self) -> Self {
+        JointMask([self.0[0] & o.0[0], self.0[1] & o.0[1]])
+    }
+}
+
+impl BitOr for JointMask {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, o: Self) -> Self {
+        JointMask([self.0[0] | o.0[0], self.0[1] | o.0[1]])
+    }
+}
+
+/// `impl $op for JointLanes` half by half.
+macro_rules! joint_lanes_op {
+    ($trait:ident, $method:ident) => {
+        impl core::ops::$trait for JointLanes {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, o: Self) -> Self {
+                JointLanes([self.0[0].$method(o.0[0]), self.0[1].$method(o.0[1])])
+            }
+        }
+    };
+}
+joint_lanes_op!(Add, add);
+joint_lanes_op!(Sub, sub);
+joint_lanes_op!(Mul, mul);
+joint_lanes_op!(Div, div);
+
+impl core::ops::Neg for JointLanes {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        JointLanes([-self.0[0], -self.0[1]])
+    }
+}
+
+impl JointLanes {
+    #[inline(always)]
+    fn map(self, f: impl Fn(wide::f64x4) -> wide::f64x4) -> Self {
+        JointLanes([f(self.0[0]), f(self.0[1])])
+    }
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(wide::f64x4, wide::f64x4) -> wide::f64x4) -> Self {
+        JointLanes([f(self.0[0], o.0[0]), f(self.0[1], o.0[1])])
+    }
+    #[inline(always)]
+    fn mask(self, o: Self, f: impl Fn(wide::f64x4, wide::f64x4) -> wide::f64x4) -> JointMask {
+        JointMask([f(self.0[0], o.0[0]), f(self.0[1], o.0[1])])
+    }
+}
+
+impl Real for JointLanes {
+    #[inline(always)]
+    fn lit(x: f64) -> Self {
+        JointLanes([wide::f64x4::splat(x); 2])
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s0, c0) = Real::sin_cos(self.0[0]);
+        let (s1, c1) = Real::sin_cos(self.0[1]);
+        (JointLanes([s0, s1]), JointLanes([c0, c1]))
+    }
+    #[inline(always)]
+    fn sin_cos6(x: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
+        let (s0, c0) = <wide::f64x4 as Real>::sin_cos6(&x.map(|v| v.0[0]));
+        let (s1, c1) = <wide::f64x4 as Real>::sin_cos6(&x.map(|v| v.0[1]));
+        (
+            std::array::from_fn(|i| JointLanes([s0[i], s1[i]])),
+            std::array::from_fn(|i| JointLanes([c0[i], c1[i]])),
+        )
+    }
+    #[inline(always)]
+    fn tanh(self) -> Self {
+        self.map(Real::tanh)
+    }
+}
+
+impl Lane for JointLanes {
+    type Mask = JointMask;
+    const LANES: usize = 8;
+
+    #[inline(always)]
+    fn abs(self) -> Self {
+        self.map(|v| Lane::abs(v))
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        self.zip(other, Lane::min)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        self.zip(other, Lane::max)
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        self.map(|v| Lane::floor(v))
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        self.zip(sign, Lane::copysign)
+    }
+    #[inline(always)]
+    fn lt(self, other: Self) -> JointMask {
+        self.mask(other, Lane::lt)
+    }
+    #[inline(always)]
+    fn gt(self, other: Self) -> JointMask {
+        self.mask(other, Lane::gt)
+    }
+    #[inline(always)]
+    fn eq(self, other: Self) -> JointMask {
+        self.mask(other, Lane::eq)
+    }
+    #[inline(always)]
+    fn select(mask: JointMask, then: Self, otherwise: Self) -> Self {
+        JointLanes([
+            Lane::select(mask.0[0], then.0[0], otherwise.0[0]),
+            Lane::select(mask.0[1], then.0[1], otherwise.0[1]),
+        ])
+    }
+    #[inline(always)]
+    fn pow2_of_integer(k: Self) -> Self {
+        k.map(Lane::pow2_of_integer)
+    }
+    #[inline(always)]
+    fn exponent_and_mantissa(self) -> (Self, Self) {
+        let (e0, m0) = self.0[0].exponent_and_mantissa();
+        let (e1, m1) = self.0[1].exponent_and_mantissa();
+        (JointLanes([e0, e1]), JointLanes([m0, m1]))
+    }
+    #[inline(always)]
+    fn lane(self, k: usize) -> f64 {
+        self.0[k / 4].lane(k % 4)
+    }
+    #[inline(always)]
+    fn from_lanes(mut f: impl FnMut(usize) -> f64) -> Self {
+        let lanes: [f64; 8] = std::array::from_fn(&mut f);
+        JointLanes([
+            wide::f64x4::new([lanes[0], lanes[1], lanes[2], lanes[3]]),
+            wide::f64x4::new([lanes[4], lanes[5], lanes[6], lanes[7]]),
+        ])
+    }
+}
 
 /// `x` in lanes 0–5 of a [`Joints`]; lanes 6 and 7 repeat joint 1 (a valid value of every
 /// parameter and input, so the unused lanes never compute on garbage).
 #[inline(always)]
 pub fn joints(x: &[f64; crate::DOF]) -> Joints {
-    Joints::new([x[0], x[1], x[2], x[3], x[4], x[5], x[0], x[0]])
+    JointLanes([
+        wide::f64x4::new([x[0], x[1], x[2], x[3]]),
+        wide::f64x4::new([x[4], x[5], x[0], x[0]]),
+    ])
 }
 
 /// Lanes 0–5 of a [`Joints`].
 #[inline(always)]
 pub fn joint_array(v: Joints) -> [f64; crate::DOF] {
-    let a = v.as_array();
-    [a[0], a[1], a[2], a[3], a[4], a[5]]
+    let (a, b) = (v.0[0].as_array(), v.0[1].as_array());
+    [a[0], a[1], a[2], a[3], b[0], b[1]]
 }
 
 /// How per-joint constants `[f64; 6]` are laid out over the lanes of `T`.
