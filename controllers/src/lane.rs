@@ -299,7 +299,7 @@ impl Lane for JointLanes {
 
     #[inline(always)]
     fn abs(self) -> Self {
-        self.map(|v| Lane::abs(v))
+        self.map(Lane::abs)
     }
     #[inline(always)]
     fn min(self, other: Self) -> Self {
@@ -311,7 +311,7 @@ impl Lane for JointLanes {
     }
     #[inline(always)]
     fn floor(self) -> Self {
-        self.map(|v| Lane::floor(v))
+        self.map(Lane::floor)
     }
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
