@@ -121,6 +121,51 @@ fn results_do_not_depend_on_threads_shards_or_order_and_merge_equals_one_run() {
 }
 
 #[test]
+fn results_do_not_depend_on_the_lane_count() {
+    // 6 samples × 4 controllers on parametric plants (the payload grid, the mass draws), a
+    // sensor noise level drawn per replicate (its own seed), and zero torque: an open-loop law
+    // that runs alone beside the batched ones
+    let text = SMALL.replace(
+        "controllers = [\"smc\", \"fgstsm\"]",
+        "controllers = [\"smc\", \"fgstsm\", \"ntsm\", \"zero-torque\"]\npairs = [[\"fgstsm\", \"smc\"]]",
+    ) + "\n[[random]]\nname = \"q-std\"\npath = \"sensor.q-std\"\ndistribution = \"uniform\"\nlow = 0.0\nhigh = 1e-4\n";
+    let root = temp("lanes");
+    let spec = write_spec(&root, &text);
+    let c = Campaign::load(spec.to_str().unwrap(), None).unwrap();
+    let mut outputs = Vec::new();
+    for (lanes, threads) in [(1, 1), (4, 2), (8, 1), (8, 2)] {
+        let dir = root.join(format!("lanes{lanes}-threads{threads}"));
+        let o = run_sweep(
+            &c,
+            &dir,
+            &SweepOptions {
+                lanes: Some(lanes),
+                ..opts(threads, None)
+            },
+        )
+        .unwrap();
+        assert_eq!((o.runs_expected, o.runs_done), (24, 24));
+        outputs.push((read(&dir.join("runs.csv")), read(&dir.join("summary.json"))));
+    }
+    for (k, out) in outputs.iter().enumerate().skip(1) {
+        assert!(out.0 == outputs[0].0, "runs.csv of case {k} differs");
+        assert!(out.1 == outputs[0].1, "summary.json of case {k} differs");
+    }
+    let err = run_sweep(
+        &c,
+        &root.join("bad"),
+        &SweepOptions {
+            lanes: Some(3),
+            ..opts(1, None)
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("--lanes") && err.contains('3'), "{err}");
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
 fn a_grid_point_is_the_single_run_of_the_same_scenario() {
     let root = temp("single");
     let spec = write_spec(
