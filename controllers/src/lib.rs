@@ -16,6 +16,11 @@
 //! [`ControllerConfig`] builds any of them by name, preset or TOML; [`acceleration_bound`]
 //! computes docs/controllers.md's d̄. [`Dynamics`] is implemented for `ur5_dyn_generated::GeneratedRobot` (every compiled-in robot),
 //! `ur5_dyn_generated::BaseParameterSet`, `codegen::NumericModel` and [`PerturbedModel`]. The fuzzy scheduler is the reusable [`fuzzy`] module.
+//!
+//! Every tracking law is written once over a [`Lane`] type (`f64`, or several states in SIMD
+//! lanes) with the branch-free functions of [`fast_math`]: the scalar laws evaluate their six
+//! joints in lanes of one value, and [`LaneController`] runs a batch of independent runs, one
+//! per lane, equal to the scalar law lane for lane, bit for bit.
 
 mod batch;
 mod bound;

@@ -336,6 +336,15 @@ pub fn simulate_samples(
             Err(_) => alone.push(item),
         }
     }
+    // a run with no partner runs alone: a batch of one costs a full batch's width
+    groups.retain(|(_, g)| {
+        if g.len() == 1 {
+            alone.push(g[0]);
+            false
+        } else {
+            true
+        }
+    });
     let interrupted = || interrupt.is_some_and(|f| f.load(Ordering::Relaxed));
     let skipped = || RunOutcome {
         row: None,
@@ -356,9 +365,11 @@ pub fn simulate_samples(
                 run,
             })
             .collect();
-        let batched = match lanes {
-            4 => simulate_batch::<wide::f64x4>(&members),
-            _ => simulate_batch::<wide::f64x8>(&members),
+        // the narrowest lane type that holds the group: a batch costs its full width
+        let batched = if members.len() <= 4 {
+            simulate_batch::<wide::f64x4>(&members)
+        } else {
+            simulate_batch::<wide::f64x8>(&members)
         };
         match batched {
             Ok(results) => {
@@ -541,7 +552,10 @@ pub fn run_sweep(
     let last_log = Mutex::new(Instant::now());
     let setup_warnings = AtomicU64::new(0);
     pool.install(|| {
-        pending.par_chunks(lanes).for_each(|chunk| {
+        // chunks of up to `lanes` samples, but small enough to give every thread work
+        let threads = rayon::current_num_threads().max(1);
+        let chunk = pending.len().div_ceil(threads).clamp(1, lanes);
+        pending.par_chunks(chunk).for_each(|chunk| {
             if interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
                 || first_error.lock().map(|e| e.is_some()).unwrap_or(true)
             {
