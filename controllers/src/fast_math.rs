@@ -9,19 +9,21 @@
 //!   split), e^r by its Taylor polynomial to degree 13 (truncation < 3e-17 relative), then
 //!   2^k as 2^⌊k/2⌋·2^(k−⌊k/2⌋), each factor by writing its exponent + 1023 into the exponent
 //!   field, so subnormal results are rounded once, as the standard library does. x is clamped
-//!   to [−746, 709.78]: `exp(−∞) = 0`, `exp(+∞)` is 1.8e308 (finite); NaN stays NaN.
+//!   to [−746, 746], beyond which the result is 0 or +∞ anyway: `exp(−∞) = 0`, `exp(+∞) = +∞`
+//!   (and +∞ from x > 709.78, as in the standard library); NaN stays NaN.
 //! * [`ln`]: x = m·2^e with m ∈ [√½, √2) read from the bits (subnormals are first scaled by
 //!   2⁵⁴), ln m = 2 artanh s with s = (m − 1)/(m + 1), |s| ≤ 0.1716, by its series to s¹⁹
-//!   (truncation < 1e-17 relative), plus e·ln 2 in two parts. Defined for finite x > 0; at
-//!   x = 0 it returns −1077·ln 2 (finite, so a masked lane never makes a NaN).
+//!   (truncation < 1e-17 relative), plus e·ln 2 in two parts. `ln(+∞) = +∞`, `ln(NaN)` and
+//!   `ln(x < 0)` are NaN; at x = 0 it returns −1077·ln 2 (finite, so a masked lane never makes
+//!   a NaN).
 //!
 //! Error against the standard library, measured over the full ranges and densely over the
-//! laws' arguments (`controllers/tests/fast_math.rs`, bounds asserted there): `exp` ≤ 2.3e-16
-//! relative on [−708, 709] (1 ulp; below, subnormal results within one subnormal ulp); `ln` ≤
-//! 2.3e-16 relative where |ln x| > 0.5, ≤ 2.3e-16 absolute near x = 1, over every normal and
-//! subnormal binade; `tanh` ≤ 2.5e-15 relative (bound 1e-14); the signed powers
-//! |x|^a = exp(a·ln|x|) ≤ 1.2e-16·(2 + 2|a·ln|x||) relative (bound 4.5e-16·(…), i.e. 6e-15 for
-//! |x| ∈ [1e-12, 10]).
+//! laws' arguments (`controllers/tests/fast_math.rs`; measured worst, then the bound the tests
+//! assert): `exp` 2.2e-16 relative on [−708, 709.7] (bound 2.3e-16, 1–2 ulp; subnormal results
+//! within one subnormal ulp); `ln` 2.2e-16 relative where |ln x| > 0.5 and 1.1e-16 absolute
+//! near x = 1, over every normal and subnormal binade (bounds 2.3e-16); `tanh` 2.4e-15 relative
+//! (bound 1e-14); the powers |x|^a = exp(a·ln|x|) 1.1e-16·(2 + 2|a·ln|x||) relative (bound
+//! 4.5e-16·(2 + 2|a·ln|x||): 2.6e-14 for |x| ∈ [1e-12, 10] and a ≤ 1).
 
 use crate::lane::Lane;
 
@@ -35,7 +37,7 @@ const TWO_54: f64 = 18_014_398_509_481_984.0;
 #[inline(always)]
 pub fn exp<T: Lane>(x: T) -> T {
     // lit.max(x) and lit.min(x) pass a NaN x through (the second operand wins on NaN)
-    let x = T::lit(709.78).min(T::lit(-746.0).max(x));
+    let x = T::lit(746.0).min(T::lit(-746.0).max(x));
     let k = (x * T::lit(core::f64::consts::LOG2_E) + T::lit(0.5)).floor();
     let r = (x - k * T::lit(LN2_HI)) - k * T::lit(LN2_LO);
     // e^r = 1 + (r + r²·Q(r)), |r| ≤ 0.3466, Q the Taylor tail 1/2! + r/3! + … + r¹¹/13! by
@@ -56,14 +58,26 @@ pub fn exp<T: Lane>(x: T) -> T {
     let q811 = q89 + q1011 * r2;
     let q = (q03 + q47 * r4) + q811 * r8;
     let p = c(1.0) + (r + r2 * q);
-    // 2^k for k ∈ [−1077, 1024] in two exact factors, each within [−1022, 1023]
+    // 2^k for k ∈ [−1077, 1077] in two exact factors, each within [−1022, 1023] (the product
+    // overflows to +∞ or rounds to 0 where e^x does)
     let half = (k * T::lit(0.5)).floor();
     p * T::pow2_of_integer(half) * T::pow2_of_integer(k - half)
 }
 
-/// ln x for finite x ≥ 0, branch-free (see the module documentation).
+/// ln x, branch-free (see the module documentation): finite x ≥ 0 by the series, +∞ and NaN
+/// passed through, NaN for x < 0.
 #[inline(always)]
 pub fn ln<T: Lane>(x: T) -> T {
+    let finite = x.lt(T::lit(f64::INFINITY));
+    let negative = x.lt(T::lit(0.0));
+    let y = ln_finite(x);
+    // NaN and +∞ fail `finite` and come back as themselves
+    T::select(negative, T::lit(f64::NAN), T::select(finite, y, x))
+}
+
+/// ln x for finite x ≥ 0 (the series part of [`ln`]).
+#[inline(always)]
+fn ln_finite<T: Lane>(x: T) -> T {
     let tiny = x.lt(T::lit(f64::MIN_POSITIVE));
     let x = x * T::select(tiny, T::lit(TWO_54), T::lit(1.0));
     let (exponent, m) = x.exponent_and_mantissa();

@@ -22,8 +22,8 @@ pub trait Lane: Real + PartialEq {
 
     /// |x| (clears the sign bit).
     fn abs(self) -> Self;
-    /// Lane-wise `if self < other { self } else { other }` (x86 `minpd`: `other` on a tie of
-    /// ±0 and when either is NaN).
+    /// Lane-wise `if self < other { self } else { other }` (`other` on a tie of ±0 and when
+    /// either is NaN; as x86 `minpd`).
     fn min(self, other: Self) -> Self;
     /// Lane-wise `if self > other { self } else { other }` (x86 `maxpd`).
     fn max(self, other: Self) -> Self;
@@ -68,7 +68,7 @@ impl Lane for f64 {
     }
     #[inline(always)]
     fn min(self, other: Self) -> Self {
-        // as x86 `minpd`: the second operand on ties and NaN, so f64 and SIMD lanes agree
+        // the second operand on ties and NaN, as the SIMD lanes do
         if self < other { self } else { other }
     }
     #[inline(always)]
@@ -131,13 +131,15 @@ macro_rules! wide_lane {
             fn abs(self) -> Self {
                 <$lanes>::abs(self)
             }
+            // by compare and select, so the tie and NaN rule is the f64 one on every target
+            // (x86 `minpd`/`maxpd` agree with it; NEON's `vmin`/`vmax` do not)
             #[inline(always)]
             fn min(self, other: Self) -> Self {
-                <$lanes>::fast_min(self, other)
+                self.simd_lt(other).select(self, other)
             }
             #[inline(always)]
             fn max(self, other: Self) -> Self {
-                <$lanes>::fast_max(self, other)
+                self.simd_gt(other).select(self, other)
             }
             #[inline(always)]
             fn floor(self) -> Self {

@@ -18,9 +18,10 @@
 //! `ur5_dyn_generated::BaseParameterSet`, `codegen::NumericModel` and [`PerturbedModel`]. The fuzzy scheduler is the reusable [`fuzzy`] module.
 //!
 //! Every tracking law is written once over a [`Lane`] type (`f64`, or several states in SIMD
-//! lanes) with the branch-free functions of [`fast_math`]: the scalar laws evaluate their six
-//! joints in lanes of one value, and [`LaneController`] runs a batch of independent runs, one
-//! per lane, equal to the scalar law lane for lane, bit for bit.
+//! lanes) with the branch-free functions of [`fast_math`]: NTSM and FGSTSM evaluate their six
+//! joints in lanes of one value (SMC and computed torque joint by joint, with the same
+//! per-element operations), and [`LaneController`] runs a batch of independent runs, one per
+//! lane, equal to the scalar law lane for lane, bit for bit.
 
 mod batch;
 mod bound;

@@ -30,7 +30,12 @@ pub fn sgn<T: Lane>(x: T) -> T {
 /// Lane-wise in both arguments (a lane may hold another joint's exponent).
 #[inline]
 pub fn sig<T: Lane>(x: T, a: T) -> T {
-    T::select(a.eq(T::lit(1.0)), x, fast_math::pow(x.abs(), a).copysign(x))
+    let zero = T::lit(0.0);
+    T::select(
+        a.eq(T::lit(1.0)),
+        x,
+        T::select(x.eq(zero), zero, fast_math::pow(x.abs(), a).copysign(x)),
+    )
 }
 
 /// The two signed powers of the NTSM law, `(sig(x, γ), sig(x, 2−γ))`, from one `ln` and one `exp`.
@@ -40,7 +45,7 @@ pub fn sig<T: Lane>(x: T, a: T) -> T {
 /// 1 < γ < 2 and x ≠ 0 it is `b ≥ |x|` (|x| ≤ 1) or `b > 1` (|x| > 1), so it never underflows
 /// to 0 (even `(5e-324)^{2−γ} > 0`); the quotient `|x|/b = |x|^{γ−1}` is bounded (≤ 1 for
 /// |x| ≤ 1) and only ever multiplies. Half the cost of two powers; relative error a few ulp per
-/// unit of |ln|x|| (≤ 6e-15 for |x| ∈ [1e-12, 10] rad/s; tested against `powf`). Exactly
+/// unit of |ln|x|| (asserted ≤ 4.5e-16·(2 + 2|ln|x||), 2.6e-14 for |x| ∈ [1e-12, 10] rad/s, against `powf`). Exactly
 /// `(0, 0)` at `x = ±0`. Lane-wise in both arguments and branch-free.
 #[inline]
 pub fn sig_pair<T: Lane>(x: T, gamma: T) -> (T, T) {
@@ -202,7 +207,7 @@ mod tests {
                         "x = {x}, γ = {gamma}"
                     );
                     // exp(a·ln|x|) inherits the rounding of its argument: allow a few ulp per
-                    // unit of |ln x| (6e-15 for |x| ∈ [1e-12, 10]); absolute below 1e-300.
+                    // unit of |ln x| (2.6e-14 for |x| ∈ [1e-12, 10]); absolute below 1e-300.
                     let tol = 4.5e-16 * (2.0 + 2.0 * x.abs().ln().abs());
                     assert!(
                         (a - ea).abs() <= tol * ea.abs() + 1e-300,

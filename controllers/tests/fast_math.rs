@@ -44,10 +44,21 @@ fn exp_is_within_its_bound_over_the_whole_normal_range() {
             "exp({x}) = {fast:e} vs {std:e}"
         );
     }
-    // clamped: 0 below, finite above, and NaN stays NaN
+    // and up to the overflow threshold, then +∞ as the standard library gives
+    for u in uniforms(12, 100_000) {
+        let x = 709.0 + 0.782_712_893_384 * u;
+        let (fast, std) = (exp(x), f64::exp(x));
+        assert!(
+            ((fast - std) / std).abs() <= 2.3e-16,
+            "exp({x}) = {fast:e} vs {std:e}"
+        );
+    }
+    assert_eq!(exp(709.8f64), f64::INFINITY);
+    // 0 below, +∞ above, and NaN stays NaN
     assert_eq!(exp(-1e6), 0.0);
     assert_eq!(exp(f64::NEG_INFINITY), 0.0);
-    assert!(exp(1e6).is_finite() && exp(1e6) > 1e308);
+    assert_eq!(exp(1e6), f64::INFINITY);
+    assert_eq!(exp(f64::INFINITY), f64::INFINITY);
     assert!(exp(f64::NAN).is_nan());
 }
 
@@ -80,8 +91,11 @@ fn ln_is_within_its_bound_over_the_whole_positive_range() {
     assert!(worst_abs_near_one <= 2.3e-16, "{worst_abs_near_one:e}");
     assert_eq!(ln(1.0), 0.0);
     assert!((ln(f64::MIN_POSITIVE) - f64::MIN_POSITIVE.ln()).abs() < 1e-12);
-    // finite at 0, so a masked lane never carries a NaN
+    // finite at 0, so a masked lane never carries a NaN; +∞ and NaN pass, x < 0 is NaN
     assert!(ln(0.0f64).is_finite() && ln(0.0f64) < -745.0);
+    assert_eq!(ln(f64::INFINITY), f64::INFINITY);
+    assert!(ln(f64::NAN).is_nan() && ln(-1.0f64).is_nan() && ln(f64::NEG_INFINITY).is_nan());
+    assert_eq!(ln(f64::MAX), f64::MAX.ln());
     assert!((ln(5e-324) - 5e-324f64.ln()).abs() < 1e-12);
 }
 
@@ -119,6 +133,17 @@ fn pow_matches_powf_and_is_zero_at_zero() {
     assert!(worst <= 4.5e-16, "{worst:e}");
     assert_eq!(pow(0.0f64, 0.7), 0.0);
     assert_eq!(pow(0.0f64, 1.3), 0.0);
+    // non-finite inputs stay non-finite, as with powf
+    assert_eq!(pow(f64::INFINITY, 0.5), f64::INFINITY);
+    assert!(pow(f64::NAN, 0.5).is_nan());
+    assert_eq!(pow(1e300f64, 2.0), f64::INFINITY);
+    // the signed powers: exactly +0 at ±0, NaN stays NaN
+    use controllers::{sig, sig_pair};
+    assert_eq!(sig(-0.0f64, 0.5).to_bits(), 0.0f64.to_bits());
+    assert_eq!(sig(0.0f64, 1.5).to_bits(), 0.0f64.to_bits());
+    assert!(sig(f64::NAN, 0.5).is_nan());
+    let (a, b) = sig_pair(f64::NAN, 1.5);
+    assert!(a.is_nan() && b.is_nan());
 }
 
 /// Lane k of a 4- and an 8-lane evaluation equals the scalar evaluation of lane k, bit for bit.

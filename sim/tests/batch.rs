@@ -25,14 +25,15 @@ fn perturbed(k: usize, duration: f64, base: &str) -> Scenario {
     scenario
 }
 
-/// The result without the wall-clock facts (the only part a batch shares).
-fn comparable(mut r: RunResult) -> RunResult {
+/// The result without the wall-clock facts (the only part a batch shares), as text: `Debug`
+/// prints every f64 as its shortest round-trip form, so equal text is equal bits (±0 included).
+fn comparable(mut r: RunResult) -> String {
     r.facts.wall_time_s = 0.0;
     r.facts.real_time_factor = 0.0;
-    r
+    format!("{r:?}")
 }
 
-fn single(sim: &Simulation, run: &ControllerRun) -> RunResult {
+fn single(sim: &Simulation, run: &ControllerRun) -> String {
     comparable(sim.run(run, &mut NoSink, &mut |_| {}).unwrap())
 }
 
@@ -53,11 +54,9 @@ fn assert_batches_equal_single_runs<T: controllers::Lane>(sims: &[Simulation], c
                 let b = comparable(b);
                 assert!(
                     b == alone,
-                    "{} lane {k} of {}: batched {:?}\nalone {:?}",
+                    "{} lane {k} of {}: batched {b}\nalone {alone}",
                     run.label,
                     T::LANES,
-                    b.metrics,
-                    alone.metrics
                 );
             }
         }
@@ -80,10 +79,13 @@ fn perturbed_plants_in_lanes_equal_their_single_runs() {
 }
 
 #[test]
-fn noise_disturbance_and_friction_per_lane_equal_their_single_runs() {
+fn noise_disturbance_friction_and_delay_per_lane_equal_their_single_runs() {
     let sims: Vec<Simulation> = (0..4)
         .map(|k| {
             let mut s = perturbed(k, 0.6, "noise");
+            // velocity by filtered difference of the noisy positions, two samples of delay
+            s.sensor.velocity_from_difference = true;
+            s.timing.delay_samples = 2;
             s.disturbance = Some(DisturbanceSpec::Noise {
                 rms: [1.0, 1.0, 1.0, 0.01, 0.01, 0.01],
                 bandwidth: 20.0,
@@ -96,6 +98,7 @@ fn noise_disturbance_and_friction_per_lane_equal_their_single_runs() {
         .collect();
     assert!(sims[0].plant().friction.is_some());
     assert_batches_equal_single_runs::<f64x4>(&sims, 4);
+    assert_batches_equal_single_runs::<f64x8>(&sims, 4);
 }
 
 #[test]
@@ -132,7 +135,7 @@ fn a_diverging_lane_stops_as_alone_and_the_others_go_on() {
     let batched = simulate_batch::<f64x4>(&members).unwrap();
     for (k, (b, sim)) in batched.into_iter().zip(&sims).enumerate() {
         let alone = single(sim, run);
-        assert_eq!(alone.stop.is_some(), k == 2, "lane {k}: {:?}", alone.stop);
+        assert_eq!(alone.contains("stop: Some"), k == 2, "lane {k}: {alone}");
         assert!(comparable(b) == alone, "lane {k}");
     }
 }

@@ -132,6 +132,26 @@ fn results_do_not_depend_on_the_lane_count() {
     let root = temp("lanes");
     let spec = write_spec(&root, &text);
     let c = Campaign::load(spec.to_str().unwrap(), None).unwrap();
+    // the samples do share batches: the batched laws' keys agree across samples, the
+    // open-loop law has none
+    let sims: Vec<Simulation> = (0..c.samples())
+        .map(|s| Simulation::new(&c.sample(s).unwrap().scenario).unwrap())
+        .collect();
+    for run in &sims[0].scenario().compare {
+        let keys: Vec<_> = sims
+            .iter()
+            .map(|sim| sim::batch::batch_key(sim, run))
+            .collect();
+        if run.config.law().is_open_loop() {
+            assert!(keys.iter().all(Result::is_err));
+        } else {
+            assert!(
+                keys.iter().all(|k| k.is_ok() && *k == keys[0]),
+                "{}",
+                run.label
+            );
+        }
+    }
     let mut outputs = Vec::new();
     for (lanes, threads) in [(1, 1), (4, 2), (8, 1), (8, 2)] {
         let dir = root.join(format!("lanes{lanes}-threads{threads}"));

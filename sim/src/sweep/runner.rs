@@ -261,6 +261,7 @@ pub fn simulate_samples(
     interrupt: Option<&Arc<AtomicBool>>,
     lanes: usize,
 ) -> Vec<Vec<RunOutcome>> {
+    let lanes = lanes.min(crate::batch::MAX_LANES);
     if lanes <= 1 {
         return plans
             .iter()
@@ -275,7 +276,12 @@ pub fn simulate_samples(
         .map(|((plan, _), setup)| {
             let start = Instant::now();
             let sim = Simulation::new(&plan.scenario).map_err(|e| e.to_string());
-            *setup = start.elapsed().as_secs_f64();
+            // a sample that cannot be set up counts no set-up time (as with one lane)
+            *setup = if sim.is_ok() {
+                start.elapsed().as_secs_f64()
+            } else {
+                0.0
+            };
             sim.map(|sim| match interrupt {
                 Some(flag) => sim.with_interrupt(flag.clone()),
                 None => sim,
