@@ -5,36 +5,17 @@
 
 mod common;
 
-use common::{Q_FINAL, Q_INITIAL, Rng};
+use common::{Q_FINAL, Q_INITIAL, Rng, configs, fgstsm_with_table_fis};
 use controllers::{
     Controller, ControllerConfig, DOF, FgstsmGains, JointState, Lane, LaneController, LaneDynamics,
     LaneLawError, LaneReference, LaneState, Law, NtsmGains, Preset, Reference, Regularization,
-    SmcGains, Switching,
 };
 use ur5_dyn_generated::{BaseParameterLanes, BaseParameterSet, GeneratedRobot};
 use wide::{f64x4, f64x8};
 
-fn configs() -> Vec<ControllerConfig> {
-    let mut v: Vec<ControllerConfig> = Law::ALL
-        .iter()
-        .flat_map(|&l| Preset::ALL.map(|p| ControllerConfig::preset(l, p)))
-        .collect();
-    for sw in [Switching::Sat, Switching::Tanh, Switching::Pow(0.5)] {
-        v.push(ControllerConfig::Smc(SmcGains {
-            switching: sw,
-            ..SmcGains::paper()
-        }));
-    }
-    for sw in [Switching::Sgn, Switching::Sat, Switching::Pow(0.5)] {
-        v.push(ControllerConfig::Ntsm(NtsmGains {
-            switching: sw,
-            ..NtsmGains::tuned()
-        }));
-        v.push(ControllerConfig::Fgstsm(FgstsmGains {
-            switching: sw,
-            ..FgstsmGains::tuned()
-        }));
-    }
+/// Every preset and switching function, plus explicit and automatic ε.
+fn every_config() -> Vec<ControllerConfig> {
+    let mut v = configs();
     v.push(ControllerConfig::Ntsm(NtsmGains {
         regularization: Regularization::Epsilon([1e-3, 0.0, 2e-2, 1e-4, 0.0, 5e-3]),
         ..NtsmGains::paper()
@@ -146,7 +127,7 @@ fn assert_lanes_equal_scalar<T: Lane, M: LaneDynamics<T>, D>(
 #[test]
 fn every_law_over_lanes_equals_the_scalar_law_with_the_fixed_model() {
     let robot = GeneratedRobot::Ur5;
-    for (c, config) in configs().iter().enumerate() {
+    for (c, config) in every_config().iter().enumerate() {
         if config.law().is_open_loop() {
             continue;
         }
@@ -179,7 +160,7 @@ fn every_law_over_lanes_equals_the_scalar_law_with_a_beta_per_lane() {
         let scalar = |k: usize| -> BaseParameterSet {
             robot.base_parameter_set(&perturbed_beta(robot, k)).unwrap()
         };
-        for (c, config) in configs().iter().enumerate() {
+        for (c, config) in every_config().iter().enumerate() {
             if config.law().is_open_loop() {
                 continue;
             }
@@ -201,16 +182,7 @@ fn every_law_over_lanes_equals_the_scalar_law_with_a_beta_per_lane() {
 
 #[test]
 fn a_fis_scheduler_over_lanes_equals_the_scalar_law() {
-    let fis = controllers::fuzzy::TableScheduler::default()
-        .to_sugeno_system()
-        .to_fis_string();
-    let path = std::env::temp_dir().join(format!("controllers-batch-{}.fis", std::process::id()));
-    std::fs::write(&path, fis).unwrap();
-    let mut config = ControllerConfig::preset(Law::Fgstsm, Preset::Tuned);
-    let ControllerConfig::Fgstsm(g) = &mut config else {
-        panic!()
-    };
-    g.fis_file = Some(path.clone());
+    let (config, path) = fgstsm_with_table_fis("batch");
     let robot = GeneratedRobot::Ur5;
     assert_lanes_equal_scalar::<f64x8, _, _>(&config, robot, |_| robot, 3);
     std::fs::remove_file(&path).unwrap();

@@ -386,16 +386,7 @@ fn sample_period_and_paths() {
 
 #[test]
 fn fgstsm_from_a_fis_file_matches_the_table() {
-    let fis = controllers::fuzzy::TableScheduler::default()
-        .to_sugeno_system()
-        .to_fis_string();
-    let path = std::env::temp_dir().join(format!("controllers-test-{}.fis", std::process::id()));
-    std::fs::write(&path, fis).unwrap();
-    let mut with_file = ControllerConfig::preset(Law::Fgstsm, Preset::Tuned);
-    let ControllerConfig::Fgstsm(g) = &mut with_file else {
-        panic!()
-    };
-    g.fis_file = Some(path.clone());
+    let (with_file, path) = common::fgstsm_with_table_fis("test");
     let mut a = with_file.build(ToyArm).unwrap();
     let mut b = ControllerConfig::preset(Law::Fgstsm, Preset::Tuned)
         .build(ToyArm)

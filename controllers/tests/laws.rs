@@ -3,38 +3,13 @@
 
 mod common;
 
-use common::{Q_FINAL, Q_INITIAL, Rng};
+use common::{Q_FINAL, Q_INITIAL, Rng, configs};
 use controllers::{
-    Controller, ControllerConfig, Fgstsm, FgstsmGains, JointState, Law, Ntsm, NtsmGains, Preset,
-    Reference, Regularization, Smc, SmcGains, Switching,
+    Controller, ControllerConfig, Fgstsm, FgstsmGains, JointState, Law, Ntsm, NtsmGains, Reference,
+    Regularization, Smc, SmcGains, Switching,
 };
 use ur5_dyn_generated::GeneratedRobot;
 use ur5_dyn_generated::ur5::{bias, forward_dynamics, mass_matrix_and_bias};
-
-/// Every preset plus the other switching functions, so each sw variant is exercised.
-fn configs() -> Vec<ControllerConfig> {
-    let mut v: Vec<ControllerConfig> = Law::ALL
-        .iter()
-        .flat_map(|&l| Preset::ALL.map(|p| ControllerConfig::preset(l, p)))
-        .collect();
-    for sw in [Switching::Sat, Switching::Tanh, Switching::Pow(0.5)] {
-        v.push(ControllerConfig::Smc(SmcGains {
-            switching: sw,
-            ..SmcGains::paper()
-        }));
-    }
-    for sw in [Switching::Sgn, Switching::Sat, Switching::Pow(0.5)] {
-        v.push(ControllerConfig::Ntsm(NtsmGains {
-            switching: sw,
-            ..NtsmGains::tuned()
-        }));
-        v.push(ControllerConfig::Fgstsm(FgstsmGains {
-            switching: sw,
-            ..FgstsmGains::tuned()
-        }));
-    }
-    v
-}
 
 fn mid_reference() -> [f64; 6] {
     std::array::from_fn(|i| 0.5 * (Q_INITIAL[i] + Q_FINAL[i]))

@@ -1,7 +1,10 @@
 //! Shared test fixtures: a coupled toy arm (test double for `Dynamics`) and a deterministic PRNG.
 #![allow(dead_code)] // each test binary uses a different subset
 
-use controllers::{DOF, Dynamics, spd_inverse};
+use controllers::{
+    ControllerConfig, DOF, Dynamics, FgstsmGains, Law, NtsmGains, Preset, SmcGains, Switching,
+    spd_inverse,
+};
 
 /// A coupled 6-joint test double: `M(q)_ij = (1 + 0.2i)δ_ij + 0.1 cos(q_i − q_j)(1 − δ_ij)`
 /// (diagonally dominant, hence SPD) and `h(q, q̇) = 9.81·sin(q) + 0.05·q̇⊙|q̇|`.
@@ -264,4 +267,45 @@ pub fn zoh_disturbance_bound() -> [f64; DOF] {
         }
     }
     d
+}
+
+/// Every preset plus the other switching functions, so each sw variant is exercised.
+pub fn configs() -> Vec<ControllerConfig> {
+    let mut v: Vec<ControllerConfig> = Law::ALL
+        .iter()
+        .flat_map(|&l| Preset::ALL.map(|p| ControllerConfig::preset(l, p)))
+        .collect();
+    for sw in [Switching::Sat, Switching::Tanh, Switching::Pow(0.5)] {
+        v.push(ControllerConfig::Smc(SmcGains {
+            switching: sw,
+            ..SmcGains::paper()
+        }));
+    }
+    for sw in [Switching::Sgn, Switching::Sat, Switching::Pow(0.5)] {
+        v.push(ControllerConfig::Ntsm(NtsmGains {
+            switching: sw,
+            ..NtsmGains::tuned()
+        }));
+        v.push(ControllerConfig::Fgstsm(FgstsmGains {
+            switching: sw,
+            ..FgstsmGains::tuned()
+        }));
+    }
+    v
+}
+
+/// The tuned FGSTSM with the built-in table written to a `.fis` file named after `tag` (the
+/// caller removes the returned path).
+pub fn fgstsm_with_table_fis(tag: &str) -> (ControllerConfig, std::path::PathBuf) {
+    let fis = controllers::fuzzy::TableScheduler::default()
+        .to_sugeno_system()
+        .to_fis_string();
+    let path = std::env::temp_dir().join(format!("controllers-{tag}-{}.fis", std::process::id()));
+    std::fs::write(&path, fis).unwrap();
+    let mut config = ControllerConfig::preset(Law::Fgstsm, Preset::Tuned);
+    let ControllerConfig::Fgstsm(g) = &mut config else {
+        panic!("the FGSTSM preset is an FGSTSM config")
+    };
+    g.fis_file = Some(path.clone());
+    (config, path)
 }

@@ -214,16 +214,7 @@ pub fn simulate_sample(
         Err(e) => {
             return runs
                 .iter()
-                .map(|run| RunOutcome {
-                    row: Some(setup_failed_row(
-                        campaign,
-                        plan,
-                        &run.label,
-                        run.config.law().name(),
-                    )),
-                    bare_s: 0.0,
-                    setup_error: Some(e.to_string()),
-                })
+                .map(|run| setup_failed(campaign, plan, run, e.to_string(), 0.0))
                 .collect();
         }
     };
@@ -312,16 +303,7 @@ pub fn simulate_samples(
             match sim {
                 Ok(_) => todo.push((k, slot, run)),
                 Err(e) => {
-                    outcomes[k][slot] = Some(RunOutcome {
-                        row: Some(setup_failed_row(
-                            campaign,
-                            plan,
-                            &run.label,
-                            run.config.law().name(),
-                        )),
-                        bare_s: 0.0,
-                        setup_error: Some(e.clone()),
-                    });
+                    outcomes[k][slot] = Some(setup_failed(campaign, plan, run, e.clone(), 0.0));
                 }
             }
         }
@@ -431,6 +413,26 @@ pub fn simulate_samples(
         .collect()
 }
 
+/// The outcome of a run that could not be set up (`error` says why).
+fn setup_failed(
+    campaign: &Campaign,
+    plan: &SamplePlan,
+    run: &ControllerRun,
+    error: String,
+    bare_s: f64,
+) -> RunOutcome {
+    RunOutcome {
+        row: Some(setup_failed_row(
+            campaign,
+            plan,
+            &run.label,
+            run.config.law().name(),
+        )),
+        bare_s,
+        setup_error: Some(error),
+    }
+}
+
 /// A run to do: (sample index in the chunk, slot in that sample's outcomes, the run).
 type Pending<'a> = (usize, usize, &'a ControllerRun);
 
@@ -445,11 +447,7 @@ fn outcome_of(
 ) -> RunOutcome {
     let law = run.config.law().name();
     match result {
-        Err(e) => RunOutcome {
-            row: Some(setup_failed_row(campaign, plan, &run.label, law)),
-            bare_s,
-            setup_error: Some(e),
-        },
+        Err(e) => setup_failed(campaign, plan, run, e, bare_s),
         Ok(result) => RunOutcome {
             row: match &result.stop {
                 Some(StopReason::Interrupted { .. }) => None,
