@@ -37,13 +37,10 @@ fn closed_loop(c: &mut Criterion) {
         .map(|k| {
             let mut s = scenario.clone();
             let f = |j: usize| 1.0 + 0.15 * ((3 * k + j) as f64).sin();
-            s.mismatch = Some(Mismatch {
-                mass_scale: std::array::from_fn(f),
-                inertia_scale: std::array::from_fn(|j| f(j + 7)),
-                com_shift: [[0.0; 3]; 6],
-                inertia_axis_scale: [[1.0; 3]; 6],
-                inertia_rotation: [[0.0; 3]; 6],
-            });
+            s.mismatch = Some(Mismatch::link_scaling(
+                std::array::from_fn(f),
+                std::array::from_fn(|j| f(j + 7)),
+            ));
             Simulation::new(&s).expect("perturbed paper scenario builds")
         })
         .collect();

@@ -440,6 +440,19 @@ pub struct Mismatch {
 }
 
 impl Mismatch {
+    /// Link masses × `mass_scale[i]` and inertias about the COM × `inertia_scale[i]`, nothing
+    /// else perturbed (the `[plant.mismatch]` table with only `mass-scale` and
+    /// `inertia-scale`).
+    pub fn link_scaling(mass_scale: [f64; DOF], inertia_scale: [f64; DOF]) -> Self {
+        Self {
+            mass_scale,
+            inertia_scale,
+            com_shift: [[0.0; 3]; DOF],
+            inertia_axis_scale: [[1.0; 3]; DOF],
+            inertia_rotation: [[0.0; 3]; DOF],
+        }
+    }
+
     /// True if only the per-link mass and inertia scales are set (no COM or axis perturbation).
     pub fn is_scaling_only(&self) -> bool {
         self.com_shift == [[0.0; 3]; DOF]

@@ -15,13 +15,10 @@ fn perturbed(k: usize, duration: f64, base: &str) -> Scenario {
     scenario.duration = duration;
     scenario.seed = 100 + k as u64;
     let f = |j: usize| 1.0 + 0.15 * ((3 * k + j) as f64).sin();
-    scenario.mismatch = Some(Mismatch {
-        mass_scale: std::array::from_fn(f),
-        inertia_scale: std::array::from_fn(|j| f(j + 7)),
-        com_shift: [[0.0; 3]; 6],
-        inertia_axis_scale: [[1.0; 3]; 6],
-        inertia_rotation: [[0.0; 3]; 6],
-    });
+    scenario.mismatch = Some(Mismatch::link_scaling(
+        std::array::from_fn(f),
+        std::array::from_fn(|j| f(j + 7)),
+    ));
     scenario
 }
 
