@@ -211,7 +211,7 @@ pub struct BatchMember<'a> {
 }
 
 /// The per-run (scalar) part of a member's loop.
-struct Lane1<'a> {
+struct RunState<'a> {
     sim: &'a Simulation,
     run: &'a ControllerRun,
     sensor: Sensor,
@@ -292,13 +292,13 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
     let period = sc0.timing.period();
     let n_steps = key.steps;
     let substeps = key.substeps;
-    let mut lanes: Vec<Lane1<'_>> = (0..T::LANES)
+    let mut lanes: Vec<RunState<'_>> = (0..T::LANES)
         .map(|k| {
             let m = member(k);
             let sim = m.simulation;
             let sc = sim.scenario();
             let x0 = sim.initial_plant_state(0.0);
-            Lane1 {
+            RunState {
                 sim,
                 run: m.run,
                 sensor: Sensor::new(sc.sensor, sc.seed, period),
@@ -324,7 +324,8 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             && same_model(m.simulation.nominal(), first.simulation.nominal())
     });
     let start = Instant::now();
-    let mut samples = [Sample::default(); MAX_LANES];
+    // each run's true (q, q̇) at this sample instant
+    let mut true_state = [([0.0; DOF], [0.0; DOF]); MAX_LANES];
     let mut applied: [[f64; DOF]; MAX_LANES] = [[0.0; DOF]; MAX_LANES];
     let mut references = [Reference::default(); MAX_LANES];
     let mut desired = [[0.0; 3]; MAX_LANES];
@@ -348,8 +349,7 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             let q = std::array::from_fn(|i| x[i].lane(l));
             let qd = std::array::from_fn(|i| x[DOF + i].lane(l));
             measured[l] = lane.sensor.measure(&q, &qd);
-            samples[l].q = q;
-            samples[l].qd = qd;
+            true_state[l] = (q, qd);
         }
         let flange = nominal_robot
             .forward_kinematics_lanes(&std::array::from_fn(|i| x[i]))
@@ -364,7 +364,7 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             qdd: std::array::from_fn(|i| T::from_lanes(|l| references[l].qdd[i])),
         };
         let command = controller.torque(&state, &reference);
-        let signals = *controller.signals();
+        let signals = controller.signals();
         for (l, lane) in lanes.iter_mut().enumerate() {
             let sim = lane.sim;
             let tau_command = std::array::from_fn(|i| command[i].lane(l));
@@ -378,8 +378,8 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             let reference = references[l];
             let sample = Sample {
                 t,
-                q: samples[l].q,
-                qd: samples[l].qd,
+                q: true_state[l].0,
+                qd: true_state[l].1,
                 reference,
                 tau: applied[l],
                 tau_command,

@@ -5,7 +5,7 @@ use super::membership::{TERMS, UniformPartition};
 use super::rules::RuleTable;
 use crate::DOF;
 use crate::gains::{self, GainError};
-use crate::lane::{Joints, Lane, OneJoint, Spread, joint_array, joints};
+use crate::lane::{AllJoints, Joints, Lane, OneJoint, Spread, joint_array, joints};
 
 /// Default output singletons (VS, S, ME, L, VL) as fractions of `[k1_min, k1_max]`.
 pub const DEFAULT_SINGLETONS: [f64; TERMS] = [0.0, 0.25, 0.5, 0.75, 1.0];
@@ -138,11 +138,9 @@ impl GainSurface {
 #[derive(Clone, Debug, PartialEq)]
 pub struct FuzzyGainScheduler {
     surface: GainSurface,
-    inv_s: [f64; DOF],
-    inv_d: [f64; DOF],
-    k1_min: [f64; DOF],
-    k1_span: [f64; DOF],
-    /// The constants of all joints in lanes.
+    /// 1/S, 1/D, k1_min and k1_max − k1_min per joint.
+    per_joint: SchedulerConstants<[f64; DOF]>,
+    /// The same, all joints in lanes.
     joints: SchedulerConstants<Joints>,
 }
 
@@ -172,21 +170,16 @@ impl FuzzyGainScheduler {
         if let GainSurface::Fis(fis) = &surface {
             fis.check_normalized_scheduler(&format!("fis '{}'", fis.name))?;
         }
-        let inv_s = gains::reciprocal(s_universe);
-        let inv_d = gains::reciprocal(s_dot_universe);
-        let k1_span = std::array::from_fn(|i| k1_max[i] - k1_min[i]);
+        let per_joint = SchedulerConstants {
+            inv_s: gains::reciprocal(s_universe),
+            inv_d: gains::reciprocal(s_dot_universe),
+            k1_min: *k1_min,
+            k1_span: std::array::from_fn(|i| k1_max[i] - k1_min[i]),
+        };
         Ok(Self {
             surface,
-            inv_s,
-            inv_d,
-            k1_min: *k1_min,
-            k1_span,
-            joints: SchedulerConstants {
-                inv_s: joints(&inv_s),
-                inv_d: joints(&inv_d),
-                k1_min: joints(k1_min),
-                k1_span: joints(&k1_span),
-            },
+            joints: per_joint.spread(&AllJoints),
+            per_joint,
         })
     }
 
@@ -215,12 +208,7 @@ impl FuzzyGainScheduler {
 
     /// The per-joint constants spread over lanes as `how` says.
     pub(crate) fn constants<T, S: Spread<T>>(&self, how: &S) -> SchedulerConstants<T> {
-        SchedulerConstants {
-            inv_s: how.spread(&self.inv_s),
-            inv_d: how.spread(&self.inv_d),
-            k1_min: how.spread(&self.k1_min),
-            k1_span: how.spread(&self.k1_span),
-        }
+        self.per_joint.spread(how)
     }
 
     /// `k1 = k1_min + (k1_max − k1_min)·u(s/S, ṡ/D)` lane-wise, with the constants `c` of the
@@ -229,6 +217,18 @@ impl FuzzyGainScheduler {
     pub(crate) fn k1_lanes<T: Lane>(&self, c: &SchedulerConstants<T>, s: T, s_dot: T) -> T {
         let u = self.surface.eval(s * c.inv_s, s_dot * c.inv_d);
         c.k1_min + c.k1_span * u
+    }
+}
+
+impl SchedulerConstants<[f64; DOF]> {
+    /// The per-joint constants spread over lanes as `how` says.
+    fn spread<T, S: Spread<T>>(&self, how: &S) -> SchedulerConstants<T> {
+        SchedulerConstants {
+            inv_s: how.spread(&self.inv_s),
+            inv_d: how.spread(&self.inv_d),
+            k1_min: how.spread(&self.k1_min),
+            k1_span: how.spread(&self.k1_span),
+        }
     }
 }
 

@@ -193,72 +193,19 @@ fn setup_failed_row(campaign: &Campaign, plan: &SamplePlan, label: &str, law: &s
     }
 }
 
-/// Simulates the controllers `labels` of one sample (all of them share its plant and noise).
+/// The outcomes of the controllers `missing[k]` of each sample `plans[k]` (in the scenario's
+/// controller order), with each controller's runs of the chunk advanced together in up to
+/// `lanes` SIMD lanes where they can be, the rest one at a time (the rows are those of single
+/// runs whatever `lanes` is). The samples share their controllers' plant, reference and noise.
 /// A run that cannot be set up is a result (`setup-failed`), not an error: one awkward draw
 /// must not stop a campaign that could never then be finished.
-pub fn simulate_sample(
-    campaign: &Campaign,
-    plan: &SamplePlan,
-    labels: &[String],
-    interrupt: Option<&Arc<AtomicBool>>,
-) -> Vec<RunOutcome> {
-    let runs: Vec<_> = plan
-        .scenario
-        .compare
-        .iter()
-        .filter(|r| labels.contains(&r.label))
-        .collect();
-    let setup_start = Instant::now();
-    let sim = match Simulation::new(&plan.scenario) {
-        Ok(sim) => sim,
-        Err(e) => {
-            return runs
-                .iter()
-                .map(|run| setup_failed(campaign, plan, run, e.to_string(), 0.0))
-                .collect();
-        }
-    };
-    let sim = match interrupt {
-        Some(flag) => sim.with_interrupt(flag.clone()),
-        None => sim,
-    };
-    let mut setup = setup_start.elapsed().as_secs_f64();
-    let mut out = Vec::with_capacity(runs.len());
-    for run in runs {
-        if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
-            out.push(RunOutcome {
-                row: None,
-                bare_s: 0.0,
-                setup_error: None,
-            });
-            continue;
-        }
-        let start = Instant::now();
-        let result = sim
-            .run(run, &mut NoSink, &mut |_| {})
-            .map_err(|e| e.to_string());
-        let bare_s = start.elapsed().as_secs_f64() + std::mem::take(&mut setup);
-        out.push(outcome_of(campaign, plan, &sim, run, result, bare_s));
-    }
-    out
-}
-
-/// The outcomes of the controllers `missing[k]` of each sample `plans[k]`, in the order
-/// [`simulate_sample`] gives them, with each controller's runs of the chunk advanced together
-/// in `lanes` SIMD lanes where they can be (the rows are those of single runs).
 pub fn simulate_samples(
     campaign: &Campaign,
     plans: &[(SamplePlan, Vec<String>)],
     interrupt: Option<&Arc<AtomicBool>>,
     lanes: usize,
 ) -> Vec<Vec<RunOutcome>> {
-    let lanes = lanes.min(crate::batch::MAX_LANES);
-    if lanes <= 1 {
-        return plans
-            .iter()
-            .map(|(plan, missing)| simulate_sample(campaign, plan, missing, interrupt))
-            .collect();
-    }
+    let lanes = lanes.clamp(1, crate::batch::MAX_LANES);
     // set-up: one simulation per sample
     let mut setup_s = vec![0.0; plans.len()];
     let sims: Vec<Result<Simulation, String>> = plans
