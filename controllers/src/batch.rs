@@ -75,6 +75,10 @@ pub struct LaneSignals<T> {
     pub tau_equivalent: [T; DOF],
     /// `M̂·(k1 ⊙ sw(s) + K2 ⊙ s)` (N·m).
     pub tau_switching: [T; DOF],
+    /// M̂(q) of the step's measured state (kg·m²; 0 before the first step).
+    pub mass_matrix: [[T; DOF]; DOF],
+    /// ĥ(q, q̇) of the step's measured state (N·m; 0 before the first step).
+    pub bias: [T; DOF],
 }
 
 impl<T: Lane> LaneSignals<T> {
@@ -86,6 +90,8 @@ impl<T: Lane> LaneSignals<T> {
             k1,
             tau_equivalent: zero,
             tau_switching: zero,
+            mass_matrix: [zero; DOF],
+            bias: zero,
         }
     }
 }
@@ -290,6 +296,8 @@ impl<T: Lane, M: LaneDynamics<T>> LaneController<T, M> {
         let (tau, tau_equivalent, tau_switching) = linearize(&m, &h, &v_eq, &v_sw);
         self.signals.tau_equivalent = tau_equivalent;
         self.signals.tau_switching = tau_switching;
+        self.signals.mass_matrix = m;
+        self.signals.bias = h;
         tau
     }
 

@@ -55,6 +55,20 @@ pub struct ControllerSignals {
     pub tau_equivalent: [f64; DOF],
     /// Switching/reaching part of τ: `M̂·(K1 ⊙ sw(s) + K2 ⊙ s)` (N·m).
     pub tau_switching: [f64; DOF],
+    /// The model evaluation of this step (`None` for laws that do not evaluate M̂ and ĥ).
+    pub model: Option<ModelEvaluation>,
+}
+
+/// The believed model a law evaluated in one step, at the measured state `(q, q̇)` it was given:
+/// `M̂(q)` (kg·m², 6×6, symmetric positive definite) and `ĥ(q, q̇) = Ĉ(q, q̇)q̇ + ĝ(q)` (N·m), in
+/// joint coordinates. A plant integrator whose model is the law's and whose sensor is ideal
+/// reuses it for the first Runge–Kutta stage instead of evaluating the same model again.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ModelEvaluation {
+    /// M̂(q) (kg·m²).
+    pub mass_matrix: [[f64; DOF]; DOF],
+    /// ĥ(q, q̇) (N·m).
+    pub bias: [f64; DOF],
 }
 
 impl ControllerSignals {

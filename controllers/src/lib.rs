@@ -49,7 +49,9 @@ pub use computed_torque::{ComputedTorque, ComputedTorqueGains};
 pub use config::{ConfigError, ControllerConfig, Law, Preset};
 pub use fgstsm::{DEFAULT_S_DOT_TIME_CONSTANT, Fgstsm, FgstsmGains, SDotFilter};
 pub use gains::GainError;
-pub use interface::{Controller, ControllerSignals, DOF, Dynamics, JointState, Reference};
+pub use interface::{
+    Controller, ControllerSignals, DOF, Dynamics, JointState, ModelEvaluation, Reference,
+};
 pub use lane::Lane;
 pub use models::PerturbedModel;
 pub use ntsm::{DEFAULT_SAMPLE_PERIOD, Ntsm, NtsmGains, Regularization};

@@ -1,13 +1,14 @@
 //! The step every law shares: `τ = M̂(q)·v + ĥ(q, q̇)`, split into its equivalent and switching parts.
 
 use crate::lane::Lane;
-use crate::{ControllerSignals, DOF, Dynamics, JointState};
+use crate::{ControllerSignals, DOF, Dynamics, JointState, ModelEvaluation};
 
 /// Evaluates the model once and returns `τ = M̂·(v_eq + v_sw) + ĥ` (N·m).
 ///
 /// `v_eq` is the equivalent (model-cancelling) acceleration, e.g. `q̈_d + Λė` (rad/s²), and
 /// `v_sw` the switching/reaching acceleration `K1 ⊙ sw(s) + K2 ⊙ s` (rad/s²). The parts
-/// `τ_eq = M̂·v_eq + ĥ` and `τ_sw = M̂·v_sw` are written to `signals`; `τ = τ_eq + τ_sw`.
+/// `τ_eq = M̂·v_eq + ĥ` and `τ_sw = M̂·v_sw` are written to `signals`, and so are M̂ and ĥ
+/// (`signals.model`); `τ = τ_eq + τ_sw`.
 #[inline]
 pub(crate) fn linearizing_torque<M: Dynamics + ?Sized>(
     model: &M,
@@ -20,6 +21,10 @@ pub(crate) fn linearizing_torque<M: Dynamics + ?Sized>(
     let (tau, tau_equivalent, tau_switching) = linearize(&m, &h, v_eq, v_sw);
     signals.tau_equivalent = tau_equivalent;
     signals.tau_switching = tau_switching;
+    signals.model = Some(ModelEvaluation {
+        mass_matrix: m,
+        bias: h,
+    });
     tau
 }
 

@@ -120,6 +120,16 @@ fn assert_lanes_equal_scalar<T: Lane, M: LaneDynamics<T>, D>(
                     );
                 }
             }
+            // the model evaluation a plant integrator may reuse
+            let model = es.model.expect("a tracking law evaluates its model");
+            for i in 0..DOF {
+                let (got, want) = (signals.bias[i].lane(k), model.bias[i]);
+                assert!(got.to_bits() == want.to_bits(), "{what}: bias[{i}]");
+                for j in 0..DOF {
+                    let (got, want) = (signals.mass_matrix[i][j].lane(k), model.mass_matrix[i][j]);
+                    assert!(got.to_bits() == want.to_bits(), "{what}: M[{i}][{j}]");
+                }
+            }
         }
     }
 }

@@ -31,9 +31,11 @@ use ur5_dyn_generated::{BaseParameterLanes, GeneratedRobot};
 
 use crate::SimError;
 use crate::config::{ControllerRun, Mode};
+use crate::integrate::{rk4_substeps, rk4_substeps_from_slope};
+use crate::mass_solve::accelerations;
 use crate::metrics::MetricsAccumulator;
 use crate::model::RigidBodyModel;
-use crate::plant::{Disturbance, STATE, Sensor};
+use crate::plant::{Disturbance, STATE, Sensor, split, stack_state};
 use crate::simulate::{RunFacts, RunResult, Sample, Simulation, StopReason, metric_sample};
 use crate::trajectory::Trajectory;
 
@@ -107,15 +109,6 @@ impl<T: Lane> LaneDynamics<T> for LaneModel<T> {
     }
 }
 
-/// Whether two generated models are the same code at the same parameters.
-fn same_model(a: &RigidBodyModel, b: &RigidBodyModel) -> bool {
-    match (a, b) {
-        (RigidBodyModel::Generated(x), RigidBodyModel::Generated(y)) => x == y,
-        (RigidBodyModel::Parametric(x), RigidBodyModel::Parametric(y)) => x == y,
-        _ => false,
-    }
-}
-
 /// Why a run cannot join a batch (it runs alone, with [`Simulation::run`]).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum NotBatchable {
@@ -145,6 +138,7 @@ pub struct BatchKey {
     belief: ModelKind,
     disturbed: bool,
     friction: bool,
+    reuses_model: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -190,6 +184,7 @@ pub fn batch_key(sim: &Simulation, run: &ControllerRun) -> Result<BatchKey, NotB
         belief: ModelKind::of(sim.nominal(), "controller's")?,
         disturbed: !matches!(plant.disturbance, Disturbance::None),
         friction: plant.friction.is_some(),
+        reuses_model: sim.reuses_controller_model(),
     })
 }
 
@@ -321,7 +316,9 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
     // same nominal model (a Monte Carlo over plants), else per member.
     let shared = members.iter().all(|m| {
         m.simulation.scenario().trajectory == sc0.trajectory
-            && same_model(m.simulation.nominal(), first.simulation.nominal())
+            && m.simulation
+                .nominal()
+                .is_same_model(first.simulation.nominal())
     });
     let start = Instant::now();
     // each run's true (q, q̇) at this sample instant
@@ -389,6 +386,8 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                     k1: std::array::from_fn(|i| signals.k1[i].lane(l)),
                     tau_equivalent: std::array::from_fn(|i| signals.tau_equivalent[i].lane(l)),
                     tau_switching: std::array::from_fn(|i| signals.tau_switching[i].lane(l)),
+                    // the metrics do not read the model evaluation
+                    model: None,
                 },
                 flange: std::array::from_fn(|i| flange[i].lane(l)),
                 flange_desired: desired[l],
@@ -404,9 +403,8 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         // the plant over [t, t + T) with each lane's held torque
         let tau: [T; DOF] = std::array::from_fn(|i| T::from_lanes(|l| applied[l][i]));
         let lanes_ref = &lanes;
-        let mut f = |tt: f64, xx: &[T; STATE]| -> [T; STATE] {
-            let q: [T; DOF] = std::array::from_fn(|i| xx[i]);
-            let qd: [T; DOF] = std::array::from_fn(|i| xx[DOF + i]);
+        // τ + τ_d(t) − τ_f(q̇) of every lane, each run's own disturbance and friction
+        let net_torque = |tt: f64, qd: &[T; DOF]| -> [T; DOF] {
             let mut net = tau;
             if key.disturbed {
                 let per_lane: [[f64; DOF]; MAX_LANES] = std::array::from_fn(|l| {
@@ -429,10 +427,22 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                     net[i] = net[i] - T::from_lanes(|l| per_lane[l][i]);
                 }
             }
-            let qdd = plant_model.forward_dynamics(&q, &qd, &net);
-            std::array::from_fn(|i| if i < DOF { qd[i] } else { qdd[i - DOF] })
+            net
         };
-        x = crate::integrate::rk4_substeps(&mut f, t, &x, period, substeps);
+        let mut f = |tt: f64, xx: &[T; STATE]| -> [T; STATE] {
+            let (q, qd) = split(xx);
+            let qdd = plant_model.forward_dynamics(&q, &qd, &net_torque(tt, &qd));
+            stack_state(&qd, &qdd)
+        };
+        x = if key.reuses_model {
+            // the controller's M̂, ĥ of this sample are the plant's at x (as in the single run)
+            let (_, qd) = split(&x);
+            let qdd = accelerations(&signals.mass_matrix, &net_torque(t, &qd), &signals.bias);
+            let k1 = stack_state(&qd, &qdd);
+            rk4_substeps_from_slope(&mut f, t, &x, period, substeps, &k1)
+        } else {
+            rk4_substeps(&mut f, t, &x, period, substeps)
+        };
         let t_next = t + period;
         for (l, lane) in lanes.iter_mut().enumerate() {
             if lane.stop.is_some() {
@@ -440,6 +450,7 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             }
             lane.facts.plant_steps += u64::from(substeps);
             lane.facts.rhs_evaluations += 4 * u64::from(substeps);
+            lane.facts.model_reuses += u64::from(key.reuses_model);
             let xl: [f64; STATE] = std::array::from_fn(|i| x[i].lane(l));
             if let Some(reason) = lane.sim.divergence(&xl, t_next) {
                 lane.stop = Some(reason);

@@ -20,6 +20,7 @@ mod error;
 pub mod experiment;
 pub mod identify;
 pub mod integrate;
+pub mod mass_solve;
 pub mod metrics;
 pub mod model;
 pub mod output;

@@ -280,6 +280,16 @@ macro_rules! dispatch {
 }
 
 impl RigidBodyModel {
+    /// Whether `other` is the same generated code at the same parameters (every function then
+    /// returns the same bits); numeric models are never the same as anything.
+    pub fn is_same_model(&self, other: &RigidBodyModel) -> bool {
+        match (self, other) {
+            (RigidBodyModel::Generated(x), RigidBodyModel::Generated(y)) => x == y,
+            (RigidBodyModel::Parametric(x), RigidBodyModel::Parametric(y)) => x == y,
+            _ => false,
+        }
+    }
+
     /// q̈ = M(q)⁻¹(τ − C(q,q̇)q̇ − g(q)) (rad/s²).
     #[inline]
     pub fn forward_dynamics(

@@ -6,7 +6,7 @@
 
 use std::f64::consts::TAU;
 
-use controllers::{DOF, JointState};
+use controllers::{DOF, JointState, ModelEvaluation};
 use rand::{Rng, SeedableRng, rngs::Xoshiro256PlusPlus};
 use rand_distr::{Distribution, StandardNormal};
 
@@ -173,11 +173,10 @@ impl Plant {
         (out, clipped)
     }
 
-    /// `ẋ = (q̇, M⁻¹(τ + τ_d(t) − τ_f(q̇) − C q̇ − g))` for the applied torque `tau`.
+    /// The net torque `τ + τ_d(t) − τ_f(q̇)` (N·m) that drives the rigid body, for the applied
+    /// torque `tau` at time `t` (s) and joint velocities `qd` (rad/s).
     #[inline]
-    pub fn derivative(&self, t: f64, x: &[f64; STATE], tau: &[f64; DOF]) -> [f64; STATE] {
-        let q: [f64; DOF] = std::array::from_fn(|i| x[i]);
-        let qd: [f64; DOF] = std::array::from_fn(|i| x[DOF + i]);
+    pub fn net_torque(&self, t: f64, qd: &[f64; DOF], tau: &[f64; DOF]) -> [f64; DOF] {
         let mut net = *tau;
         if !matches!(self.disturbance, Disturbance::None) {
             let d = self.disturbance.torque(t);
@@ -186,14 +185,54 @@ impl Plant {
             }
         }
         if self.friction.is_some() {
-            let f = self.friction_torque(&qd);
+            let f = self.friction_torque(qd);
             for i in 0..DOF {
                 net[i] -= f[i];
             }
         }
-        let qdd = self.model.forward_dynamics(&q, &qd, &net);
-        std::array::from_fn(|i| if i < DOF { qd[i] } else { qdd[i - DOF] })
+        net
     }
+
+    /// `ẋ = (q̇, M⁻¹(τ + τ_d(t) − τ_f(q̇) − C q̇ − g))` for the applied torque `tau`.
+    #[inline]
+    pub fn derivative(&self, t: f64, x: &[f64; STATE], tau: &[f64; DOF]) -> [f64; STATE] {
+        let (q, qd) = split(x);
+        let net = self.net_torque(t, &qd, tau);
+        let qdd = self.model.forward_dynamics(&q, &qd, &net);
+        stack_state(&qd, &qdd)
+    }
+
+    /// [`Plant::derivative`] with the plant's M(q) and h(q, q̇) at `x` already evaluated
+    /// (`model`, e.g. a controller's evaluation when its model is the plant's and it measured
+    /// `x` exactly): `q̈ = M⁻¹(τ_net − h)` by LDLᵀ, no model evaluation.
+    #[inline]
+    pub fn derivative_with_model(
+        &self,
+        t: f64,
+        x: &[f64; STATE],
+        tau: &[f64; DOF],
+        model: &ModelEvaluation,
+    ) -> [f64; STATE] {
+        let (_, qd) = split(x);
+        let net = self.net_torque(t, &qd, tau);
+        let qdd = crate::mass_solve::accelerations(&model.mass_matrix, &net, &model.bias);
+        stack_state(&qd, &qdd)
+    }
+}
+
+/// `(q, q̇)` of a plant state `x = (q, q̇)`.
+#[inline(always)]
+pub(crate) fn split<T: Copy>(x: &[T; STATE]) -> ([T; DOF], [T; DOF]) {
+    (
+        std::array::from_fn(|i| x[i]),
+        std::array::from_fn(|i| x[DOF + i]),
+    )
+}
+
+/// The state derivative `ẋ = (q̇, q̈)`.
+#[inline(always)]
+pub(crate) fn stack_state<T: Copy>(qd: &[T; DOF], qdd: &[T; DOF]) -> [T; STATE] {
+    std::array::from_fn(|i| if i < DOF { qd[i] } else { qdd[i - DOF] })
 }
 
 /// The joint sensors: white Gaussian noise on q and q̇ (seeded), or q̇ estimated as a

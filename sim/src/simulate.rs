@@ -24,10 +24,10 @@ use serde::Serialize;
 use crate::SimError;
 use crate::config::{ControllerRun, MAX_SUBSTEPS, Mode, Scenario, TrajectoryKind};
 use crate::energy::{Energy, EnergyDrift, EnergyProbe};
-use crate::integrate::{Dopri5, Dopri5Options, StepStats, rk4_substeps};
+use crate::integrate::{Dopri5, Dopri5Options, StepStats, rk4_substeps, rk4_substeps_from_slope};
 use crate::metrics::{MetricSample, Metrics, MetricsAccumulator, MetricsConfig};
 use crate::model::RigidBodyModel;
-use crate::plant::{Disturbance, Plant, STATE, Sensor};
+use crate::plant::{Disturbance, Plant, STATE, Sensor, split};
 use crate::stiffness::{
     RK4_ACCURATE_H_RHO, RK4_STABLE_H_RHO, StiffnessEstimate, estimate_stiffness,
 };
@@ -194,6 +194,9 @@ pub struct RunFacts {
     pub plant_steps: u64,
     /// Plant right-hand-side evaluations.
     pub rhs_evaluations: u64,
+    /// Of those, the first RK4 stages that took the controller's M̂, ĥ of the sample instead of
+    /// evaluating the plant's model ([`Simulation::reuses_controller_model`]).
+    pub model_reuses: u64,
     /// Adaptive step statistics (continuous mode).
     pub adaptive: Option<StepStats>,
     /// Simulated time reached (s).
@@ -460,6 +463,17 @@ impl Simulation {
         &self.warnings
     }
 
+    /// Whether the plant's first RK4 stage of a sample period may take the controller's M̂, ĥ
+    /// of that sample instead of evaluating M and h again: digital mode, an ideal sensor (the
+    /// law evaluates its model at the true state) and a belief that is the plant's model (the
+    /// same generated code at the same parameters). The batch does the same, so a batched run
+    /// stays its single run bit for bit.
+    pub fn reuses_controller_model(&self) -> bool {
+        self.scenario.timing.mode == Mode::Digital
+            && self.scenario.sensor.is_ideal()
+            && self.plant.model.is_same_model(&self.nominal)
+    }
+
     fn integration(&self) -> Integration {
         Integration {
             substeps: self.substeps,
@@ -578,7 +592,7 @@ impl Simulation {
             if lp.k.is_multiple_of(1024) {
                 progress(sample.t);
             }
-            if let Some(reason) = lp.advance(&sample.tau) {
+            if let Some(reason) = lp.advance(&sample) {
                 stop = Some(reason);
                 break;
             }
@@ -765,12 +779,12 @@ impl Simulation {
             // After the first stop, the other run goes on (up to 4 guard windows) to see whether
             // it stops at the same time: then the stop is not an integration artefact.
             if stop_a.is_none() {
-                stop_a = a.advance(&sa.tau);
+                stop_a = a.advance(&sa);
             }
             if stop_b.is_none() {
-                stop_b = b.advance(&sb.tau).map(|r| r.time());
+                stop_b = b.advance(&sb).map(|r| r.time());
             }
-            let _ = p.advance(&sp.tau);
+            let _ = p.advance(&sp);
             if stop_a.is_some() || stop_b.is_some() {
                 steps_after_stop += 1;
                 if stop_a.is_some() && stop_b.is_some() {
@@ -1097,6 +1111,9 @@ struct ClosedLoop<'a> {
     last_clipped: bool,
     /// The probe of a run that records energy.
     energy: Option<&'a EnergyProbe>,
+    /// Whether the plant's first RK4 stage reuses the controller's model evaluation
+    /// ([`Simulation::reuses_controller_model`]).
+    reuses_model: bool,
 }
 
 impl<'a> ClosedLoop<'a> {
@@ -1134,6 +1151,7 @@ impl<'a> ClosedLoop<'a> {
             },
             last_clipped: false,
             energy: None,
+            reuses_model: sim.reuses_controller_model(),
         }
     }
 
@@ -1189,17 +1207,29 @@ impl<'a> ClosedLoop<'a> {
         metric_sample(sample, tau_ff, self.last_clipped, applied)
     }
 
-    /// Integrates the plant over [t_k, t_k+1) with the held torque `applied` (digital mode) or
-    /// the continuous-time law (continuous mode); then checks for divergence.
-    fn advance(&mut self, applied: &[f64; DOF]) -> Option<StopReason> {
+    /// Integrates the plant over [t_k, t_k+1) with the sample's held torque (digital mode) or
+    /// the continuous-time law (continuous mode); then checks for divergence. In digital mode,
+    /// when the controller's model is the plant's and it measured the true state, the first
+    /// RK4 stage takes the controller's M̂, ĥ of this sample instead of evaluating them again.
+    fn advance(&mut self, sample: &Sample) -> Option<StopReason> {
         let sim = self.sim;
         let t = self.k as f64 * self.period;
         match sim.scenario.timing.mode {
             Mode::Digital => {
                 let plant = &sim.plant;
+                let applied = &sample.tau;
                 let mut f = |tt: f64, xx: &[f64; STATE]| plant.derivative(tt, xx, applied);
                 let n = self.integration.substeps;
-                let x = rk4_substeps(&mut f, t, &self.plant_state(), self.period, n);
+                let x0 = self.plant_state();
+                let shared = sample.signals.model.as_ref().filter(|_| self.reuses_model);
+                let x = match shared {
+                    Some(model) => {
+                        let k1 = plant.derivative_with_model(t, &x0, applied, model);
+                        self.facts.model_reuses += 1;
+                        rk4_substeps_from_slope(&mut f, t, &x0, self.period, n, &k1)
+                    }
+                    None => rk4_substeps(&mut f, t, &x0, self.period, n),
+                };
                 self.y[..STATE].copy_from_slice(&x);
                 self.facts.plant_steps += u64::from(n);
                 self.facts.rhs_evaluations += 4 * u64::from(n);
@@ -1283,19 +1313,85 @@ impl Simulation {
     }
 }
 
-#[inline]
-pub(crate) fn split(x: &[f64; STATE]) -> ([f64; DOF], [f64; DOF]) {
-    (
-        std::array::from_fn(|i| x[i]),
-        std::array::from_fn(|i| x[DOF + i]),
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::config::Scenario;
     use controllers::{ControllerConfig, Law, Preset};
+
+    /// Runs `run` on `sim` in the digital loop with the first-stage reuse on or off; returns
+    /// q at every sample and the result.
+    fn run_with_reuse(
+        sim: &Simulation,
+        run: &ControllerRun,
+        reuse: bool,
+    ) -> (Vec<[f64; DOF]>, RunResult) {
+        let mut controller = sim.build_controller(run).unwrap();
+        let mut metrics = MetricsAccumulator::new(sim.metrics_config(run));
+        let mut lp = ClosedLoop::new(sim, &mut *controller, sim.integration());
+        lp.reuses_model = reuse;
+        let mut qs = Vec::new();
+        loop {
+            let sample = lp.sample();
+            let last = lp.is_last();
+            metrics.push(&lp.metric_sample(&sample, !last));
+            qs.push(sample.q);
+            if last {
+                break;
+            }
+            assert!(lp.advance(&sample).is_none());
+        }
+        let t = qs.len() as f64 * sim.scenario().timing.period();
+        let facts = lp.finish();
+        let result = sim.run_result(run, None, metrics, facts, t, 1.0, None);
+        (qs, result)
+    }
+
+    #[test]
+    fn the_first_stage_reuse_changes_only_rounding() {
+        // Two closed loops that differ only in rounding: the first 100 ms agree to 1e-12 rad;
+        // over the whole run the tracking metrics (RMS and max error, effort) of the smooth laws
+        // agree to 1e-12 relative (measured ≤ 3.4e-13), those of the terminal laws, whose
+        // sampled limit cycles amplify rounding, to 1e-3 (measured ≤ 2.5e-4, in joint 4's
+        // RMS error of 3e-5 rad).
+        let sc = Scenario::load("paper").unwrap();
+        let sim = Simulation::new(&sc).unwrap();
+        assert!(sim.reuses_controller_model());
+        for run in &sc.compare {
+            let (q_reuse, with) = run_with_reuse(&sim, run, true);
+            let (q_eval, without) = run_with_reuse(&sim, run, false);
+            assert_eq!(with.facts.model_reuses, with.facts.plant_steps);
+            assert_eq!(without.facts.model_reuses, 0);
+            let early = (0.1 / sc.timing.period()) as usize;
+            let mut differs = false;
+            for (k, (a, b)) in q_reuse.iter().zip(&q_eval).enumerate() {
+                for i in 0..DOF {
+                    differs |= a[i] != b[i];
+                    if k <= early {
+                        assert!((a[i] - b[i]).abs() <= 1e-12, "{} sample {k}", run.label);
+                    }
+                }
+            }
+            // the reuse is a different (equally exact) rounding, so it must show somewhere
+            assert!(differs, "{}: reuse had no effect", run.label);
+            let (m, n) = (&with.metrics, &without.metrics);
+            let rel = match run.config.law() {
+                Law::Ntsm | Law::Fgstsm => 1e-3,
+                _ => 1e-12,
+            };
+            let close = |x: f64, y: f64| (x - y).abs() <= rel * x.abs().max(y.abs());
+            let pairs = [
+                (m.rms_error.unwrap(), n.rms_error.unwrap()),
+                (m.max_error.unwrap(), n.max_error.unwrap()),
+                (m.effort.unwrap(), n.effort.unwrap()),
+            ];
+            for (x, y) in pairs {
+                for i in 0..DOF {
+                    assert!(close(x[i], y[i]), "{}: {} vs {}", run.label, x[i], y[i]);
+                }
+            }
+        }
+    }
 
     #[test]
     fn continuous_rhs_is_a_pure_function_of_time_and_state() {

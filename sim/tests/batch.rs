@@ -112,7 +112,23 @@ fn the_nominal_plant_in_lanes_equals_its_single_run() {
         sims[0].plant().model,
         sim::model::RigidBodyModel::Generated(_)
     ));
+    // plant = belief, ideal sensor: every first RK4 stage takes the controller's M̂, ĥ, in the
+    // single run and (the counters are part of the comparison) in the batch
+    assert!(sims[0].reuses_controller_model());
+    let run = &sims[0].scenario().compare[0];
+    let alone = sims[0].run(run, &mut NoSink, &mut |_| {}).unwrap();
+    assert_eq!(alone.facts.model_reuses, 1000);
     assert_batches_equal_single_runs::<f64x4>(&sims, 4);
+    // and with a lane that diverges (masked, restarted) among eight
+    let mut sims = sims;
+    sims.extend((4..8).map(|k| {
+        let mut s = Scenario::load("paper").unwrap();
+        s.duration = 1.0;
+        s.initial_offset = [-0.01 * k as f64; 6];
+        s.divergence_factor = if k == 5 { 0.02 } else { s.divergence_factor };
+        Simulation::new(&s).unwrap()
+    }));
+    assert_batches_equal_single_runs::<f64x8>(&sims, 8);
 }
 
 #[test]
@@ -133,6 +149,8 @@ fn a_diverging_lane_stops_as_alone_and_the_others_go_on() {
     for (k, (b, sim)) in batched.into_iter().zip(&sims).enumerate() {
         let alone = single(sim, run);
         assert_eq!(alone.contains("stop: Some"), k == 2, "lane {k}: {alone}");
+        // a perturbed plant is not the controllers' model: nothing is reused
+        assert!(!sim.reuses_controller_model() && alone.contains("model_reuses: 0"));
         assert!(comparable(b) == alone, "lane {k}");
     }
 }

@@ -14,4 +14,4 @@ mod dopri5;
 mod rk4;
 
 pub use dopri5::{Dopri5, Dopri5Options, IntegrateError, StepStats};
-pub use rk4::{rk4_step, rk4_substeps};
+pub use rk4::{rk4_step, rk4_step_from_slope, rk4_substeps, rk4_substeps_from_slope};
