@@ -435,10 +435,17 @@ fn emit_base_parameters(model: &Model, base: &BaseParameters) -> TokenStream {
         .zip(&base.grouping)
         .map(|(&i, group)| {
             let il = Literal::usize_unsuffixed(i);
+            // ±1 written as a plain sum or difference: the same bits as acc + (±1·π_d)
             let terms = group.iter().map(|&(d, k)| {
                 let dl = Literal::usize_unsuffixed(d);
-                let kl = float_literal(k);
-                quote!(+ T::lit(#kl) * pi[#dl])
+                if k == 1.0 {
+                    quote!(+ pi[#dl])
+                } else if k == -1.0 {
+                    quote!(- pi[#dl])
+                } else {
+                    let kl = float_literal(k);
+                    quote!(+ T::lit(#kl) * pi[#dl])
+                }
             });
             quote!(pi[#il] #(#terms)*)
         });
@@ -654,6 +661,12 @@ pub struct GenerationStats {
     pub mass_matrix_method: MassMatrixMethod,
     /// Per function: name, operation counts, and the M(q) expansion it uses (where it has M).
     pub functions: Vec<(&'static str, OperationCounts, MassMatrixMethod)>,
+    /// Number of standard parameters P.
+    pub standard_parameters: usize,
+    /// Number of base parameters B.
+    pub base_parameters: usize,
+    /// How the grouping coefficients were computed.
+    pub grouping: crate::base_parameters::GroupingMethod,
 }
 
 /// A generated module: formatted source plus statistics.
@@ -849,6 +862,9 @@ pub fn generate_module(
         stats: GenerationStats {
             mass_matrix_method: method,
             functions: stats,
+            standard_parameters: base.layout.len(),
+            base_parameters: base.len(),
+            grouping: base.method,
         },
     })
 }

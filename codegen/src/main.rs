@@ -70,9 +70,15 @@ fn run(args: &Args) -> Result<()> {
     let module = codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Inline)?;
     let mut stdout = std::io::stdout().lock();
     if args.stats {
+        let st = &module.stats;
         let mut text = format!(
-            "{} ({}), M(q) by {:?}\n",
-            robot.name, label, module.stats.mass_matrix_method
+            "{} ({}), M(q) by {:?}; {} base parameters of {} ({:?} grouping)\n",
+            robot.name,
+            label,
+            st.mass_matrix_method,
+            st.base_parameters,
+            st.standard_parameters,
+            st.grouping
         );
         text += &format!("{:<22} operation counts\n", "function");
         for (name, counts, method) in &module.stats.functions {

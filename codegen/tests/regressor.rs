@@ -2,7 +2,9 @@
 //! file: τ + τ_friction = Y·π at 1000 random states (1e-12 relative), Y_b·β = Y·π, the base
 //! regressor has full column rank, and the grouping does not depend on the sampled states.
 
-use codegen::base_parameters::{BaseParameters, stacked_regressor};
+use codegen::base_parameters::{
+    BaseParameters, GroupingMethod, stacked_regressor, structural_null_vectors,
+};
 use codegen::regressor::{ParameterLayout, regressor, standard_parameters};
 use codegen::{DOF, NumericModel, Robot};
 
@@ -130,4 +132,77 @@ fn base_parameters_reproduce_the_dynamics_have_full_rank_and_do_not_depend_on_th
             hi / lo
         );
     }
+}
+
+/// The closed-form null vectors of the grouping rules, checked on the regressor itself (which
+/// shares no code with them): moving a body that is symmetric about joint j's axis from link j
+/// to link j − 1 changes no torque, Y·n = 0 at random states.
+#[test]
+fn the_structural_null_vectors_change_no_torque() {
+    for (name, robot) in robots() {
+        let model = robot.model();
+        let n = structural_null_vectors(model);
+        assert!(n.ncols() >= 3 * DOF);
+        let mut seed = 5;
+        for _ in 0..200 {
+            let (q, qd, qdd) = state(&mut seed);
+            let y = regressor(model, &q, &qd, &qdd);
+            // size of a generic torque of this state, to scale the tolerance
+            let size = y
+                .iter()
+                .flat_map(|c| c.iter())
+                .fold(1.0f64, |m, v| m.max(v.abs()));
+            for (c, col) in n.column_iter().enumerate() {
+                let v: Vec<f64> = col.iter().copied().collect();
+                let tau = times(&y, &v);
+                for (i, t) in tau.iter().enumerate() {
+                    assert!(
+                        t.abs() <= 1e-12 * size,
+                        "{name}: null vector {c} (joint {}), torque {} = {t:e}",
+                        c / 3 + 1,
+                        i + 1
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Every robot file is a revolute chain, so its grouping is the structural one; its
+/// coefficients agree with least squares over the sampled regressor (K = Y_I⁺·Y_D) to 1e-9, and
+/// those that are ±1 or products of DH lengths come out as such, not as fitted numbers.
+#[test]
+fn the_grouping_is_structural_and_agrees_with_least_squares() {
+    for (name, robot) in robots() {
+        let model = robot.model();
+        let base = BaseParameters::find(model, 60, 1).expect("finite");
+        assert_eq!(base.method, GroupingMethod::Structural, "{name}");
+        let y = stacked_regressor(model, 60, 1);
+        let cols =
+            |set: &[usize]| nalgebra::DMatrix::from_fn(y.nrows(), set.len(), |r, c| y[(r, set[c])]);
+        let svd = cols(&base.independent).svd(true, true);
+        for (b, group) in base.grouping.iter().enumerate() {
+            for &(d, k) in group {
+                let fitted = svd.solve(&cols(&[d]), 1e-12).unwrap()[(b, 0)];
+                assert!(
+                    (k - fitted).abs() <= 1e-9 * k.abs().max(1.0),
+                    "{name}: K[β{}][{}] = {k} vs least squares {fitted}",
+                    b + 1,
+                    base.layout.name(d)
+                );
+            }
+        }
+    }
+    // the UR5 (standard DH, a₂ = −0.425 m, d₄ = 0.10915 m): exact unit coefficients and
+    // products of its lengths
+    let ur5 = robots().into_iter().find(|(n, _)| n == "ur5").unwrap().1;
+    let base = BaseParameters::find(ur5.model(), 60, 1).unwrap();
+    let coefficients: Vec<f64> = base.grouping.iter().flatten().map(|g| g.1).collect();
+    assert!(coefficients.iter().filter(|k| k.abs() == 1.0).count() >= 20);
+    assert!(coefficients.contains(&(0.10915 * 0.10915)));
+    assert!(coefficients.contains(&0.10915));
+    assert!(!coefficients.iter().any(|k| {
+        let near_one = (k.abs() - 1.0).abs();
+        near_one > 0.0 && near_one < 1e-12
+    }));
 }

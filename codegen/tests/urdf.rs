@@ -118,6 +118,13 @@ fn traced(robot: &Robot) -> (Model, Vec<TracedFunction>, usize) {
     let model = Model::new(robot);
     let base = BaseParameters::find(&model, BASE_PARAMETER_STATES, BASE_PARAMETER_SEED)
         .expect("finite regressor");
+    // a revolute chain with turned axes and extra fixed frames: still the structural grouping
+    assert_eq!(
+        base.method,
+        codegen::base_parameters::GroupingMethod::Structural,
+        "{}",
+        robot.name
+    );
     let functions = trace_all(
         &model,
         &base,
