@@ -36,7 +36,9 @@ use crate::mass_solve::accelerations;
 use crate::metrics::MetricsAccumulator;
 use crate::model::RigidBodyModel;
 use crate::plant::{Disturbance, STATE, Sensor, split, stack_state};
-use crate::simulate::{RunFacts, RunResult, Sample, Simulation, StopReason, metric_sample};
+use crate::simulate::{
+    ReferenceTerms, RunFacts, RunResult, Sample, Simulation, StopReason, metric_sample,
+};
 use crate::trajectory::Trajectory;
 
 /// A rigid-body model over lanes: the fixed generated code of one robot (the same model in
@@ -327,6 +329,7 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
     let mut references = [Reference::default(); MAX_LANES];
     let mut desired = [[0.0; 3]; MAX_LANES];
     let mut feed_forward = [[0.0; DOF]; MAX_LANES];
+    let mut reference_terms = [ReferenceTerms::default(); MAX_LANES];
     let mut measured = [JointState::default(); MAX_LANES];
     for k in 0..=n_steps {
         let t = k as f64 * period;
@@ -334,10 +337,10 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         for (l, lane) in lanes.iter_mut().enumerate() {
             if !shared || l == 0 {
                 let r = lane.sim.trajectory().sample(t);
-                let nominal = lane.sim.nominal();
+                let terms = reference_terms[l].update(lane.sim.nominal(), &r);
                 references[l] = r;
-                desired[l] = nominal.forward_kinematics(&r.q).1;
-                feed_forward[l] = nominal.inverse_dynamics(&r.q, &r.qd, &r.qdd);
+                desired[l] = terms.flange_desired;
+                feed_forward[l] = terms.tau_ff;
             } else {
                 references[l] = references[0];
                 desired[l] = desired[0];

@@ -334,10 +334,19 @@ impl MetricsAccumulator {
         for i in 0..DOF {
             self.ring_sum[i] += tau[i];
         }
-        self.ring_pos = (self.ring_pos + 1) % w;
+        // wrap by comparison, not `%` (an integer division per sample)
+        self.ring_pos += 1;
+        if self.ring_pos == w {
+            self.ring_pos = 0;
+        }
         if self.ring_len == w {
-            // The centre of the full window is `half` samples behind the newest one.
-            let centre = self.ring[(self.ring_pos + w - 1 - self.half) % w];
+            // The centre of the full window (w = 2·half + 1) is `half` samples behind the newest
+            // one: index ring_pos − 1 − half mod w = ring_pos + half mod w.
+            let mut centre = self.ring_pos + self.half;
+            if centre >= w {
+                centre -= w;
+            }
+            let centre = self.ring[centre];
             for i in 0..DOF {
                 let r = centre[i] - self.ring_sum[i] / w as f64;
                 self.hf_sum2[i] += r * r;

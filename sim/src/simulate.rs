@@ -1114,6 +1114,8 @@ struct ClosedLoop<'a> {
     /// Whether the plant's first RK4 stage reuses the controller's model evaluation
     /// ([`Simulation::reuses_controller_model`]).
     reuses_model: bool,
+    /// The reference terms of the latest sample.
+    reference_terms: ReferenceTerms,
 }
 
 impl<'a> ClosedLoop<'a> {
@@ -1152,6 +1154,7 @@ impl<'a> ClosedLoop<'a> {
             last_clipped: false,
             energy: None,
             reuses_model: sim.reuses_controller_model(),
+            reference_terms: ReferenceTerms::default(),
         }
     }
 
@@ -1196,14 +1199,18 @@ impl<'a> ClosedLoop<'a> {
             tau_command: command,
             signals,
             flange: sim.nominal.forward_kinematics(&q).1,
-            flange_desired: sim.nominal.forward_kinematics(&reference.q).1,
+            flange_desired: self
+                .reference_terms
+                .update(&sim.nominal, &reference)
+                .flange_desired,
             energy: self.energy.map(|probe| probe.energy(&q, &qd)),
         }
     }
 
+    /// The metrics' view of the sample [`ClosedLoop::sample`] just returned.
     fn metric_sample(&self, sample: &Sample, applied: bool) -> MetricSample {
-        let r = &sample.reference;
-        let tau_ff = self.sim.nominal.inverse_dynamics(&r.q, &r.qd, &r.qdd);
+        // the terms `sample()` computed for this sample's reference
+        let tau_ff = self.reference_terms.tau_ff;
         metric_sample(sample, tau_ff, self.last_clipped, applied)
     }
 
@@ -1261,6 +1268,39 @@ impl<'a> ClosedLoop<'a> {
             self.facts.adaptive = Some(s);
         }
         self.facts
+    }
+}
+
+/// The reference's flange position (m) and the nominal feed-forward torque τ_ff = ID(q_d, q̇_d,
+/// q̈_d) (N·m) of the latest sample, recomputed only when the reference changes: a held
+/// reference (the hold phase of a move) reuses them, bit for bit what a recomputation gives.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct ReferenceTerms {
+    key: Option<[u64; 3 * DOF]>,
+    /// Flange position of q_d (m).
+    pub(crate) flange_desired: [f64; 3],
+    /// τ_ff (N·m).
+    pub(crate) tau_ff: [f64; DOF],
+}
+
+impl ReferenceTerms {
+    /// The terms of reference `r` on the `nominal` model.
+    #[inline]
+    pub(crate) fn update(&mut self, nominal: &RigidBodyModel, r: &Reference) -> &Self {
+        let key: [u64; 3 * DOF] = std::array::from_fn(|k| {
+            let v = match k / DOF {
+                0 => r.q[k % DOF],
+                1 => r.qd[k % DOF],
+                _ => r.qdd[k % DOF],
+            };
+            v.to_bits()
+        });
+        if self.key != Some(key) {
+            self.key = Some(key);
+            self.flange_desired = nominal.forward_kinematics(&r.q).1;
+            self.tau_ff = nominal.inverse_dynamics(&r.q, &r.qd, &r.qdd);
+        }
+        self
     }
 }
 
@@ -1390,6 +1430,25 @@ mod tests {
                     assert!(close(x[i], y[i]), "{}: {} vs {}", run.label, x[i], y[i]);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn reference_terms_are_the_recomputed_ones_at_every_sample() {
+        // `paper` moves for 5 s and holds to 8 s: the terms change during the move and repeat
+        // during the hold; either way they equal a fresh evaluation bit for bit
+        let sc = Scenario::load("paper").unwrap();
+        let sim = Simulation::new(&sc).unwrap();
+        let nominal = sim.nominal();
+        let mut terms = ReferenceTerms::default();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for k in (0..8000).step_by(7) {
+            let r = sim.trajectory().sample(k as f64 * 1e-3);
+            let cached = *terms.update(nominal, &r);
+            let fk = nominal.forward_kinematics(&r.q).1;
+            let id = nominal.inverse_dynamics(&r.q, &r.qd, &r.qdd);
+            assert_eq!(bits(&cached.flange_desired), bits(&fk), "sample {k}");
+            assert_eq!(bits(&cached.tau_ff), bits(&id), "sample {k}");
         }
     }
 
