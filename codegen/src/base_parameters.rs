@@ -361,6 +361,11 @@ fn structural_grouping(
         e[z] = 1.0;
         e
     }));
+    // each vector's size before elimination: the scale of its rounding residue after it
+    let sizes: Vec<f64> = rows
+        .iter()
+        .map(|r| r.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+        .collect();
     // Gauss–Jordan on the dependent and unidentifiable parameters, last parameter first
     let mut eliminated: Vec<usize> = dependent.iter().chain(unidentifiable).copied().collect();
     eliminated.sort_unstable_by(|a, b| b.cmp(a));
@@ -370,8 +375,8 @@ fn structural_grouping(
         let best = (0..rows.len())
             .filter(|&r| !used[r])
             .max_by(|&a, &b| rows[a][d].abs().total_cmp(&rows[b][d].abs()))?;
-        let size = rows[best].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if rows[best][d].abs() <= 1e-9 * size {
+        // a pivot lost in its vector's rounding means the vectors do not span this dependency
+        if rows[best][d].abs() <= 1e-9 * sizes[best] {
             return None;
         }
         used[best] = true;
@@ -389,6 +394,14 @@ fn structural_grouping(
         }
         rows[best] = row;
         rows[best][d] = 1.0;
+    }
+    // what is left are combinations of the others; a leftover that is not zero would be a
+    // dependency among the base columns, which the numerical rank test says do not have one
+    let leftover = (0..rows.len())
+        .filter(|&r| !used[r])
+        .any(|r| rows[r].iter().any(|v| v.abs() > 1e-9 * sizes[r]));
+    if leftover {
+        return None;
     }
     let mut grouping = vec![Vec::new(); independent.len()];
     for &d in dependent {

@@ -2,7 +2,7 @@
 //!
 //! Written with fixed loop bounds only, so tracing it symbolically yields a fully unrolled,
 //! branch-free solve. Column by column, `w_ij = M_ij − Σ_{k<j} L_ik·w_jk` (i ≥ j) is L_ij·D_j,
-//! the undivided entry: `D_j = w_jj`, `L_ij = w_ij / D_j`; keeping w for the later columns makes
+//! the undivided entry: `D_j = w_jj`, `L_ij = w_ij·(1/D_j)` (one reciprocal per column); keeping w for the later columns makes
 //! every update term one product instead of L_ik·L_jk·D_k's two. Then forward substitution,
 //! diagonal scaling and back substitution. No square roots.
 

@@ -134,15 +134,19 @@ fn base_parameters_reproduce_the_dynamics_have_full_rank_and_do_not_depend_on_th
     }
 }
 
-/// The closed-form null vectors of the grouping rules, checked on the regressor itself (which
-/// shares no code with them): moving a body that is symmetric about joint j's axis from link j
+/// The closed-form null vectors of the grouping rules, checked on the regressor itself (Newton–
+/// Euler over π = e_k; the rules share only the model's constant link transforms with it):
+/// moving a body that is symmetric about joint j's axis from link j
 /// to link j − 1 changes no torque, Y·n = 0 at random states.
 #[test]
 fn the_structural_null_vectors_change_no_torque() {
     for (name, robot) in robots() {
         let model = robot.model();
         let n = structural_null_vectors(model);
-        assert!(n.ncols() >= 3 * DOF);
+        // three per joint, and with drive terms the armature of joint 1 and of joint 2 (whose
+        // axis is perpendicular to joint 1's on every UR arm)
+        let drive = ParameterLayout::of(model).drive;
+        assert_eq!(n.ncols(), 3 * DOF + if drive { 2 } else { 0 }, "{name}");
         let mut seed = 5;
         for _ in 0..200 {
             let (q, qd, qdd) = state(&mut seed);

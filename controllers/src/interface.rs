@@ -42,7 +42,8 @@ pub struct Reference {
     pub qdd: [f64; DOF],
 }
 
-/// Internal signals of one control step, for logging. Fields a law does not have are 0.
+/// Internal signals of one control step, for logging; `model` also lets a plant integrator that
+/// shares the controller's model reuse its evaluation. Fields a law does not have are 0.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControllerSignals {
     /// Sliding variable s per joint (rad/s for SMC, rad for NTSM/FGSTSM; 0 for computed torque).
@@ -65,6 +66,10 @@ pub struct ControllerSignals {
 /// reuses it for the first Runge–Kutta stage instead of evaluating the same model again.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ModelEvaluation {
+    /// The measured positions q it was evaluated at (rad).
+    pub q: [f64; DOF],
+    /// The measured velocities q̇ it was evaluated at (rad/s).
+    pub qd: [f64; DOF],
     /// M̂(q) (kg·m²).
     pub mass_matrix: [[f64; DOF]; DOF],
     /// ĥ(q, q̇) (N·m).
@@ -113,7 +118,8 @@ pub trait Controller {
     fn initial_continuous_state(&self, _state: &JointState, _reference: &Reference) -> [f64; DOF] {
         [0.0; DOF]
     }
-    /// Signals of the most recent `torque` call.
+    /// Signals of the most recent `torque` call. Their `model`, when present, is that call's
+    /// evaluation of the controller's own model at the state it was given.
     fn signals(&self) -> &ControllerSignals;
     /// Clears all internal state (filters, previous samples) before a new run.
     fn reset(&mut self);

@@ -22,6 +22,8 @@ pub(crate) fn linearizing_torque<M: Dynamics + ?Sized>(
     signals.tau_equivalent = tau_equivalent;
     signals.tau_switching = tau_switching;
     signals.model = Some(ModelEvaluation {
+        q: state.q,
+        qd: state.qd,
         mass_matrix: m,
         bias: h,
     });

@@ -515,7 +515,11 @@ impl Simulation {
         self.run_with(run, controller.as_mut(), sink, progress)
     }
 
-    /// Like [`Simulation::run`] with an already built controller (reset first).
+    /// Like [`Simulation::run`] with an already built controller (reset first). The controller
+    /// must be built over [`Simulation::nominal`] (as [`Simulation::build_controller`] does):
+    /// when that model is the plant's ([`Simulation::reuses_controller_model`]), the model
+    /// evaluation it reports in its signals at the plant's true state is the plant's first RK4
+    /// stage.
     ///
     /// # Errors
     /// As [`Simulation::run`].
@@ -1210,6 +1214,10 @@ impl<'a> ClosedLoop<'a> {
     /// The metrics' view of the sample [`ClosedLoop::sample`] just returned.
     fn metric_sample(&self, sample: &Sample, applied: bool) -> MetricSample {
         // the terms `sample()` computed for this sample's reference
+        debug_assert_eq!(
+            self.reference_terms.flange_desired, sample.flange_desired,
+            "metric_sample of another sample than the last"
+        );
         let tau_ff = self.reference_terms.tau_ff;
         metric_sample(sample, tau_ff, self.last_clipped, applied)
     }
@@ -1228,7 +1236,12 @@ impl<'a> ClosedLoop<'a> {
                 let mut f = |tt: f64, xx: &[f64; STATE]| plant.derivative(tt, xx, applied);
                 let n = self.integration.substeps;
                 let x0 = self.plant_state();
-                let shared = sample.signals.model.as_ref().filter(|_| self.reuses_model);
+                // the controller's evaluation, if it was made at exactly this state
+                let (q0, qd0) = split(&x0);
+                let bits = |v: &[f64; DOF]| v.map(f64::to_bits);
+                let shared = sample.signals.model.as_ref().filter(|m| {
+                    self.reuses_model && bits(&m.q) == bits(&q0) && bits(&m.qd) == bits(&qd0)
+                });
                 let x = match shared {
                     Some(model) => {
                         let k1 = plant.derivative_with_model(t, &x0, applied, model);
@@ -1400,7 +1413,9 @@ mod tests {
         for run in &sc.compare {
             let (q_reuse, with) = run_with_reuse(&sim, run, true);
             let (q_eval, without) = run_with_reuse(&sim, run, false);
-            assert_eq!(with.facts.model_reuses, with.facts.plant_steps);
+            // one reuse per sample period (the first stage of its first substep)
+            let periods = with.facts.plant_steps / u64::from(with.facts.substeps.unwrap());
+            assert_eq!(with.facts.model_reuses, periods);
             assert_eq!(without.facts.model_reuses, 0);
             let early = (0.1 / sc.timing.period()) as usize;
             let mut differs = false;

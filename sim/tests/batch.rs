@@ -99,6 +99,49 @@ fn noise_disturbance_friction_and_delay_per_lane_equal_their_single_runs() {
 }
 
 #[test]
+fn the_first_stage_reuse_with_friction_delay_disturbance_and_a_parametric_plant() {
+    // ideal sensors and plants that are their controllers' models: ur5-geared (friction in the
+    // plant only, which the first stage adds to the net torque) with a computation delay and a
+    // disturbance, and a varied plant that the controllers believe exactly (parametric code on
+    // both sides, compared by value)
+    let sims: Vec<Simulation> = (0..4)
+        .map(|k| {
+            let mut s = Scenario::load("paper").unwrap();
+            s.duration = 0.6;
+            s.seed = 7 + k as u64;
+            s.initial_offset = [0.005 * k as f64; 6];
+            s.timing.delay_samples = 2;
+            s.disturbance = Some(DisturbanceSpec::Noise {
+                rms: [1.0, 1.0, 1.0, 0.01, 0.01, 0.01],
+                bandwidth: 20.0,
+                components: 8,
+            });
+            s.robot = sim::robot::RobotName::resolve("ur5-geared", None).unwrap();
+            s.friction = s.robot.file_friction();
+            Simulation::new(&s).unwrap()
+        })
+        .collect();
+    assert!(sims[0].plant().friction.is_some());
+    assert!(sims.iter().all(|s| s.reuses_controller_model()));
+    assert_batches_equal_single_runs::<f64x4>(&sims, 4);
+    let varied: Vec<Simulation> = (0..4)
+        .map(|k| {
+            let mut s = perturbed(k, 0.6, "paper");
+            s.belief.mismatch = s.mismatch;
+            Simulation::new(&s).unwrap()
+        })
+        .collect();
+    assert!(varied.iter().all(|s| matches!(
+        s.nominal(),
+        sim::model::RigidBodyModel::Parametric(_)
+    ) && s.reuses_controller_model()));
+    let run = &varied[0].scenario().compare[3];
+    let alone = varied[0].run(run, &mut NoSink, &mut |_| {}).unwrap();
+    assert_eq!(alone.facts.model_reuses, 600);
+    assert_batches_equal_single_runs::<f64x8>(&varied, 4);
+}
+
+#[test]
 fn the_nominal_plant_in_lanes_equals_its_single_run() {
     let sims: Vec<Simulation> = (0..4)
         .map(|k| {
@@ -115,8 +158,8 @@ fn the_nominal_plant_in_lanes_equals_its_single_run() {
     // plant = belief, ideal sensor: every first RK4 stage takes the controller's M̂, ĥ, in the
     // single run and (the counters are part of the comparison) in the batch
     assert!(sims[0].reuses_controller_model());
-    let run = &sims[0].scenario().compare[0];
-    let alone = sims[0].run(run, &mut NoSink, &mut |_| {}).unwrap();
+    let run = sims[0].scenario().compare[0].clone();
+    let alone = sims[0].run(&run, &mut NoSink, &mut |_| {}).unwrap();
     assert_eq!(alone.facts.model_reuses, 1000);
     assert_batches_equal_single_runs::<f64x4>(&sims, 4);
     // and with a lane that diverges (masked, restarted) among eight
@@ -128,6 +171,8 @@ fn the_nominal_plant_in_lanes_equals_its_single_run() {
         s.divergence_factor = if k == 5 { 0.02 } else { s.divergence_factor };
         Simulation::new(&s).unwrap()
     }));
+    let stopped = sims[5].run(&run, &mut NoSink, &mut |_| {}).unwrap();
+    assert!(stopped.stop.is_some(), "lane 5 is meant to diverge");
     assert_batches_equal_single_runs::<f64x8>(&sims, 8);
 }
 
