@@ -75,22 +75,28 @@ fn perturbed_plants_in_lanes_equal_their_single_runs() {
     assert_batches_equal_single_runs::<f64x8>(&sims[..3], 3);
 }
 
+/// `s` on `ur5-geared` (its friction in the plant) with two samples of computation delay and a
+/// band-limited disturbance noise.
+fn geared_delayed_and_disturbed(mut s: Scenario) -> Simulation {
+    s.timing.delay_samples = 2;
+    s.disturbance = Some(DisturbanceSpec::Noise {
+        rms: [1.0, 1.0, 1.0, 0.01, 0.01, 0.01],
+        bandwidth: 20.0,
+        components: 8,
+    });
+    s.robot = sim::robot::RobotName::resolve("ur5-geared", None).unwrap();
+    s.friction = s.robot.file_friction();
+    Simulation::new(&s).unwrap()
+}
+
 #[test]
 fn noise_disturbance_friction_and_delay_per_lane_equal_their_single_runs() {
     let sims: Vec<Simulation> = (0..4)
         .map(|k| {
             let mut s = perturbed(k, 0.6, "noise");
-            // velocity by filtered difference of the noisy positions, two samples of delay
+            // velocity by filtered difference of the noisy positions
             s.sensor.velocity_from_difference = true;
-            s.timing.delay_samples = 2;
-            s.disturbance = Some(DisturbanceSpec::Noise {
-                rms: [1.0, 1.0, 1.0, 0.01, 0.01, 0.01],
-                bandwidth: 20.0,
-                components: 8,
-            });
-            s.robot = sim::robot::RobotName::resolve("ur5-geared", None).unwrap();
-            s.friction = s.robot.file_friction();
-            Simulation::new(&s).unwrap()
+            geared_delayed_and_disturbed(s)
         })
         .collect();
     assert!(sims[0].plant().friction.is_some());
@@ -110,15 +116,7 @@ fn the_first_stage_reuse_with_friction_delay_disturbance_and_a_parametric_plant(
             s.duration = 0.6;
             s.seed = 7 + k as u64;
             s.initial_offset = [0.005 * k as f64; 6];
-            s.timing.delay_samples = 2;
-            s.disturbance = Some(DisturbanceSpec::Noise {
-                rms: [1.0, 1.0, 1.0, 0.01, 0.01, 0.01],
-                bandwidth: 20.0,
-                components: 8,
-            });
-            s.robot = sim::robot::RobotName::resolve("ur5-geared", None).unwrap();
-            s.friction = s.robot.file_friction();
-            Simulation::new(&s).unwrap()
+            geared_delayed_and_disturbed(s)
         })
         .collect();
     assert!(sims[0].plant().friction.is_some());
