@@ -350,7 +350,20 @@ impl<M: Dynamics> Fgstsm<M> {
         (joint_array(s), joint_array(v_eq))
     }
 
-    /// Schedules k1 from (s, ṡ) and returns τ = M̂(v_eq + k1 sw(s) + K2 s) + ĥ.
+    /// The scheduled k1 and the switching acceleration `k1 ⊙ sw(s) + K2 ⊙ s` (rad/s²) from (s, ṡ).
+    fn switching(&self, s: &[f64; DOF], s_dot: &[f64; DOF]) -> ([f64; DOF], [f64; DOF]) {
+        let (k1, v_sw) = self.joints.switching_acceleration(
+            &self.scheduler,
+            self.scheduler.joint_constants(),
+            self.gains.switching,
+            joints(s),
+            joints(s_dot),
+        );
+        (joint_array(k1), joint_array(v_sw))
+    }
+
+    /// Schedules k1 from (s, ṡ) and returns τ = M̂(v_eq + k1 sw(s) + K2 s) + ĥ, writing the
+    /// step's signals.
     fn finish(
         &self,
         state: &JointState,
@@ -359,17 +372,9 @@ impl<M: Dynamics> Fgstsm<M> {
         v_eq: &[f64; DOF],
         signals: &mut ControllerSignals,
     ) -> [f64; DOF] {
-        let (k1, v_sw) = self.joints.switching_acceleration(
-            &self.scheduler,
-            self.scheduler.joint_constants(),
-            self.gains.switching,
-            joints(s),
-            joints(s_dot),
-        );
-        signals.k1 = joint_array(k1);
-        signals.s = *s;
-        signals.s_dot = *s_dot;
-        linearizing_torque(&self.model, state, v_eq, &joint_array(v_sw), signals)
+        let (k1, v_sw) = self.switching(s, s_dot);
+        (signals.k1, signals.s, signals.s_dot) = (k1, *s, *s_dot);
+        linearizing_torque(&self.model, state, v_eq, &v_sw, signals)
     }
 }
 
@@ -435,10 +440,11 @@ impl<M: Dynamics> Controller for Fgstsm<M> {
     fn torque(&mut self, _t: f64, state: &JointState, reference: &Reference) -> [f64; DOF] {
         let (s, v_eq) = self.surface_and_equivalent(state, reference);
         let s_dot = *self.filter.update(&s);
-        let mut signals = self.signals;
-        let tau = self.finish(state, &s, &s_dot, &v_eq, &mut signals);
-        self.signals = signals;
-        tau
+        // `finish` with the signals written in place (no copy of them in and out)
+        let (k1, v_sw) = self.switching(&s, &s_dot);
+        let signals = &mut self.signals;
+        (signals.k1, signals.s, signals.s_dot) = (k1, s, s_dot);
+        linearizing_torque(&self.model, state, &v_eq, &v_sw, &mut self.signals)
     }
 
     /// Continuous-time form: the ṡ filter is the state `z` of a first-order low-pass of s,
