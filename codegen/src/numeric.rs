@@ -1,7 +1,7 @@
 //! The numeric reference: the generic algorithms instantiated with `f64` on fixed-size arrays.
 //!
 //! This is the honest recursive baseline the generated code is compared against: recursive
-//! Newton–Euler for τ, h, g; a composite-rigid-body pass for M; LDLᵀ for forward dynamics;
+//! Newton–Euler for τ, h, g; a composite-rigid-body pass for M; a tip-first UDUᵀ factorisation for forward dynamics;
 //! constant transforms precomputed in [`Model`]; no allocation.
 
 use crate::crba;

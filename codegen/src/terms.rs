@@ -5,7 +5,7 @@
 //!   gravity), whichever gives fewer operations after dead-code elimination;
 //! * the Coriolis matrix from Christoffel symbols of M,
 //!   C_ij = ½ Σ_k (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k, so that Ṁ − 2C is skew-symmetric;
-//! * forward dynamics q̈ = M⁻¹(τ − h) with an unrolled LDLᵀ solve.
+//! * forward dynamics q̈ = M⁻¹(τ − h) with an unrolled tip-first UDUᵀ solve.
 
 use crate::base_parameters::BaseParameters;
 use crate::crba;
@@ -319,7 +319,7 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
         traced(
             all,
             "forward_dynamics_p",
-            "Forward dynamics q̈ = M(q)⁻¹(τ − h(q, q̇)) (rad/s²) for base parameters β, unrolled LDLᵀ.",
+            "Forward dynamics q̈ = M(q)⁻¹(τ − h(q, q̇)) (rad/s²) for base parameters β, unrolled tip-first UDUᵀ solve.",
             vec![Beta, Q, Qd, Tau],
             Shape::Vector,
             |g| {
@@ -532,7 +532,7 @@ pub fn trace_all(
         traced(
             selection,
             "forward_dynamics",
-            "Forward dynamics q̈ = M(q)⁻¹(τ − C(q, q̇)q̇ − g(q)) (rad/s²), with an unrolled LDLᵀ solve.",
+            "Forward dynamics q̈ = M(q)⁻¹(τ − C(q, q̇)q̇ − g(q)) (rad/s²), with an unrolled tip-first UDUᵀ solve.",
             vec![Q, Qd, Tau],
             Shape::Vector,
             |g| {

@@ -1,7 +1,7 @@
 //! q̈ = M⁻¹ b for a mass matrix already evaluated, for one state (`f64`) or a batch of states in
 //! SIMD lanes: the plant's first Runge–Kutta stage when it reuses the controller's M̂ and ĥ.
 //!
-//! The factorisation is the generator's own LDLᵀ ([`codegen::solve::solve_spd`], the solve the
+//! The factorisation is the generator's own tip-first UDUᵀ factorisation ([`codegen::solve::solve_spd`], the solve the
 //! generated forward dynamics is traced from), run over any [`Lane`] type through a transparent
 //! wrapper, so lane k of a batch is bit for bit the `f64` solve of state k.
 
@@ -96,7 +96,7 @@ mod tests {
             let want = robot.forward_dynamics(&q, &qd, &tau);
             let scale = want.iter().fold(1.0f64, |a, w| a.max(w.abs()));
             for i in 0..DOF {
-                // two LDLᵀ solves of one matrix: they differ only in rounding
+                // two UDUᵀ solves of one matrix: they differ only in rounding
                 assert!(
                     (got[i] - want[i]).abs() <= 1e-12 * scale,
                     "state {k}, joint {i}: {} vs {}",
