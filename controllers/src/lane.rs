@@ -29,6 +29,8 @@ pub trait Lane: Real + PartialEq {
     fn max(self, other: Self) -> Self;
     /// Largest integer ≤ x.
     fn floor(self) -> Self;
+    /// √x, correctly rounded (IEEE `sqrt`).
+    fn sqrt(self) -> Self;
     /// The magnitude of `self` with the sign bit of `sign`.
     fn copysign(self, sign: Self) -> Self;
     /// Lane-wise `self < other`.
@@ -78,6 +80,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn floor(self) -> Self {
         f64::floor(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
     }
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
@@ -144,6 +150,10 @@ macro_rules! wide_lane {
             #[inline(always)]
             fn floor(self) -> Self {
                 <$lanes>::floor(self)
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                <$lanes>::sqrt(self)
             }
             #[inline(always)]
             fn copysign(self, sign: Self) -> Self {
@@ -314,6 +324,10 @@ impl Lane for JointLanes {
     #[inline(always)]
     fn floor(self) -> Self {
         self.map(Lane::floor)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(Lane::sqrt)
     }
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {

@@ -4,9 +4,10 @@
 //! perturbed through the parametric generated code, its own disturbance, sensor and noise seed)
 //! and a [`ControllerRun`] — through the digital closed loop at once: the controller
 //! ([`LaneController`]) and the plant's RK4 integration ([`LaneModel`]) evaluate every lane in
-//! one SIMD pass; the reference, the sensor, saturation, the computation delay, the
-//! disturbance and friction torques and the metrics stay per run (scalar, the code the single
-//! run uses). Every operation on a lane is the single run's, so each member's result equals
+//! one SIMD pass, and so do the metrics when the members share one metrics configuration
+//! ([`LaneMetrics`], else each run pushes its own samples); the reference, the sensor,
+//! saturation, the computation delay and the disturbance and friction torques stay per run
+//! (scalar, the code the single run uses). Every operation on a lane is the single run's, so each member's result equals
 //! its [`Simulation::run`] result bit for bit (`sim/tests/batch.rs`); only the wall-time facts
 //! differ (a member's wall time is the batch's divided by its members).
 //!
@@ -33,7 +34,7 @@ use crate::SimError;
 use crate::config::{ControllerRun, Mode};
 use crate::integrate::{rk4_substeps, rk4_substeps_from_slope};
 use crate::mass_solve::accelerations;
-use crate::metrics::MetricsAccumulator;
+use crate::metrics::{LaneMetricSample, LaneMetrics, MetricsAccumulator};
 use crate::model::RigidBodyModel;
 use crate::plant::{Disturbance, STATE, Sensor, split, stack_state};
 use crate::simulate::{
@@ -289,6 +290,10 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
     let period = sc0.timing.period();
     let n_steps = key.steps;
     let substeps = key.substeps;
+    // each member's metrics configuration (its reaching bands are solved for: built once)
+    let metrics_configs: Vec<_> = (0..T::LANES)
+        .map(|k| member(k).simulation.metrics_config(member(k).run))
+        .collect();
     let mut lanes: Vec<RunState<'_>> = (0..T::LANES)
         .map(|k| {
             let m = member(k);
@@ -300,7 +305,7 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                 run: m.run,
                 sensor: Sensor::new(sc.sensor, sc.seed, period),
                 delay: sim.initial_delay_queue(&x0),
-                metrics: MetricsAccumulator::new(sim.metrics_config(m.run)),
+                metrics: MetricsAccumulator::new(metrics_configs[k].clone()),
                 facts: RunFacts {
                     substeps: Some(substeps),
                     ..RunFacts::default()
@@ -312,6 +317,16 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         })
         .collect();
     let mut x: [T; STATE] = std::array::from_fn(|i| T::from_lanes(|k| lanes[k].x0[i]));
+    // Lanes with one metrics configuration (a campaign over plants) accumulate their metrics
+    // together, lane-wise; otherwise each run pushes its own samples.
+    let mut lane_metrics = metrics_configs
+        .iter()
+        .all(|c| *c == metrics_configs[0])
+        .then(|| LaneMetrics::<T>::new(metrics_configs[0].clone()));
+    // an ideal sensor measures the true state: the lanes need not be unpacked for it
+    let ideal_sensors = lanes
+        .iter()
+        .all(|lane| lane.sim.scenario().sensor.is_ideal());
 
     // The reference, its flange position and the feed-forward torque of the metrics are
     // computed once per sample instant when every member tracks the same reference with the
@@ -331,6 +346,7 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
     let mut feed_forward = [[0.0; DOF]; MAX_LANES];
     let mut reference_terms = [ReferenceTerms::default(); MAX_LANES];
     let mut measured = [JointState::default(); MAX_LANES];
+    let mut clipped_lanes = [false; MAX_LANES];
     for k in 0..=n_steps {
         let t = k as f64 * period;
         let last = k >= n_steps;
@@ -346,6 +362,9 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                 desired[l] = desired[0];
                 feed_forward[l] = feed_forward[0];
             }
+            if ideal_sensors && lane_metrics.is_some() {
+                continue;
+            }
             let q = std::array::from_fn(|i| x[i].lane(l));
             let qd = std::array::from_fn(|i| x[DOF + i].lane(l));
             measured[l] = lane.sensor.measure(&q, &qd);
@@ -354,9 +373,16 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         let flange = nominal_robot
             .forward_kinematics_lanes(&std::array::from_fn(|i| x[i]))
             .1;
-        let state = LaneState {
-            q: std::array::from_fn(|i| T::from_lanes(|l| measured[l].q[i])),
-            qd: std::array::from_fn(|i| T::from_lanes(|l| measured[l].qd[i])),
+        let state = if ideal_sensors {
+            LaneState {
+                q: std::array::from_fn(|i| x[i]),
+                qd: std::array::from_fn(|i| x[DOF + i]),
+            }
+        } else {
+            LaneState {
+                q: std::array::from_fn(|i| T::from_lanes(|l| measured[l].q[i])),
+                qd: std::array::from_fn(|i| T::from_lanes(|l| measured[l].qd[i])),
+            }
         };
         let reference = LaneReference {
             q: std::array::from_fn(|i| T::from_lanes(|l| references[l].q[i])),
@@ -370,11 +396,16 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             let tau_command = std::array::from_fn(|i| command[i].lane(l));
             let (limited, clipped) = sim.plant().saturate(&tau_command);
             applied[l] = sim.delayed(&mut lane.delay, limited);
+            clipped_lanes[l] = clipped;
             if lane.stop.is_some() {
                 continue;
             }
             lane.facts.controller_steps += 1;
             lane.facts.controller_evaluations += 1;
+            lane.t_reached = t;
+            if lane_metrics.is_some() {
+                continue;
+            }
             let reference = references[l];
             let sample = Sample {
                 t,
@@ -398,7 +429,25 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             };
             lane.metrics
                 .push(&metric_sample(&sample, feed_forward[l], clipped, !last));
-            lane.t_reached = t;
+        }
+        if let Some(metrics) = &mut lane_metrics {
+            let pack = |v: &[[f64; DOF]; MAX_LANES]| -> [T; DOF] {
+                std::array::from_fn(|i| T::from_lanes(|l| v[l][i]))
+            };
+            // ‖p − p_d‖ in the single run's order of operations
+            let d: [T; 3] = std::array::from_fn(|i| flange[i] - T::from_lanes(|l| desired[l][i]));
+            metrics.push(&LaneMetricSample {
+                t,
+                e: std::array::from_fn(|i| reference.q[i] - x[i]),
+                tau: pack(&applied),
+                tau_command: command,
+                tau_ff: pack(&feed_forward),
+                s: signals.s,
+                k1: signals.k1,
+                cartesian_error: (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(),
+                saturated: T::from_lanes(|l| f64::from(u8::from(clipped_lanes[l]))),
+                applied: !last,
+            });
         }
         if last || lanes.iter().all(|l| l.stop.is_some()) {
             break;
@@ -461,6 +510,9 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                 lane.stop = Some(StopReason::Interrupted { t: lane.t_reached });
             }
             if lane.stop.is_some() {
+                if let Some(metrics) = &lane_metrics {
+                    lane.metrics = metrics.lane(l);
+                }
                 // masked: the lane restarts from its initial state, its samples uncounted
                 for (i, xi) in x.iter_mut().enumerate() {
                     let mut values = [0.0; MAX_LANES];
@@ -469,6 +521,13 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                     }
                     *xi = T::from_lanes(|j| values[j]);
                 }
+            }
+        }
+    }
+    if let Some(metrics) = &lane_metrics {
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if lane.stop.is_none() {
+                lane.metrics = metrics.lane(l);
             }
         }
     }

@@ -29,6 +29,9 @@ use std::collections::BTreeMap;
 use controllers::DOF;
 use serde::Serialize;
 
+mod lanes;
+pub use lanes::{LaneMetricSample, LaneMetrics};
+
 /// Static parameters of the metric accumulator.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MetricsConfig {

@@ -1,7 +1,8 @@
 //! Batched closed loops against single runs: every member of a batch gets, bit for bit, the
 //! metrics, stop reason and counters of its own `Simulation::run`, for every law, 4 and 8
 //! lanes, full and partial batches, perturbed plants (parametric code, a β per lane), sensor
-//! noise, disturbances, friction and a run that diverges while the others go on.
+//! noise, disturbances, friction, members with their own metric settings and a run that diverges
+//! while the others go on.
 
 use sim::batch::{BatchMember, NotBatchable, batch_key, simulate_batch};
 use sim::config::{ControllerRun, DisturbanceSpec, Mismatch, Scenario};
@@ -73,6 +74,21 @@ fn perturbed_plants_in_lanes_equal_their_single_runs() {
     assert_batches_equal_single_runs::<f64x8>(&sims, 8);
     // a partial batch: 3 members in 8 lanes
     assert_batches_equal_single_runs::<f64x8>(&sims[..3], 3);
+}
+
+#[test]
+fn members_with_their_own_metric_settings_equal_their_single_runs() {
+    // the lanes cannot share one metrics accumulator: each run pushes its own samples
+    let sims: Vec<Simulation> = (0..4)
+        .map(|k| {
+            let mut s = perturbed(k, 0.5, "paper");
+            s.window_start = 0.05 * k as f64;
+            s.bands = vec![1e-2, 1e-3 * (k + 1) as f64];
+            Simulation::new(&s).unwrap()
+        })
+        .collect();
+    assert_batches_equal_single_runs::<f64x4>(&sims, 4);
+    assert_batches_equal_single_runs::<f64x8>(&sims, 4);
 }
 
 /// `s` on `ur5-geared` (its friction in the plant) with two samples of computation delay and a
