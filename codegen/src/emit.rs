@@ -523,7 +523,13 @@ pub enum RuntimeLocation {
 /// Source of the `Real` trait: the arithmetic the generated code needs, implemented for `f64`
 /// and `f32`, with a branch-free sin/cos (Cody–Waite reduction by π/2, minimax polynomials on
 /// [−π/4, π/4], quadrant selection by bit masks) and `tanh` from `libm` (works with and without std).
+/// `f64`'s six-angle sin/cos is the portable `sin_cos6_f64` (stage by stage over the array).
 pub fn emit_runtime() -> TokenStream {
+    emit_runtime_with_f64_sin_cos6(quote! { sin_cos6_f64(x) })
+}
+
+/// [`emit_runtime`] with `body` as `<f64 as Real>::sin_cos6`'s body (its argument is `x`).
+fn emit_runtime_with_f64_sin_cos6(body: TokenStream) -> TokenStream {
     quote! {
         /// Floating-point type the generated dynamics are generic over (`f64`, `f32`).
         pub trait Real:
@@ -620,7 +626,7 @@ pub fn emit_runtime() -> TokenStream {
             }
             #[inline(always)]
             fn sin_cos6(x: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
-                sin_cos6_f64(x)
+                #body
             }
             #[inline(always)]
             fn tanh(self) -> Self {
@@ -877,6 +883,25 @@ pub fn generate_module(
 /// lane in both, as in the scalar.
 pub fn emit_lane_runtime() -> TokenStream {
     quote! {
+        /// (sin xᵢ, cos xᵢ) of six f64 angles in two passes of the f64x4 `Real::sin_cos` (two
+        /// lanes idle): the reduction and polynomials of `sin_cos6_f64`, operation for operation,
+        /// so the same bits, in vector instructions the compiler does not find for the array
+        /// form. Two 256-bit passes, not one 512-bit one: on this project's AVX-512 machine the
+        /// 512-bit pass made the scalar code around it 30–50 % slower (a lower clock), the 256-bit
+        /// passes take g(q) from 28 to 20 ns and forward dynamics from 96 to 86 ns.
+        #[inline(always)]
+        pub fn sin_cos6_f64x4x2(x: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
+            let low = wide::f64x4::new([x[0], x[1], x[2], x[3]]);
+            let high = wide::f64x4::new([x[4], x[5], 0.0, 0.0]);
+            let (s0, c0) = <wide::f64x4 as Real>::sin_cos(low);
+            let (s1, c1) = <wide::f64x4 as Real>::sin_cos(high);
+            let (s0, c0, s1, c1) = (s0.to_array(), c0.to_array(), s1.to_array(), c1.to_array());
+            (
+                [s0[0], s0[1], s0[2], s0[3], s1[0], s1[1]],
+                [c0[0], c0[1], c0[2], c0[3], c1[0], c1[1]],
+            )
+        }
+
         /// (sin xᵢ, cos xᵢ) of six lane vectors, each through the type's own `Real::sin_cos`
         /// (never the lane type's inherent `sin_cos`, which is another polynomial).
         #[inline(always)]
@@ -969,9 +994,9 @@ pub fn emit_lane_runtime() -> TokenStream {
 }
 
 /// The `Real` runtime with the lane implementations of [`emit_lane_runtime`] (the including
-/// crate depends on `wide`).
+/// crate depends on `wide`); `f64`'s six-angle sin/cos runs in two f64x4 passes (`sin_cos6_f64x4x2`).
 pub fn generate_runtime_with_lanes() -> Result<String, syn::Error> {
-    let mut tokens = emit_runtime();
+    let mut tokens = emit_runtime_with_f64_sin_cos6(quote! { sin_cos6_f64x4x2(x) });
     tokens.extend(emit_lane_runtime());
     let body = format_tokens(tokens)?;
     Ok(format!(

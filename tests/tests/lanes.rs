@@ -85,3 +85,43 @@ fn every_f32_lane_equals_the_f32_scalar_result() {
         }
     }
 }
+
+/// `f64`'s six-angle sin/cos (what every scalar generated function calls) runs two f64x4 passes of the lane kernel;
+/// it must give the bits of the portable array form `sin_cos6_f64` for every finite angle, so the
+/// scalar results do not depend on which runtime a crate includes.
+#[test]
+fn the_scalar_six_angle_sin_cos_is_the_portable_one_bit_for_bit() {
+    use std::f64::consts::FRAC_PI_4;
+    use ur5_dyn_generated::{Real, sin_cos6_f64, sin_cos6_f64x4x2};
+    let mut rng = TestRng::new(0x5C6);
+    let mut angles: Vec<f64> = vec![0.0, -0.0, 1e-300, -1e-300, f64::MIN_POSITIVE, 1e6, -1e6];
+    // every quadrant boundary of the first 64 octants, and an ulp either side
+    for k in -64..=64 {
+        let x = f64::from(k) * FRAC_PI_4;
+        if k != 0 {
+            // for x ≠ 0 the neighbouring bit patterns are the neighbouring floats
+            angles.extend([
+                x,
+                f64::from_bits(x.to_bits() + 1),
+                f64::from_bits(x.to_bits() - 1),
+            ]);
+        }
+    }
+    for scale in [1e-8, 1.0, 10.0, 1e3, 1e5] {
+        angles.extend((0..20_000).map(|_| rng.uniform(-scale, scale)));
+    }
+    for chunk in angles.chunks_exact(6) {
+        let x: [f64; 6] = chunk.try_into().unwrap();
+        let (s, c) = sin_cos6_f64x4x2(&x);
+        let (ps, pc) = sin_cos6_f64(&x);
+        let (rs, rc) = <f64 as Real>::sin_cos6(&x);
+        for i in 0..6 {
+            assert_eq!(s[i].to_bits(), ps[i].to_bits(), "sin {}", x[i]);
+            assert_eq!(c[i].to_bits(), pc[i].to_bits(), "cos {}", x[i]);
+            assert_eq!(
+                (rs[i].to_bits(), rc[i].to_bits()),
+                (s[i].to_bits(), c[i].to_bits())
+            );
+        }
+    }
+}

@@ -59,7 +59,7 @@
 mod real {
     include!(concat!(env!("OUT_DIR"), "/real.rs"));
 }
-pub use real::{Real, sin_cos_f64};
+pub use real::{Real, sin_cos_f64, sin_cos6_f64, sin_cos6_f64x4x2};
 
 include!(concat!(env!("OUT_DIR"), "/registry_generated.rs"));
 
