@@ -577,8 +577,9 @@ fn emit_runtime_with_f64_sin_cos6(body: TokenStream) -> TokenStream {
             (s[0], c[0])
         }
 
-        /// (sin xᵢ, cos xᵢ) of six angles at once, written stage by stage over the array so the
-        /// compiler can evaluate the six independent polynomials in SIMD lanes.
+        /// (sin xᵢ, cos xᵢ) of six angles at once, written stage by stage over the array (the
+        /// portable form: rustc did not vectorise it on x86-64, so the runtime with lanes gives
+        /// `f64` the bit-identical `sin_cos6_f64x4x2` instead).
         #[inline(always)]
         #[allow(clippy::excessive_precision, clippy::unreadable_literal)]
         pub fn sin_cos6_f64(x: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
@@ -877,8 +878,9 @@ pub fn generate_module(
 
 /// The `Real` implementations for SIMD lanes of the `wide` crate (the including crate depends on
 /// it): `f64x4`, `f64x8` evaluate 4 or 8 states per call with the scalar code's sin/cos written
-/// lane-wise — the same operations in the same order, the quadrant chosen by lane masks — so each
-/// lane is bit-identical to the `f64` result (no operation is fused); `f32x8`, `f32x16` take
+/// lane-wise — the same operations in the same order, the quadrant and signs taken from the same
+/// bits by lane masks — so each lane is bit-identical to the `f64` result for every input (no
+/// operation is fused); `f32x8`, `f32x16` take
 /// sin/cos per lane through the f64 function, as the `f32` scalar does; tanh is `libm`'s per
 /// lane in both, as in the scalar.
 pub fn emit_lane_runtime() -> TokenStream {
@@ -911,7 +913,7 @@ pub fn emit_lane_runtime() -> TokenStream {
         }
 
         macro_rules! real_f64_lanes {
-            ($lanes:ty) => {
+            ($lanes:ty, $bits:ty) => {
                 impl Real for $lanes {
                     #[inline(always)]
                     fn lit(x: f64) -> Self {
@@ -930,16 +932,17 @@ pub fn emit_lane_runtime() -> TokenStream {
                         let sin_y = y + y * z * ps;
                         let pc = (s(C1) + s(C2) * z) + z2 * (s(C3) + s(C4) * z) + z4 * (s(C5) + s(C6) * z);
                         let cos_y = s(1.0) - s(0.5) * z + z2 * pc;
-                        // quadrant q = k mod 4 ∈ {0, 1, 2, 3} (exact: k is an integer-valued float)
-                        let q = k - s(4.0) * (k * s(0.25)).floor();
-                        let odd = (q - s(2.0) * (q * s(0.5)).floor()).simd_eq(s(1.0));
-                        let sin_abs = odd.select(cos_y, sin_y);
-                        let cos_abs = odd.select(sin_y, cos_y);
-                        let sin_negative = q.simd_ge(s(2.0));
-                        let cos_negative = q.simd_eq(s(1.0)) | q.simd_eq(s(2.0));
+                        // the quadrant from the low bits of `shifted` and the signs by bit masks,
+                        // exactly as `sin_cos6_f64` does, so both agree for every input
+                        let quadrant: $bits = wide::bytemuck::cast(shifted);
+                        let one = <$bits>::splat(1);
+                        let two = <$bits>::splat(2);
+                        let odd: $lanes = wide::bytemuck::cast(<$bits>::splat(0) - (quadrant & one));
+                        let sin_abs: $bits = wide::bytemuck::cast(odd.select(cos_y, sin_y));
+                        let cos_abs: $bits = wide::bytemuck::cast(odd.select(sin_y, cos_y));
                         (
-                            sin_negative.select(-sin_abs, sin_abs),
-                            cos_negative.select(-cos_abs, cos_abs),
+                            wide::bytemuck::cast(sin_abs ^ ((quadrant & two) << 62u32)),
+                            wide::bytemuck::cast(cos_abs ^ (((quadrant + one) & two) << 62u32)),
                         )
                     }
                     #[inline(always)]
@@ -955,8 +958,8 @@ pub fn emit_lane_runtime() -> TokenStream {
                 }
             };
         }
-        real_f64_lanes!(wide::f64x4);
-        real_f64_lanes!(wide::f64x8);
+        real_f64_lanes!(wide::f64x4, wide::u64x4);
+        real_f64_lanes!(wide::f64x8, wide::u64x8);
 
         macro_rules! real_f32_lanes {
             ($lanes:ty, $n:literal) => {

@@ -1,8 +1,8 @@
 //! Symmetric positive definite solve M x = b by a tip-first factorisation M = U·D·Uᵀ, for any [`Scalar`].
 //!
 //! U is unit upper triangular and D diagonal: the LDLᵀ factorisation of M with its rows and
-//! columns taken in reverse order (Featherstone's LTDL for a serial chain). The order matters to
-//! the generated code, not to the arithmetic: the tip joint's diagonal entry M_nn is a constant
+//! columns taken in reverse order (Featherstone's LTDL for a serial chain). The order changes the
+//! rounding, not the mathematics, and it matters to the generated code: the tip joint's diagonal entry M_nn is a constant
 //! (the last link's inertia about its own axis), so the first pivot's reciprocal folds to a
 //! number, and the entries a wrist's structure makes zero or repeats (the UR5's M₅₆ = 0,
 //! M₅₅ constant, M₂₆ = M₃₆ = M₄₆) fold and share in the following pivots; factoring from the base

@@ -525,7 +525,8 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         }
     }
     if let Some(metrics) = &lane_metrics {
-        for (l, lane) in lanes.iter_mut().enumerate() {
+        // the members' lanes (the padding lanes are never reported)
+        for (l, lane) in lanes.iter_mut().enumerate().take(members.len()) {
             if lane.stop.is_none() {
                 lane.metrics = metrics.lane(l);
             }

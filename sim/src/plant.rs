@@ -204,7 +204,8 @@ impl Plant {
 
     /// [`Plant::derivative`] with the plant's M(q) and h(q, q̇) at `x` already evaluated
     /// (`model`, e.g. a controller's evaluation when its model is the plant's and it measured
-    /// `x` exactly): `q̈ = M⁻¹(τ_net − h)` by LDLᵀ, no model evaluation.
+    /// `x` exactly): `q̈ = M⁻¹(τ_net − h)` by the generator's tip-first U·D·Uᵀ solve, no model
+    /// evaluation.
     #[inline]
     pub fn derivative_with_model(
         &self,

@@ -3,7 +3,7 @@
 //! Tolerance: 1e-12 relative (‖model − ref‖∞ ≤ 1e-12·‖ref‖∞) at 1000 random states per robot, for
 //! M, g, C q̇, h, τ, the fused M+h, forward dynamics and the flange pose (measured worst cases are
 //! a few 1e-15; forward dynamics, which solves with an M of condition number up to ~10⁵, stays
-//! within 1e-12 because both sides run the same LDLᵀ order on nearly identical M).
+//! within 1e-12 because both sides run the same tip-first U·D·Uᵀ order on nearly identical M).
 
 use tests::{GeneratedRobot, ROBOTS, TestRng, V6, norm_inf, relative_error};
 

@@ -110,6 +110,11 @@ fn the_scalar_six_angle_sin_cos_is_the_portable_one_bit_for_bit() {
     for scale in [1e-8, 1.0, 10.0, 1e3, 1e5] {
         angles.extend((0..20_000).map(|_| rng.uniform(-scale, scale)));
     }
+    // beyond the accurate range too: both give the same bits wherever they are finite
+    angles.extend([1e16, -1e16, 3.3e17, 1e300, -1e300, f64::MAX]);
+    while !angles.len().is_multiple_of(6) {
+        angles.push(0.5);
+    }
     for chunk in angles.chunks_exact(6) {
         let x: [f64; 6] = chunk.try_into().unwrap();
         let (s, c) = sin_cos6_f64x4x2(&x);

@@ -234,25 +234,59 @@ impl<T: Lane> LaneMetrics<T> {
         };
         let count = |v: &[T; DOF]| v.map(|x| x.lane(k) as u64);
         let mut acc = self.common.clone();
-        acc.sum_e2 = of(&self.sum_e2);
-        acc.max_e = of(&self.max_e);
-        acc.sum_e2_hold = of(&self.sum_e2_hold);
-        acc.sum_cart2 = self.sum_cart2.lane(k);
-        acc.max_cart = self.max_cart.lane(k);
-        acc.settle = self.settle.iter().map(since).collect();
-        acc.reach = since(&self.reach);
-        acc.effort = of(&self.effort);
-        acc.effort_fb = of(&self.effort_fb);
-        acc.tv = of(&self.tv);
-        acc.peak_dtau = of(&self.peak_dtau);
-        acc.prev_tau = self.prev_tau.as_ref().map(of);
-        acc.peak_tau = of(&self.peak_tau);
-        acc.over_limit = count(&self.over_limit);
-        acc.saturated_samples = self.saturated_samples.lane(k) as u64;
-        acc.sum_k1 = of(&self.sum_k1);
-        acc.ring = self.ring.iter().map(of).collect();
-        acc.ring_sum = of(&self.ring_sum);
-        acc.hf_sum2 = of(&self.hf_sum2);
+        // every per-lane field by name, so a field added to the accumulator must be placed here
+        let MetricsAccumulator {
+            cfg: _,
+            n: _,
+            sum_e2,
+            max_e,
+            n_hold: _,
+            sum_e2_hold,
+            sum_cart2,
+            max_cart,
+            settle,
+            reach,
+            n_applied: _,
+            effort,
+            effort_fb,
+            tv,
+            peak_dtau,
+            prev_tau,
+            peak_tau,
+            over_limit,
+            saturated_samples,
+            sum_k1,
+            half: _,
+            ring,
+            ring_pos: _,
+            ring_len: _,
+            ring_sum,
+            hf_sum2,
+            hf_n: _,
+            t_first: _,
+            t_last: _,
+            t_last_applied: _,
+            t_seen: _,
+        } = &mut acc;
+        *sum_e2 = of(&self.sum_e2);
+        *max_e = of(&self.max_e);
+        *sum_e2_hold = of(&self.sum_e2_hold);
+        *sum_cart2 = self.sum_cart2.lane(k);
+        *max_cart = self.max_cart.lane(k);
+        *settle = self.settle.iter().map(since).collect();
+        *reach = since(&self.reach);
+        *effort = of(&self.effort);
+        *effort_fb = of(&self.effort_fb);
+        *tv = of(&self.tv);
+        *peak_dtau = of(&self.peak_dtau);
+        *prev_tau = self.prev_tau.as_ref().map(of);
+        *peak_tau = of(&self.peak_tau);
+        *over_limit = count(&self.over_limit);
+        *saturated_samples = self.saturated_samples.lane(k) as u64;
+        *sum_k1 = of(&self.sum_k1);
+        *ring = self.ring.iter().map(of).collect();
+        *ring_sum = of(&self.ring_sum);
+        *hf_sum2 = of(&self.hf_sum2);
         acc
     }
 }
@@ -261,8 +295,6 @@ impl<T: Lane> LaneMetrics<T> {
 mod tests {
     use super::*;
     use crate::metrics::MetricSample;
-
-    const LANES: usize = 4;
 
     fn config() -> MetricsConfig {
         MetricsConfig {
@@ -293,8 +325,12 @@ mod tests {
         if l == 2 && k == 170 {
             e[3] = f64::NAN;
         }
+        // a NaN torque and flange error in lane 1: the maxima keep their value (f64::max)
+        let poisoned = l == 1 && k == 200;
         let tau: [f64; DOF] = std::array::from_fn(|i| {
-            if k.is_multiple_of(7) {
+            if poisoned && i == 2 {
+                f64::NAN
+            } else if k.is_multiple_of(7) {
                 // a repeated torque: zero steps and ties in every maximum
                 10.0
             } else {
@@ -307,6 +343,7 @@ mod tests {
             + (flange[1] - desired[1]).powi(2)
             + (flange[2] - desired[2]).powi(2))
         .sqrt();
+        let cartesian_error = if poisoned { f64::NAN } else { cartesian_error };
         MetricSample {
             t,
             e,
@@ -321,20 +358,25 @@ mod tests {
         }
     }
 
-    fn pack(f: impl Fn(usize) -> [f64; DOF]) -> [wide::f64x4; DOF] {
-        let v: [[f64; DOF]; LANES] = std::array::from_fn(f);
-        std::array::from_fn(|i| wide::f64x4::from_lanes(|l| v[l][i]))
+    fn pack<T: Lane>(f: impl Fn(usize) -> [f64; DOF]) -> [T; DOF] {
+        let v: Vec<[f64; DOF]> = (0..T::LANES).map(f).collect();
+        std::array::from_fn(|i| T::from_lanes(|l| v[l][i]))
     }
 
     #[test]
     fn every_lane_is_its_scalar_accumulator_bit_for_bit() {
+        lanes_equal_scalars::<wide::f64x4>();
+        lanes_equal_scalars::<wide::f64x8>();
+    }
+
+    fn lanes_equal_scalars<T: Lane>() {
         let last = 300;
-        let mut scalars: Vec<MetricsAccumulator> = (0..LANES)
+        let mut scalars: Vec<MetricsAccumulator> = (0..T::LANES)
             .map(|_| MetricsAccumulator::new(config()))
             .collect();
-        let mut lanes = LaneMetrics::<wide::f64x4>::new(config());
+        let mut lanes = LaneMetrics::<T>::new(config());
         for k in 0..=last {
-            let samples: [MetricSample; LANES] = std::array::from_fn(|l| sample(l, k, last));
+            let samples: Vec<MetricSample> = (0..T::LANES).map(|l| sample(l, k, last)).collect();
             for (acc, s) in scalars.iter_mut().zip(&samples) {
                 acc.push(s);
             }
@@ -346,8 +388,8 @@ mod tests {
                 tau_ff: pack(|l| samples[l].tau_ff),
                 s: pack(|l| samples[l].s),
                 k1: pack(|l| samples[l].k1),
-                cartesian_error: wide::f64x4::from_lanes(|l| samples[l].cartesian_error),
-                saturated: wide::f64x4::from_lanes(|l| f64::from(u8::from(samples[l].saturated))),
+                cartesian_error: T::from_lanes(|l| samples[l].cartesian_error),
+                saturated: T::from_lanes(|l| f64::from(u8::from(samples[l].saturated))),
                 applied: samples[0].applied,
             });
             if k == 120 {
@@ -373,13 +415,15 @@ mod tests {
         assert!(scalars[2].finish(None).max_error.unwrap()[3].is_nan());
         assert!(lane0.saturated_samples > 0);
         assert!(lane0.samples_over_limit.iter().any(|&n| n > 0));
+        let lane1 = scalars[1].finish(None);
+        assert!(lane1.peak_torque.unwrap()[2].is_finite() && lane1.cartesian_max_mm.is_some());
     }
 
     #[test]
     fn the_lane_square_root_is_the_scalar_one() {
         for x in [0.0, 1e-300, 2.0, 0.3, 1e300, f64::NAN, f64::INFINITY] {
             let lanes = wide::f64x4::from_lanes(|l| x * (l + 1) as f64);
-            for l in 0..LANES {
+            for l in 0..4 {
                 let want = (x * (l + 1) as f64).sqrt();
                 assert_eq!(lanes.sqrt().lane(l).to_bits(), want.to_bits(), "{x}");
             }
