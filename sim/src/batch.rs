@@ -7,9 +7,10 @@
 //! one SIMD pass, and so do the metrics when the members share one metrics configuration
 //! ([`LaneMetrics`], else each run pushes its own samples); the reference, the sensor,
 //! saturation, the computation delay and the disturbance and friction torques stay per run
-//! (scalar, the code the single run uses). Every operation on a lane is the single run's, so each member's result equals
-//! its [`Simulation::run`] result bit for bit (`sim/tests/batch.rs`); only the wall-time facts
-//! differ (a member's wall time is the batch's divided by its members).
+//! (scalar, the code the single run uses). Every operation on a lane is the single run's, so
+//! each member's result equals its [`Simulation::run`] result bit for bit
+//! (`sim/tests/batch.rs`); only the wall-time facts differ (a member's wall time is the batch's
+//! divided by its members).
 //!
 //! A run that diverges is recorded as the single run would record it, then masked: its lane
 //! restarts from its initial state and its samples are no longer counted. Nothing is
