@@ -880,9 +880,8 @@ pub fn generate_module(
 /// it): `f64x4`, `f64x8` evaluate 4 or 8 states per call with the scalar code's sin/cos written
 /// lane-wise — the same operations in the same order, the quadrant and signs taken from the same
 /// bits by lane masks — so each lane is bit-identical to the `f64` result for every input (no
-/// operation is fused); `f32x8`, `f32x16` take
-/// sin/cos per lane through the f64 function, as the `f32` scalar does; tanh is `libm`'s per
-/// lane in both, as in the scalar.
+/// operation is fused); `f32x8`, `f32x16` take sin/cos per lane through the f64 function, as the
+/// `f32` scalar does; tanh is `libm`'s per lane in both, as in the scalar.
 pub fn emit_lane_runtime() -> TokenStream {
     quote! {
         /// (sin xᵢ, cos xᵢ) of six f64 angles in two passes of the f64x4 `Real::sin_cos` (two

@@ -291,10 +291,13 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
     let period = sc0.timing.period();
     let n_steps = key.steps;
     let substeps = key.substeps;
-    // each member's metrics configuration (its reaching bands are solved for: built once)
-    let metrics_configs: Vec<_> = (0..T::LANES)
-        .map(|k| member(k).simulation.metrics_config(member(k).run))
+    // each member's metrics configuration (its reaching bands are solved for: built once; the
+    // padding lanes repeat member 0's)
+    let mut metrics_configs: Vec<_> = members
+        .iter()
+        .map(|m| m.simulation.metrics_config(m.run))
         .collect();
+    metrics_configs.resize(T::LANES, metrics_configs[0].clone());
     let mut lanes: Vec<RunState<'_>> = (0..T::LANES)
         .map(|k| {
             let m = member(k);
