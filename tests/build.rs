@@ -64,6 +64,7 @@ fn main() {
              coriolis_matrix: {module}::coriolis_matrix::<f64>, inverse_dynamics: {module}::inverse_dynamics::<f64>, \
              mass_matrix_and_bias: {module}::mass_matrix_and_bias::<f64>, forward_dynamics: {module}::forward_dynamics::<f64>, \
              forward_kinematics: {module}::forward_kinematics::<f64>, friction: {module}::friction::<f64>, \
+             solve_mass_matrix: {module}::solve_mass_matrix::<f64>, \
              nominal_base_parameters: &{module}::NOMINAL_BASE_PARAMETERS, \
              base_parameters: |pi| {module}::base_parameters::<f64>(pi.try_into().expect(\"P standard parameters\")).to_vec(), \
              inverse_dynamics_p: |b, q, qd, qdd| {module}::inverse_dynamics_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd, qdd), \

@@ -296,6 +296,15 @@ fn input_tokens(input: Input) -> TokenStream {
             let j = Literal::usize_unsuffixed(j as usize);
             quote!((qd[#j] * T::lit(1.0 / COULOMB_VELOCITY_SCALE)).tanh())
         }
+        Input::MassMatrix(k) => {
+            let i = Literal::usize_unsuffixed(k as usize / DOF);
+            let j = Literal::usize_unsuffixed(k as usize % DOF);
+            quote!(m[#i][#j])
+        }
+        Input::Rhs(j) => {
+            let j = Literal::usize_unsuffixed(j as usize);
+            quote!(b[#j])
+        }
     }
 }
 
@@ -378,6 +387,7 @@ fn emit_function(f: &TracedFunction) -> TokenStream {
         let n = Ident::new(p.name(), Span::call_site());
         match p {
             Param::Beta => quote!(#n: &[T; BASE_PARAMETERS]),
+            Param::MassMatrix => quote!(#n: &[[T; 6]; 6]),
             _ => quote!(#n: &[T; 6]),
         }
     });
@@ -785,6 +795,13 @@ pub fn generate_module(
             methods[k] = MassMatrixMethod::Columns;
         }
     }
+    // the solve for the M that `mass_matrix_and_bias` returns: its structure, so its expansion
+    let fused = functions
+        .iter()
+        .position(|f| f.name == "mass_matrix_and_bias")
+        .map_or(MassMatrixMethod::CompositeRigidBody, |k| methods[k]);
+    functions.push(crate::terms::trace_mass_matrix_solve(&model, &base, fused));
+    methods.push(fused);
     for f in &functions {
         if let Some(value) = f.graph.overflow() {
             return Err(overflow(f.name, value));
@@ -796,6 +813,9 @@ pub fn generate_module(
             Input::Cos(_) => 0.8,
             Input::Qd(_) | Input::Qdd(_) | Input::Tau(_) | Input::Beta(_) => 1.0,
             Input::CoulombTanh(_) => 0.5,
+            // the identity, a mass matrix any solve handles
+            Input::MassMatrix(k) => f64::from(u8::from((k as usize).is_multiple_of(DOF + 1))),
+            Input::Rhs(_) => 1.0,
         });
         if let Some(value) = f
             .outputs

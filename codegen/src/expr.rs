@@ -35,6 +35,10 @@ pub enum Input {
     /// tanh(q̇_j / v_s), the Coulomb friction column of the regressor (v_s the robot file's
     /// `coulomb-velocity-scale`, emitted as `COULOMB_VELOCITY_SCALE`).
     CoulombTanh(u8),
+    /// M_ij of a mass matrix given as input, index 6·i + j (0-based row i, column j).
+    MassMatrix(u8),
+    /// b_j, the right-hand side of a solve M x = b.
+    Rhs(u8),
 }
 
 /// One node of the DAG.

@@ -33,6 +33,10 @@ pub enum Param {
     Tau,
     /// Base parameters β (`&[T; BASE_PARAMETERS]`).
     Beta,
+    /// A mass matrix M (`&[[T; 6]; 6]`, kg·m²).
+    MassMatrix,
+    /// The right-hand side b of M x = b.
+    Rhs,
 }
 
 impl Param {
@@ -44,6 +48,8 @@ impl Param {
             Param::Qdd => "qdd",
             Param::Tau => "tau",
             Param::Beta => "beta",
+            Param::MassMatrix => "m",
+            Param::Rhs => "b",
         }
     }
 }
@@ -258,6 +264,62 @@ pub fn folded_base_parameters(model: &Model, base: &BaseParameters) -> Vec<f64> 
 
 fn base_inertials<'g>(graph: &'g Graph, base: &BaseParameters) -> Inertials<Sym<'g>> {
     grouped_inertials(graph, base, None)
+}
+
+/// Traces `solve_mass_matrix`: x = M⁻¹b for M the robot's own mass matrix as the generated
+/// `mass_matrix_and_bias` returns it, whose expansion `method` is (the plant's first Runge–Kutta
+/// stage solves with the controller's M̂ when the two are one model).
+///
+/// The robot's structure fixes some entries of M at every q: those that are constants (the tip's
+/// M₆₆; on the UR5 also M₅₅ and M₅₆ = 0) are folded in, and entries that are one expression
+/// (the UR5's M₂₆ = M₃₆ = M₄₆) are read once. Everything else is [`solve_spd`] as written, not
+/// factored, and the graph's rewrites on it are exact (commuted operands, products with 0 and 1
+/// and folded constants), so for that M the result is bit for bit `solve_spd` evaluated in `f64`.
+/// For any other matrix (another robot's, a perturbed plant's) the folded entries are wrong.
+pub fn trace_mass_matrix_solve(
+    model: &Model,
+    base: &BaseParameters,
+    method: MassMatrixMethod,
+) -> TracedFunction {
+    let beta = folded_base_parameters(model, base);
+    let source = Graph::new();
+    let m_source = mass_matrix_sym(
+        model,
+        &grouped_inertials(&source, base, Some(beta.as_slice())),
+        &source,
+        &trig(&source),
+        method,
+    );
+    let graph = Graph::new();
+    let zero = Sym::constant(&graph, 0.0);
+    let mut m = [[zero; DOF]; DOF];
+    // the input that reads each distinct non-constant entry, by its node in the source trace
+    let mut read: std::collections::HashMap<ExprId, Sym<'_>> = std::collections::HashMap::new();
+    for i in 0..DOF {
+        for j in 0..=i {
+            let id = m_source[i][j].id;
+            m[i][j] = match source.constant_value(id) {
+                Some(value) => Sym::constant(&graph, value),
+                None => *read.entry(id).or_insert_with(|| {
+                    graph.sym(graph.var(Input::MassMatrix((DOF * i + j) as u8)))
+                }),
+            };
+            m[j][i] = m[i][j];
+        }
+    }
+    let b = inputs(&graph, Input::Rhs);
+    let outputs = ids(&solve_spd(&graph, &m, &b));
+    TracedFunction {
+        name: "solve_mass_matrix",
+        doc: "x = M⁻¹b for M this robot's mass matrix as `mass_matrix_and_bias` returns it \
+              (kg·m²; the lower triangle is read), e.g. q̈ = M⁻¹(τ − h) in rad/s² for b = τ − h \
+              in N·m: the tip-first UDUᵀ solve with M's structural constants folded in, bit for \
+              bit the same solve of that M without them. Not for any other matrix.",
+        params: vec![Param::MassMatrix, Param::Rhs],
+        shape: Shape::Vector,
+        graph,
+        outputs,
+    }
 }
 
 /// Traces the parametric functions (`…_p`, base parameters β as their first argument).

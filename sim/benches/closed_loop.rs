@@ -88,6 +88,15 @@ fn closed_loop(c: &mut Criterion) {
     g.bench_function("inverse_dynamics", |b| {
         b.iter(|| model.inverse_dynamics(black_box(&q), black_box(&qd), black_box(&tau)))
     });
+    // the first Runge–Kutta stage's solve with the controller's M̂, ĥ: the model's own (the
+    // generated code's, M's structural entries folded) against the full tip-first solve
+    let (m, h) = model.mass_matrix_and_bias(&q, &qd);
+    g.bench_function("accelerations", |b| {
+        b.iter(|| model.accelerations(black_box(&m), black_box(&tau), black_box(&h)))
+    });
+    g.bench_function("accelerations_full_solve", |b| {
+        b.iter(|| sim::mass_solve::accelerations(black_box(&m), black_box(&tau), black_box(&h)))
+    });
     g.finish();
 }
 

@@ -101,6 +101,20 @@ impl<T: Lane> LaneModel<T> {
             LaneModel::Parametric(b) => b.forward_dynamics(q, qd, tau),
         }
     }
+
+    /// q̈ = M⁻¹(τ − h) of every lane (rad/s²) for this model's own (M, h) at the lane's state
+    /// (kg·m², N·m; from [`LaneDynamics::mass_matrix_and_bias`]): the fixed code's solve with
+    /// M's structural entries folded in, or the full tip-first solve for the parametric code,
+    /// whose M has no fixed entries. Both give the bits of the full solve.
+    #[inline]
+    pub fn accelerations(&self, m: &[[T; DOF]; DOF], tau: &[T; DOF], h: &[T; DOF]) -> [T; DOF] {
+        match self {
+            LaneModel::Generated(r) => {
+                r.solve_mass_matrix_lanes(m, &std::array::from_fn(|i| tau[i] - h[i]))
+            }
+            LaneModel::Parametric(_) => accelerations(m, tau, h),
+        }
+    }
 }
 
 impl<T: Lane> LaneDynamics<T> for LaneModel<T> {
@@ -493,7 +507,8 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         x = if key.reuses_model {
             // the controller's M̂, ĥ of this sample are the plant's at x (as in the single run)
             let (_, qd) = split(&x);
-            let qdd = accelerations(&signals.mass_matrix, &net_torque(t, &qd), &signals.bias);
+            let qdd =
+                plant_model.accelerations(&signals.mass_matrix, &net_torque(t, &qd), &signals.bias);
             let k1 = stack_state(&qd, &qdd);
             rk4_substeps_from_slope(&mut f, t, &x, period, substeps, &k1)
         } else {

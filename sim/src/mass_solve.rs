@@ -1,5 +1,7 @@
 //! q̈ = M⁻¹ b for a mass matrix already evaluated, for one state (`f64`) or a batch of states in
-//! SIMD lanes: the plant's first Runge–Kutta stage when it reuses the controller's M̂ and ĥ.
+//! SIMD lanes: the plant's first Runge–Kutta stage when it reuses the controller's M̂ and ĥ, for
+//! the parametric and numeric models (the fixed generated code has its own `solve_mass_matrix`,
+//! which folds M's structural entries and gives the same bits as this solve).
 //!
 //! The factorisation is the generator's own tip-first UDUᵀ factorisation ([`codegen::solve::solve_spd`], the solve the
 //! generated forward dynamics is traced from), run over any [`Lane`] type through a transparent

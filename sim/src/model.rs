@@ -300,6 +300,25 @@ impl RigidBodyModel {
     ) -> [f64; DOF] {
         dispatch!(self, forward_dynamics(q, qd, tau))
     }
+    /// q̈ = M⁻¹(τ − h) (rad/s²) for this model's own M(q) and h(q, q̇) (kg·m², N·m) at some
+    /// state, as [`RigidBodyModel::mass_matrix_and_bias`] returned them: the generated code's
+    /// solve with M's structural entries folded in, else the full tip-first solve (the same bits
+    /// either way).
+    #[inline]
+    pub fn accelerations(
+        &self,
+        m: &[[f64; DOF]; DOF],
+        tau: &[f64; DOF],
+        h: &[f64; DOF],
+    ) -> [f64; DOF] {
+        match self {
+            RigidBodyModel::Generated(r) => {
+                r.solve_mass_matrix(m, &std::array::from_fn(|i| tau[i] - h[i]))
+            }
+            _ => crate::mass_solve::accelerations(m, tau, h),
+        }
+    }
+
     /// τ = M(q)q̈ + C(q,q̇)q̇ + g(q) (N·m).
     #[inline]
     pub fn inverse_dynamics(

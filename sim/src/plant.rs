@@ -204,8 +204,8 @@ impl Plant {
 
     /// [`Plant::derivative`] with the plant's M(q) and h(q, q̇) at `x` already evaluated
     /// (`model`, e.g. a controller's evaluation when its model is the plant's and it measured
-    /// `x` exactly): `q̈ = M⁻¹(τ_net − h)` by the generator's tip-first U·D·Uᵀ solve, no model
-    /// evaluation.
+    /// `x` exactly): `q̈ = M⁻¹(τ_net − h)` by the generator's tip-first U·D·Uᵀ solve
+    /// ([`RigidBodyModel::accelerations`]), no model evaluation.
     #[inline]
     pub fn derivative_with_model(
         &self,
@@ -216,7 +216,9 @@ impl Plant {
     ) -> [f64; STATE] {
         let (_, qd) = split(x);
         let net = self.net_torque(t, &qd, tau);
-        let qdd = crate::mass_solve::accelerations(&model.mass_matrix, &net, &model.bias);
+        let qdd = self
+            .model
+            .accelerations(&model.mass_matrix, &net, &model.bias);
         stack_state(&qd, &qdd)
     }
 }

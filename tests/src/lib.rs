@@ -50,6 +50,8 @@ pub struct GeneratedRobot {
     pub forward_kinematics: fn(&V6) -> Pose,
     /// Friction torque.
     pub friction: fn(&V6) -> V6,
+    /// x = M⁻¹b for M as `mass_matrix_and_bias` returns it.
+    pub solve_mass_matrix: fn(&M6, &V6) -> V6,
     /// β of the robot file's parameters.
     pub nominal_base_parameters: &'static [f64],
     /// β(π).

@@ -145,3 +145,40 @@ fn branch_free_sin_cos_is_accurate_to_a_few_ulp() {
     let (s, c) = tests::sin_cos_f64(f64::NAN);
     assert!(s.is_nan() && c.is_nan(), "NaN propagates");
 }
+
+/// `solve_mass_matrix` folds the entries of M that the robot's structure fixes (its constants and
+/// repeated entries), so for the M that `mass_matrix_and_bias` returns it must be, bit for bit, the
+/// full tip-first solve that reads all of them (`codegen::solve::solve_spd` in f64); and,
+/// independently of both, x must solve M x = b: q̈ = M⁻¹(τ − h) is the generated forward dynamics
+/// at τ (1e-12 relative, as forward dynamics against the reference above).
+#[test]
+fn the_structured_mass_matrix_solve_is_the_full_solve_bit_for_bit() {
+    for r in ROBOTS {
+        let mut rng = TestRng::new(0x501E + r.file.len() as u64);
+        let mut worst = 0.0f64;
+        for _ in 0..STATES {
+            let q = rng.vector(20.0);
+            let qd = rng.vector(2.0);
+            let tau = rng.vector(50.0);
+            let (m, h) = (r.mass_matrix_and_bias)(&q, &qd);
+            let b: V6 = std::array::from_fn(|i| tau[i] - h[i]);
+            let folded = (r.solve_mass_matrix)(&m, &b);
+            let full = codegen::solve::solve_spd((), &m, &b);
+            assert_eq!(
+                folded.map(f64::to_bits),
+                full.map(f64::to_bits),
+                "{}: q = {q:?}",
+                r.file
+            );
+            worst = worst.max(relative_error(
+                &folded,
+                &(r.forward_dynamics)(&q, &qd, &tau),
+            ));
+        }
+        eprintln!(
+            "{}: solve_mass_matrix vs forward dynamics {worst:.1e}",
+            r.file
+        );
+        assert!(worst <= TOL, "{}: {worst:e} relative", r.file);
+    }
+}

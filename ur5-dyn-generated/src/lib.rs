@@ -19,6 +19,7 @@
 //! | `inverse_dynamics(q, qd, qdd)` | τ = M q̈ + C q̇ + g, N·m |
 //! | `mass_matrix_and_bias(q, qd)` | (M, h) from one fused evaluation |
 //! | `forward_dynamics(q, qd, tau)` | q̈ = M⁻¹(τ − h), rad/s² (unrolled tip-first UDUᵀ solve) |
+//! | `solve_mass_matrix(m, b)` | x = M⁻¹b for M as `mass_matrix_and_bias` returns it (its structural constants folded in; not for any other matrix) |
 //! | `forward_kinematics(q)` | flange (R, p) in the base frame, p in m |
 //! | `friction(qd)` | F_v q̇ + F_c tanh(q̇/v_s), N·m (zero for the UR files) |
 //! | `base_parameters(pi)` | base parameters β(π) of standard parameters π (`STANDARD_PARAMETERS` long) |

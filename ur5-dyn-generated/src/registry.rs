@@ -225,6 +225,15 @@ impl GeneratedRobot {
         for_robot!(self, m => m::forward_dynamics::<f64>(q, qd, tau))
     }
 
+    /// x = M⁻¹b for M this robot's [`GeneratedRobot::mass_matrix_and_bias`] at any q (the
+    /// lower triangle is read), e.g. q̈ = M⁻¹(τ − h) in rad/s²: the entries the robot's
+    /// structure fixes are folded in, bit for bit the same solve without them. Not for any
+    /// other matrix.
+    #[inline]
+    pub fn solve_mass_matrix(self, m: &[[f64; 6]; 6], b: &[f64; 6]) -> [f64; 6] {
+        for_robot!(self, r => r::solve_mass_matrix::<f64>(m, b))
+    }
+
     /// Flange orientation and position (m) in the base frame.
     #[inline]
     pub fn forward_kinematics(self, q: &[f64; 6]) -> Pose {
@@ -319,6 +328,13 @@ impl GeneratedRobot {
     #[inline]
     pub fn inverse_dynamics_lanes<T: Real>(self, q: &[T; 6], qd: &[T; 6], qdd: &[T; 6]) -> [T; 6] {
         for_robot!(self, m => m::inverse_dynamics::<T>(q, qd, qdd))
+    }
+
+    /// [`GeneratedRobot::solve_mass_matrix`] of every lane (M from
+    /// [`GeneratedRobot::mass_matrix_and_bias_lanes`]).
+    #[inline]
+    pub fn solve_mass_matrix_lanes<T: Real>(self, m: &[[T; 6]; 6], b: &[T; 6]) -> [T; 6] {
+        for_robot!(self, r => r::solve_mass_matrix::<T>(m, b))
     }
 }
 
