@@ -128,6 +128,31 @@ impl Plan {
         }
     }
 
+    /// The arithmetic operation node `i` is emitted as, if any (reachable nodes only).
+    fn operation(&self, i: usize, outputs: &[ExprId]) -> Option<Operation> {
+        if !self.reachable[i] {
+            return None;
+        }
+        match self.nodes[i] {
+            Node::Add(..) => Some(Operation::Add),
+            // a · (1/b) with an unshared reciprocal is emitted as one division (counted there)
+            Node::Mul(_, b) if self.is_unbound(b, |n| matches!(n, Node::Recip(_))) => None,
+            Node::Mul(..) => Some(Operation::Mul),
+            Node::Recip(_) => Some(Operation::Div),
+            // an unshared negation under a sum becomes a subtraction and costs nothing;
+            // canonical products and reciprocals never have a negated operand
+            // a bound or output negation of a constant multiple or of a difference is
+            // emitted without one (`free_negation`)
+            Node::Neg(a)
+                if (self.bound[i] || outputs.contains(&ExprId(i as u32)))
+                    && self.free_negation(a).is_none() =>
+            {
+                Some(Operation::Neg)
+            }
+            Node::Neg(_) | Node::Const(_) | Node::Var(_) => None,
+        }
+    }
+
     fn counts(&self, outputs: &[ExprId]) -> OperationCounts {
         let mut c = OperationCounts::default();
         let mut joints = [false; DOF];
@@ -138,29 +163,38 @@ impl Plan {
             if self.bound[i] {
                 c.lets += 1;
             }
-            match *node {
-                Node::Var(Input::Sin(j) | Input::Cos(j)) => joints[j as usize] = true,
-                Node::Add(..) => c.add += 1,
-                // a · (1/b) with an unshared reciprocal is emitted as one division (counted there)
-                Node::Mul(_, b) if self.is_unbound(b, |n| matches!(n, Node::Recip(_))) => {}
-                Node::Mul(..) => c.mul += 1,
-                Node::Recip(_) => c.div += 1,
-                // an unshared negation under a sum becomes a subtraction and costs nothing;
-                // canonical products and reciprocals never have a negated operand
-                // a bound or output negation of a constant multiple or of a difference is
-                // emitted without one (`free_negation`)
-                Node::Neg(a)
-                    if (self.bound[i] || outputs.contains(&ExprId(i as u32)))
-                        && self.free_negation(a).is_none() =>
-                {
-                    c.neg += 1
-                }
-                Node::Neg(_) | Node::Const(_) | Node::Var(_) => {}
+            if let Node::Var(Input::Sin(j) | Input::Cos(j)) = *node {
+                joints[j as usize] = true;
+            }
+            match self.operation(i, outputs) {
+                Some(Operation::Add) => c.add += 1,
+                Some(Operation::Mul) => c.mul += 1,
+                Some(Operation::Div) => c.div += 1,
+                Some(Operation::Neg) => c.neg += 1,
+                None => {}
             }
         }
         c.sincos = joints.iter().filter(|&&u| u).count();
         c
     }
+}
+
+/// An emitted arithmetic operation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Operation {
+    Add,
+    Mul,
+    Div,
+    Neg,
+}
+
+/// Per node of `graph`: whether it is emitted as one arithmetic operation for `outputs` (the
+/// operations [`operation_counts`] counts, node by node).
+pub(crate) fn operation_nodes(graph: &Graph, outputs: &[ExprId]) -> Vec<bool> {
+    let plan = Plan::new(graph, outputs);
+    (0..plan.nodes.len())
+        .map(|i| plan.operation(i, outputs).is_some())
+        .collect()
 }
 
 fn children(node: &Node) -> Vec<ExprId> {
@@ -678,6 +712,8 @@ pub struct GenerationStats {
     pub mass_matrix_method: MassMatrixMethod,
     /// Per function: name, operation counts, and the M(q) expansion it uses (where it has M).
     pub functions: Vec<(&'static str, OperationCounts, MassMatrixMethod)>,
+    /// Per function (same order): its operations by the inputs they depend on.
+    pub by_inputs: Vec<crate::breakdown::InputBreakdown>,
     /// Number of standard parameters P.
     pub standard_parameters: usize,
     /// Number of base parameters B.
@@ -850,9 +886,11 @@ pub fn generate_module(
     };
     tokens.extend(emit_constants(robot, robot_toml));
     let mut stats = Vec::new();
+    let mut by_inputs = Vec::new();
     for (f, m) in functions.iter().zip(&methods) {
         tokens.extend(emit_function(f));
         stats.push((f.name, operation_counts(&f.graph, &f.outputs), *m));
+        by_inputs.push(crate::breakdown::InputBreakdown::of(&f.graph, &f.outputs));
     }
     tokens.extend(emit_friction(&model));
     // The parametric functions over the base parameters.
@@ -867,6 +905,7 @@ pub fn generate_module(
             operation_counts(&f.graph, &f.outputs),
             MassMatrixMethod::CompositeRigidBody,
         ));
+        by_inputs.push(crate::breakdown::InputBreakdown::of(&f.graph, &f.outputs));
     }
     let body = format_tokens(tokens).map_err(|source| GenerateError::Syntax {
         origin: robot.origin.clone(),
@@ -889,6 +928,7 @@ pub fn generate_module(
         stats: GenerationStats {
             mass_matrix_method: method,
             functions: stats,
+            by_inputs,
             standard_parameters: base.layout.len(),
             base_parameters: base.len(),
             grouping: base.method,

@@ -7,6 +7,7 @@
 //! and pulls shared multipliers out of its sums, and [`emit`] turns it into flat, branch-free Rust.
 
 pub mod base_parameters;
+pub mod breakdown;
 pub mod crba;
 pub mod diff;
 pub mod emit;

@@ -88,6 +88,14 @@ fn run(args: &Args) -> Result<()> {
             };
             text += &format!("{name:<22} {counts}   total {:>5}{via}\n", counts.total());
         }
+        text += &format!(
+            "\n{:<22} operations by the inputs they read (sin/cos of q implied)\n",
+            "function"
+        );
+        for ((name, _, _), by_inputs) in module.stats.functions.iter().zip(&module.stats.by_inputs)
+        {
+            text += &format!("{name:<22} {by_inputs}\n");
+        }
         write_stdout(&mut stdout, &text)?;
     }
     match &args.output {

@@ -144,3 +144,35 @@ fn structural_zeros_of_right_angle_twists_vanish() {
     );
     assert!(!source.contains("T::lit(0.0) *") && !source.contains("* T::lit(1.0)"));
 }
+
+/// `--stats`' operations by input class: every function's classes add up to its operation count,
+/// and the classes respect what each function reads — g and M read only q, C q̇ never reads q̈,
+/// the solve with a given M reads no q at all, and τ's q̈ part is there.
+#[test]
+fn operations_by_input_class_add_up_and_follow_each_function_inputs() {
+    let module = generate();
+    let stats = &module.stats;
+    assert_eq!(stats.functions.len(), stats.by_inputs.len());
+    let by = |name: &str| {
+        let k = stats
+            .functions
+            .iter()
+            .position(|f| f.0 == name)
+            .expect("function generated");
+        (&stats.functions[k].1, &stats.by_inputs[k])
+    };
+    for ((name, counts, _), by_inputs) in stats.functions.iter().zip(&stats.by_inputs) {
+        assert_eq!(by_inputs.total(), counts.total(), "{name}");
+    }
+    for name in ["gravity", "mass_matrix", "forward_kinematics"] {
+        let (counts, b) = by(name);
+        assert_eq!(b.count(|c| c.is_position_only()), counts.total(), "{name}");
+    }
+    let (_, coriolis) = by("coriolis");
+    assert_eq!(coriolis.count(|c| c.reads_acceleration()), 0);
+    assert!(coriolis.count(|c| c.reads_velocity()) > 0);
+    let (_, solve) = by("solve_mass_matrix");
+    assert_eq!(solve.count(|c| c.is_position_only()), 0);
+    let (_, tau) = by("inverse_dynamics");
+    assert!(tau.count(|c| c.reads_acceleration()) >= 6);
+}

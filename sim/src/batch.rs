@@ -402,10 +402,18 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                 qd: std::array::from_fn(|i| T::from_lanes(|l| measured[l].qd[i])),
             }
         };
+        // per-lane values into lanes; one value splat when every lane has it (a shared reference)
+        let gather = |value: &dyn Fn(usize) -> f64| -> T {
+            if shared {
+                T::lit(value(0))
+            } else {
+                T::from_lanes(value)
+            }
+        };
         let reference = LaneReference {
-            q: std::array::from_fn(|i| T::from_lanes(|l| references[l].q[i])),
-            qd: std::array::from_fn(|i| T::from_lanes(|l| references[l].qd[i])),
-            qdd: std::array::from_fn(|i| T::from_lanes(|l| references[l].qdd[i])),
+            q: std::array::from_fn(|i| gather(&|l| references[l].q[i])),
+            qd: std::array::from_fn(|i| gather(&|l| references[l].qd[i])),
+            qdd: std::array::from_fn(|i| gather(&|l| references[l].qdd[i])),
         };
         let command = controller.torque(&state, &reference);
         let signals = controller.signals();
@@ -453,13 +461,13 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                 std::array::from_fn(|i| T::from_lanes(|l| v[l][i]))
             };
             // ‖p − p_d‖ in the single run's order of operations
-            let d: [T; 3] = std::array::from_fn(|i| flange[i] - T::from_lanes(|l| desired[l][i]));
+            let d: [T; 3] = std::array::from_fn(|i| flange[i] - gather(&|l| desired[l][i]));
             metrics.push(&LaneMetricSample {
                 t,
                 e: std::array::from_fn(|i| reference.q[i] - x[i]),
                 tau: pack(&applied),
                 tau_command: command,
-                tau_ff: pack(&feed_forward),
+                tau_ff: std::array::from_fn(|i| gather(&|l| feed_forward[l][i])),
                 s: signals.s,
                 k1: signals.k1,
                 cartesian_error: (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(),
