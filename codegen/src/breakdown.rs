@@ -89,10 +89,8 @@ impl InputBreakdown {
     /// The breakdown of the outputs of `graph`.
     pub fn of(graph: &Graph, outputs: &[ExprId]) -> InputBreakdown {
         let nodes = graph.nodes();
-        let is_operation = operation_nodes(graph, outputs);
         // children precede their parents in the graph, so one forward pass propagates the classes
         let mut class = vec![InputClass::default(); nodes.len()];
-        let mut counts = std::collections::BTreeMap::new();
         for (i, node) in nodes.iter().enumerate() {
             class[i] = match *node {
                 Node::Const(_) => InputClass::default(),
@@ -102,9 +100,11 @@ impl InputBreakdown {
                     InputClass(class[a.0 as usize].0 | class[b.0 as usize].0)
                 }
             };
-            if is_operation[i] {
-                *counts.entry(class[i]).or_insert(0) += 1;
-            }
+        }
+        let mut counts = std::collections::BTreeMap::new();
+        // a division a / y is counted with what it reads, a's inputs and y's
+        for reads in operation_nodes(graph, outputs).into_iter().flatten() {
+            *counts.entry(class[reads]).or_insert(0) += 1;
         }
         InputBreakdown {
             classes: counts.into_iter().collect(),
@@ -171,5 +171,18 @@ mod tests {
         );
         assert_eq!(b.count(|c| c.reads_velocity() && c.reads_acceleration()), 1);
         assert_eq!(b.to_string(), "q only 2, with q̇ 2, with q̈ 1, with q̇,q̈ 1");
+    }
+
+    #[test]
+    fn a_division_counts_with_both_of_its_operands() {
+        let g = Graph::new();
+        let s = g.sym(g.var(Input::Sin(0)));
+        let c = g.sym(g.var(Input::Cos(0)));
+        let qd = g.sym(g.var(Input::Qd(0)));
+        // qd / (s + c): emitted as one division, reading q̇ and q
+        let out = qd * (s + c).recip();
+        let b = InputBreakdown::of(&g, &[out.id]);
+        assert_eq!(crate::emit::operation_counts(&g, &[out.id]).div, 1);
+        assert_eq!(b.to_string(), "q only 1, with q̇ 1");
     }
 }

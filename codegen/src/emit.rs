@@ -188,13 +188,109 @@ enum Operation {
     Neg,
 }
 
-/// Per node of `graph`: whether it is emitted as one arithmetic operation for `outputs` (the
-/// operations [`operation_counts`] counts, node by node).
-pub(crate) fn operation_nodes(graph: &Graph, outputs: &[ExprId]) -> Vec<bool> {
+/// Every reachable node of `graph` evaluated in f64 as the emitted code computes it: as
+/// [`Graph::evaluate`], except that a product with an unshared reciprocal is one division (as
+/// the renderer writes it); sums with a negated term, and negated products and differences, are
+/// the same bits either way.
+fn evaluate_as_emitted(
+    graph: &Graph,
+    outputs: &[ExprId],
+    input: impl Fn(Input) -> f64,
+) -> Vec<f64> {
     let plan = Plan::new(graph, outputs);
-    (0..plan.nodes.len())
-        .map(|i| plan.operation(i, outputs).is_some())
-        .collect()
+    let mut v = vec![0.0; plan.nodes.len()];
+    for i in 0..plan.nodes.len() {
+        if !plan.reachable[i] {
+            continue;
+        }
+        v[i] = match plan.nodes[i] {
+            Node::Const(bits) => f64::from_bits(bits),
+            Node::Var(x) => input(x),
+            Node::Add(a, b) => v[a.0 as usize] + v[b.0 as usize],
+            Node::Neg(a) => -v[a.0 as usize],
+            Node::Recip(a) => 1.0 / v[a.0 as usize],
+            Node::Mul(a, b) => match plan.nodes[b.0 as usize] {
+                Node::Recip(y) if !plan.bound[b.0 as usize] => v[a.0 as usize] / v[y.0 as usize],
+                _ => v[a.0 as usize] * v[b.0 as usize],
+            },
+        };
+    }
+    v
+}
+
+/// `solve_mass_matrix` for the M that `fused` (`mass_matrix_and_bias`) returns: with M's
+/// structural entries folded in if that solve, as emitted, reproduces the full solve
+/// ([`reproduces_full_solve`]), else the plain solve, which reads every entry.
+pub(crate) fn mass_matrix_solve(fused: &TracedFunction) -> TracedFunction {
+    use crate::terms::{Folding, mass_matrix_structure, trace_mass_matrix_solve};
+    let structure = mass_matrix_structure(fused);
+    let folded = trace_mass_matrix_solve(&structure, Folding::Structural);
+    if reproduces_full_solve(&folded, &structure) {
+        folded
+    } else {
+        trace_mass_matrix_solve(&structure, Folding::None)
+    }
+}
+
+/// Whether the traced solve `solve`, as emitted, gives the bits of `solve_spd` on the full matrix
+/// for 64 pseudo-random matrices of `structure` (its constants and repeated entries; the other
+/// off-diagonal entries and b in [−1, 1], diagonal ones in [2, 4]), zeros of either sign and
+/// NaNs counted equal.
+pub(crate) fn reproduces_full_solve(
+    solve: &TracedFunction,
+    structure: &[[crate::terms::MassMatrixEntry; DOF]; DOF],
+) -> bool {
+    use crate::terms::MassMatrixEntry;
+    let mut state = 0x5EED_5017_u64;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    (0..64).all(|_| {
+        let drawn: [f64; DOF * DOF] = std::array::from_fn(|k| {
+            let x = next();
+            if k % (DOF + 1) == 0 { 3.0 + x } else { x }
+        });
+        let m: [[f64; DOF]; DOF] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| match structure[i][j] {
+                MassMatrixEntry::Constant(value) => value,
+                MassMatrixEntry::Read(k) => drawn[k as usize],
+            })
+        });
+        let b: [f64; DOF] = std::array::from_fn(|_| next());
+        let values = evaluate_as_emitted(&solve.graph, &solve.outputs, |input| match input {
+            Input::MassMatrix(k) => m[k as usize / DOF][k as usize % DOF],
+            Input::Rhs(j) => b[j as usize],
+            _ => f64::NAN,
+        });
+        let full = crate::solve::solve_spd((), &m, &b);
+        solve.outputs.iter().zip(full).all(|(o, x)| {
+            let v = values[o.0 as usize];
+            v.to_bits() == x.to_bits() || v == x || (v.is_nan() && x.is_nan())
+        })
+    })
+}
+
+/// Per node of `graph`: whether it is emitted as one arithmetic operation for `outputs` (the
+/// operations [`operation_counts`] counts, node by node), and if so the node whose operands the
+/// operation reads: itself, or for a reciprocal emitted inside a division `a / y` the product
+/// `a · (1/y)` it stands for.
+pub(crate) fn operation_nodes(graph: &Graph, outputs: &[ExprId]) -> Vec<Option<usize>> {
+    let plan = Plan::new(graph, outputs);
+    let mut operations: Vec<Option<usize>> = (0..plan.nodes.len())
+        .map(|i| plan.operation(i, outputs).map(|_| i))
+        .collect();
+    for (i, node) in plan.nodes.iter().enumerate() {
+        if let Node::Mul(_, b) = *node
+            && plan.reachable[i]
+            && plan.is_unbound(b, |n| matches!(n, Node::Recip(_)))
+        {
+            operations[b.0 as usize] = Some(i);
+        }
+    }
+    operations
 }
 
 fn children(node: &Node) -> Vec<ExprId> {
@@ -831,13 +927,14 @@ pub fn generate_module(
             methods[k] = MassMatrixMethod::Columns;
         }
     }
-    // the solve for the M that `mass_matrix_and_bias` returns: its structure, so its expansion
-    let fused = functions
+    // the solve for the M that `mass_matrix_and_bias` returns, as emitted
+    if let Some(k) = functions
         .iter()
         .position(|f| f.name == "mass_matrix_and_bias")
-        .map_or(MassMatrixMethod::CompositeRigidBody, |k| methods[k]);
-    functions.push(crate::terms::trace_mass_matrix_solve(&model, &base, fused));
-    methods.push(fused);
+    {
+        functions.push(mass_matrix_solve(&functions[k]));
+        methods.push(methods[k]);
+    }
     for f in &functions {
         if let Some(value) = f.graph.overflow() {
             return Err(overflow(f.name, value));
@@ -1073,4 +1170,72 @@ pub fn generate_runtime() -> Result<String, syn::Error> {
     Ok(format!(
         "// @generated by the `codegen` crate: the `Real` trait the generated dynamics use.\n\n{body}"
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::terms::{Folding, mass_matrix_structure, trace_all, trace_mass_matrix_solve};
+
+    const UR5: &str = include_str!("../../robots/ur5.toml");
+
+    /// `mass_matrix_and_bias` of `toml`, with each M(q) expansion.
+    fn fused(toml: &str) -> Vec<TracedFunction> {
+        let robot = Robot::from_toml_str(toml, "test.toml").expect("valid robot");
+        let model = Model::new(&robot);
+        let base = BaseParameters::find(&model, BASE_PARAMETER_STATES, BASE_PARAMETER_SEED)
+            .expect("base parameters");
+        [
+            MassMatrixMethod::CompositeRigidBody,
+            MassMatrixMethod::Columns,
+        ]
+        .into_iter()
+        .flat_map(|method| trace_all(&model, &base, method, Selection::WithMassMatrix))
+        .filter(|f| f.name == "mass_matrix_and_bias")
+        .collect()
+    }
+
+    /// The plain solve always reproduces `solve_spd`; the generator's choice does too; on the
+    /// UR5 the choice is the folded solve, with fewer operations. A UR5 whose last two axes are
+    /// parallel (α₅ = 0; link 6's centre of mass on its axis) has constant M₅₅, M₅₆ and M₆₆, a
+    /// structure whose folded trace the graph re-associates, so the check has work to do there.
+    #[test]
+    fn the_chosen_mass_matrix_solve_reproduces_the_full_solve() {
+        let parallel_wrist = UR5.replacen(
+            "alpha = -1.5707963267948966  # −π/2",
+            "alpha = 0.0  # 0, parallel to joint 6",
+            1,
+        );
+        assert_ne!(parallel_wrist, UR5);
+        for (name, toml) in [("ur5", UR5), ("parallel wrist", parallel_wrist.as_str())] {
+            for f in fused(toml) {
+                let structure = mass_matrix_structure(&f);
+                let plain = trace_mass_matrix_solve(&structure, Folding::None);
+                assert!(
+                    reproduces_full_solve(&plain, &structure),
+                    "{name}: plain solve"
+                );
+                let chosen = mass_matrix_solve(&f);
+                assert!(
+                    reproduces_full_solve(&chosen, &structure),
+                    "{name}: chosen solve"
+                );
+                let ops = |g: &TracedFunction| operation_counts(&g.graph, &g.outputs).total();
+                if name == "ur5" {
+                    assert!(
+                        ops(&chosen) < ops(&plain),
+                        "ur5: the folded solve is chosen"
+                    );
+                }
+                // the folded trace of the parallel wrist is re-associated: the check fails
+                // there and the generator falls back to the plain solve
+                let folded = trace_mass_matrix_solve(&structure, Folding::Structural);
+                assert_eq!(
+                    reproduces_full_solve(&folded, &structure),
+                    name == "ur5",
+                    "{name}: folded solve"
+                );
+            }
+        }
+    }
 }

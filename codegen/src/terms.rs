@@ -266,43 +266,69 @@ fn base_inertials<'g>(graph: &'g Graph, base: &BaseParameters) -> Inertials<Sym<
     grouped_inertials(graph, base, None)
 }
 
-/// Traces `solve_mass_matrix`: x = M⁻¹b for M the robot's own mass matrix as the generated
-/// `mass_matrix_and_bias` returns it, whose expansion `method` is (the plant's first Runge–Kutta
-/// stage solves with the controller's M̂ when the two are one model).
+/// One lower-triangle entry of a mass matrix as `solve_mass_matrix` reads it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MassMatrixEntry {
+    /// The same number at every q: folded in.
+    Constant(f64),
+    /// Read from the argument at row-major index `6·i + j`; entries that are one expression share
+    /// the index of the first of them.
+    Read(u8),
+}
+
+/// The structure of the M that `function` returns first (its first 36 outputs, row-major):
+/// which lower-triangle entries are constants and which are one node, as emitted.
+pub fn mass_matrix_structure(function: &TracedFunction) -> [[MassMatrixEntry; DOF]; DOF] {
+    let mut first_read: std::collections::HashMap<ExprId, u8> = std::collections::HashMap::new();
+    let mut entries = [[MassMatrixEntry::Read(0); DOF]; DOF];
+    for i in 0..DOF {
+        for j in 0..=i {
+            let id = function.outputs[DOF * i + j];
+            entries[i][j] = match function.graph.constant_value(id) {
+                Some(value) => MassMatrixEntry::Constant(value),
+                None => MassMatrixEntry::Read(*first_read.entry(id).or_insert((DOF * i + j) as u8)),
+            };
+            entries[j][i] = entries[i][j];
+        }
+    }
+    entries
+}
+
+/// Whether [`trace_mass_matrix_solve`] folds M's structural entries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Folding {
+    /// Constants folded in, repeated entries read once.
+    Structural,
+    /// Every lower-triangle entry read (the plain solve).
+    None,
+}
+
+/// Traces `solve_mass_matrix`: x = M⁻¹b by [`solve_spd`] for an M of the given `structure` (that
+/// of the generated `mass_matrix_and_bias`: the plant's first Runge–Kutta stage solves with the
+/// controller's M̂ when the two are one model).
 ///
-/// The robot's structure fixes some entries of M at every q: those that are constants (the tip's
-/// M₆₆; on the UR5 also M₅₅ and M₅₆ = 0) are folded in, and entries that are one expression
-/// (the UR5's M₂₆ = M₃₆ = M₄₆) are read once. Everything else is [`solve_spd`] as written, not
-/// factored, and the graph's rewrites on it are exact (commuted operands, products with 0 and 1
-/// and folded constants), so for that M the result is bit for bit `solve_spd` evaluated in `f64`.
-/// For any other matrix (another robot's, a perturbed plant's) the folded entries are wrong.
+/// With [`Folding::Structural`] the entries the robot's structure fixes at every q are folded in
+/// (the tip's M₆₆; on the UR5 also M₅₅ and M₅₆ = 0) and entries that are one expression (the
+/// UR5's M₂₆ = M₃₆ = M₄₆) are read once, so the solve is only for matrices of that structure.
+/// The trace is not factored; whether the graph's rewrites of it keep the bits of `solve_spd`
+/// (commuted operands, products with 0 and 1 and folded constants do; re-associated constant
+/// products do not) is checked by the generator, which falls back to [`Folding::None`].
 pub fn trace_mass_matrix_solve(
-    model: &Model,
-    base: &BaseParameters,
-    method: MassMatrixMethod,
+    structure: &[[MassMatrixEntry; DOF]; DOF],
+    folding: Folding,
 ) -> TracedFunction {
-    let beta = folded_base_parameters(model, base);
-    let source = Graph::new();
-    let m_source = mass_matrix_sym(
-        model,
-        &grouped_inertials(&source, base, Some(beta.as_slice())),
-        &source,
-        &trig(&source),
-        method,
-    );
     let graph = Graph::new();
     let zero = Sym::constant(&graph, 0.0);
     let mut m = [[zero; DOF]; DOF];
-    // the input that reads each distinct non-constant entry, by its node in the source trace
-    let mut read: std::collections::HashMap<ExprId, Sym<'_>> = std::collections::HashMap::new();
     for i in 0..DOF {
         for j in 0..=i {
-            let id = m_source[i][j].id;
-            m[i][j] = match source.constant_value(id) {
-                Some(value) => Sym::constant(&graph, value),
-                None => *read.entry(id).or_insert_with(|| {
-                    graph.sym(graph.var(Input::MassMatrix((DOF * i + j) as u8)))
-                }),
+            let read = |k: u8| graph.sym(graph.var(Input::MassMatrix(k)));
+            m[i][j] = match (folding, structure[i][j]) {
+                (Folding::Structural, MassMatrixEntry::Constant(value)) => {
+                    Sym::constant(&graph, value)
+                }
+                (Folding::Structural, MassMatrixEntry::Read(k)) => read(k),
+                (Folding::None, _) => read((DOF * i + j) as u8),
             };
             m[j][i] = m[i][j];
         }
@@ -311,10 +337,22 @@ pub fn trace_mass_matrix_solve(
     let outputs = ids(&solve_spd(&graph, &m, &b));
     TracedFunction {
         name: "solve_mass_matrix",
-        doc: "x = M⁻¹b for M this robot's mass matrix as `mass_matrix_and_bias` returns it \
-              (kg·m²; the lower triangle is read), e.g. q̈ = M⁻¹(τ − h) in rad/s² for b = τ − h \
-              in N·m: the tip-first UDUᵀ solve with M's structural constants folded in, bit for \
-              bit the same solve of that M without them. Not for any other matrix.",
+        doc: match folding {
+            Folding::Structural => {
+                "x = M⁻¹b for M this robot's mass matrix as `mass_matrix_and_bias` returns it \
+                 (kg·m²; the lower triangle is read), e.g. q̈ = M⁻¹(τ − h) in rad/s² for \
+                 b = τ − h in N·m: the tip-first UDUᵀ solve with the entries the robot's \
+                 structure fixes folded in, bit for bit the solve that reads them all (finite \
+                 values, up to the sign of a zero; checked when generated). Not for any other \
+                 matrix."
+            }
+            Folding::None => {
+                "x = M⁻¹b for a symmetric positive definite M (kg·m²; the lower triangle is \
+                 read), e.g. q̈ = M⁻¹(τ − h) in rad/s² for b = τ − h in N·m: the tip-first \
+                 UDUᵀ solve (for this robot, folding M's structural entries would change its \
+                 rounding, so none is folded)."
+            }
+        },
         params: vec![Param::MassMatrix, Param::Rhs],
         shape: Shape::Vector,
         graph,

@@ -303,7 +303,8 @@ impl RigidBodyModel {
     /// q̈ = M⁻¹(τ − h) (rad/s²) for this model's own M(q) and h(q, q̇) (kg·m², N·m) at some
     /// state, as [`RigidBodyModel::mass_matrix_and_bias`] returned them: the generated code's
     /// solve with M's structural entries folded in, else the full tip-first solve (the same bits
-    /// either way).
+    /// either way). `m` must be that evaluation: for the fixed generated code the entries its
+    /// structure fixes (M₆₆, M₅₅, M₅₆ on the UR5) are the code's, not read from `m`.
     #[inline]
     pub fn accelerations(
         &self,

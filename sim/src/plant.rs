@@ -205,7 +205,9 @@ impl Plant {
     /// [`Plant::derivative`] with the plant's M(q) and h(q, q̇) at `x` already evaluated
     /// (`model`, e.g. a controller's evaluation when its model is the plant's and it measured
     /// `x` exactly): `q̈ = M⁻¹(τ_net − h)` by the generator's tip-first U·D·Uᵀ solve
-    /// ([`RigidBodyModel::accelerations`]), no model evaluation.
+    /// ([`RigidBodyModel::accelerations`]), no model evaluation. `model` must be an evaluation
+    /// of the plant's own model (its fixed code reads only the entries of M̂ its structure
+    /// does not fix).
     #[inline]
     pub fn derivative_with_model(
         &self,
