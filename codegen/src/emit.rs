@@ -99,10 +99,6 @@ impl Plan {
         }
     }
 
-    fn is_unbound(&self, id: ExprId, pred: impl Fn(&Node) -> bool) -> bool {
-        !self.bound[id.0 as usize] && pred(&self.nodes[id.0 as usize])
-    }
-
     /// How −a is emitted without a negation when `a` is unshared: `k·x` as `(−k)·x`, `p − q`
     /// (a sum with a negated term) as `q − p`; `None` when a real negation is needed.
     fn free_negation(&self, a: ExprId) -> Option<FreeNegation> {
@@ -128,6 +124,18 @@ impl Plan {
         }
     }
 
+    /// `(a, y)` when node `i` is a product `a · (1/y)` with an unshared reciprocal, which is
+    /// emitted as the one division `a / y`.
+    fn division(&self, i: usize) -> Option<(ExprId, ExprId)> {
+        match self.nodes[i] {
+            Node::Mul(a, b) if !self.bound[b.0 as usize] => match self.nodes[b.0 as usize] {
+                Node::Recip(y) => Some((a, y)),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
     /// The arithmetic operation node `i` is emitted as, if any (reachable nodes only).
     fn operation(&self, i: usize, outputs: &[ExprId]) -> Option<Operation> {
         if !self.reachable[i] {
@@ -136,7 +144,7 @@ impl Plan {
         match self.nodes[i] {
             Node::Add(..) => Some(Operation::Add),
             // a · (1/b) with an unshared reciprocal is emitted as one division (counted there)
-            Node::Mul(_, b) if self.is_unbound(b, |n| matches!(n, Node::Recip(_))) => None,
+            Node::Mul(..) if self.division(i).is_some() => None,
             Node::Mul(..) => Some(Operation::Mul),
             Node::Recip(_) => Some(Operation::Div),
             // an unshared negation under a sum becomes a subtraction and costs nothing;
@@ -209,9 +217,9 @@ fn evaluate_as_emitted(
             Node::Add(a, b) => v[a.0 as usize] + v[b.0 as usize],
             Node::Neg(a) => -v[a.0 as usize],
             Node::Recip(a) => 1.0 / v[a.0 as usize],
-            Node::Mul(a, b) => match plan.nodes[b.0 as usize] {
-                Node::Recip(y) if !plan.bound[b.0 as usize] => v[a.0 as usize] / v[y.0 as usize],
-                _ => v[a.0 as usize] * v[b.0 as usize],
+            Node::Mul(a, b) => match plan.division(i) {
+                Some((a, y)) => v[a.0 as usize] / v[y.0 as usize],
+                None => v[a.0 as usize] * v[b.0 as usize],
             },
         };
     }
@@ -282,10 +290,9 @@ pub(crate) fn operation_nodes(graph: &Graph, outputs: &[ExprId]) -> Vec<Option<u
     let mut operations: Vec<Option<usize>> = (0..plan.nodes.len())
         .map(|i| plan.operation(i, outputs).map(|_| i))
         .collect();
-    for (i, node) in plan.nodes.iter().enumerate() {
-        if let Node::Mul(_, b) = *node
-            && plan.reachable[i]
-            && plan.is_unbound(b, |n| matches!(n, Node::Recip(_)))
+    for i in 0..plan.nodes.len() {
+        if let (true, Some(_), Node::Mul(_, b)) =
+            (plan.reachable[i], plan.division(i), plan.nodes[i])
         {
             operations[b.0 as usize] = Some(i);
         }
@@ -361,9 +368,7 @@ impl Renderer<'_> {
                 }
             }
             Node::Mul(a, b) => {
-                if let Node::Recip(y) = self.plan.nodes[b.0 as usize]
-                    && !self.plan.bound[b.0 as usize]
-                {
+                if let Some((a, y)) = self.plan.division(i) {
                     let l = self.wrap(a, Prec::Product);
                     let r = self.wrap(y, Prec::Unary);
                     return (quote!(#l / #r), Prec::Product);
