@@ -4,7 +4,7 @@
 //! ∂c_j/∂q_j = −s_j; every other input is independent of q. Results are memoised per node, so
 //! differentiating many entries of one matrix shares work and nodes.
 
-use std::collections::HashMap;
+use crate::fast_hash::FastMap as HashMap;
 
 use crate::expr::{ExprId, Graph, Input, Node};
 
@@ -21,7 +21,7 @@ impl<'g> Differentiator<'g> {
         Differentiator {
             graph,
             joint: u8::try_from(joint).expect("joint index fits u8"),
-            memo: HashMap::new(),
+            memo: HashMap::default(),
         }
     }
 

@@ -908,16 +908,25 @@ pub fn generate_module(
         .map_err(|e| overflow("base_parameters", e.value))?;
     // Trace with both M(q) expansions and keep, per function that contains M, the one with fewer
     // operations (the fused functions can share more with the column form than M alone does).
-    let mut functions = crate::terms::trace_all(
+    let fixed = crate::terms::FixedParameters::search(
         &model,
         &base,
+        &[
+            MassMatrixMethod::CompositeRigidBody,
+            MassMatrixMethod::Columns,
+        ],
+        Selection::All,
+    );
+    let mut functions = crate::terms::trace_all_with(
+        &model,
+        &fixed,
         MassMatrixMethod::CompositeRigidBody,
         Selection::All,
     );
     let mut methods = vec![MassMatrixMethod::CompositeRigidBody; functions.len()];
-    let by_columns = crate::terms::trace_all(
+    let by_columns = crate::terms::trace_all_with(
         &model,
-        &base,
+        &fixed,
         MassMatrixMethod::Columns,
         Selection::WithMassMatrix,
     );

@@ -6,8 +6,8 @@
 //! products) and then looks the node up in one memo: equal subexpressions get the same id, so
 //! common subexpressions are shared by construction.
 
+use crate::fast_hash::FastMap as HashMap;
 use std::cell::RefCell;
-use std::collections::HashMap;
 use std::ops::{Add, Mul, Neg, Sub};
 
 use crate::poly::{Poly, PolyKey, TERM_LIMIT};

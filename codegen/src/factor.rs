@@ -11,7 +11,8 @@
 //! order of floating-point operations, not the value: results differ from the unfactored
 //! graph by rounding only.
 
-use std::collections::{BTreeMap, HashMap};
+use crate::fast_hash::FastMap as HashMap;
+use std::collections::BTreeMap;
 
 use crate::expr::{ExprId, Graph, Node};
 
@@ -53,7 +54,7 @@ pub fn factor_sums(source: &Graph, outputs: &[ExprId]) -> (Graph, Vec<ExprId>) {
         source,
         target: Graph::new(),
         uses,
-        done: HashMap::new(),
+        done: HashMap::default(),
     };
     let new_outputs = outputs.iter().map(|&o| rewriter.rebuild(o)).collect();
     (rewriter.target, new_outputs)
@@ -222,7 +223,7 @@ impl Rewriter<'_> {
 /// Merges terms with equal factors by adding their coefficients; drops zero sums. Keeps the
 /// first occurrence's position, so the result is deterministic.
 fn merge_like_terms(terms: Vec<Term>) -> Vec<Term> {
-    let mut index: HashMap<Vec<ExprId>, usize> = HashMap::new();
+    let mut index: HashMap<Vec<ExprId>, usize> = HashMap::default();
     let mut merged: Vec<Term> = Vec::new();
     for t in terms {
         match index.get(&t.factors) {

@@ -147,6 +147,7 @@ pub fn link_regressor_columns<T: Scalar>(
     trig: &JointTrig<T>,
     qd: &[T; DOF],
     qdd: &[T; DOF],
+    form: rnea::MomentForm,
 ) -> Vec<[T; DOF]> {
     let base = massless(model);
     let mut columns = Vec::with_capacity(DOF * LINK_PARAMETERS);
@@ -154,7 +155,10 @@ pub fn link_regressor_columns<T: Scalar>(
         for p in 0..LINK_PARAMETERS {
             let mut unit = base.clone();
             set_unit(&mut unit, i, p);
-            columns.push(rnea::inverse_dynamics(&unit, ctx, trig, qd, qdd, true));
+            let inertials = crate::inertials::Inertials::of(&unit, ctx);
+            columns.push(rnea::inverse_dynamics_with(
+                &unit, &inertials, ctx, trig, qd, qdd, true, form,
+            ));
         }
     }
     columns
@@ -168,7 +172,14 @@ pub fn regressor(
     qd: &[f64; DOF],
     qdd: &[f64; DOF],
 ) -> Vec<[f64; DOF]> {
-    let mut columns = link_regressor_columns(model, (), &JointTrig::of(q), qd, qdd);
+    let mut columns = link_regressor_columns(
+        model,
+        (),
+        &JointTrig::of(q),
+        qd,
+        qdd,
+        rnea::MomentForm::default(),
+    );
     if ParameterLayout::of(model).drive {
         for i in 0..DOF {
             let on_row = |v: f64| {

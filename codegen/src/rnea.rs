@@ -59,11 +59,39 @@ pub fn inverse_dynamics<T: Scalar>(
     with_gravity: bool,
 ) -> [T; DOF] {
     let inertials = Inertials::of(model, ctx);
-    inverse_dynamics_with(model, &inertials, ctx, trig, qd, qdd, with_gravity)
+    inverse_dynamics_with(
+        model,
+        &inertials,
+        ctx,
+        trig,
+        qd,
+        qdd,
+        with_gravity,
+        MomentForm::default(),
+    )
+}
+
+/// How Newton–Euler writes a link's rotational moment I_O·ω̇ + ω × (I_O·ω): one value, two
+/// sequences of operations. Which is shorter depends on the robot's numbers and on the function
+/// (the generator traces both and keeps the shorter, see `terms`); the numeric reference uses
+/// the default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MomentForm {
+    /// [`rotational_moment`]: through the U = [ω̇]× + [ω]×[ω]× the link forms anyway.
+    #[default]
+    ThroughU,
+    /// I_O·ω̇ + ω × (I_O·ω) as written.
+    Separate,
+}
+
+impl MomentForm {
+    /// Both forms, the default first.
+    pub const ALL: [MomentForm; 2] = [MomentForm::ThroughU, MomentForm::Separate];
 }
 
 /// [`inverse_dynamics`] with the inertial parameters given as scalars (the kinematics and
-/// gravity from `model`): the parametric form.
+/// gravity from `model`; the parametric form) and the link moments written in `form`.
+#[allow(clippy::too_many_arguments)]
 pub fn inverse_dynamics_with<T: Scalar>(
     model: &Model,
     inertials: &Inertials<T>,
@@ -72,6 +100,7 @@ pub fn inverse_dynamics_with<T: Scalar>(
     qd: &[T; DOF],
     qdd: &[T; DOF],
     with_gravity: bool,
+    form: MomentForm,
 ) -> [T; DOF] {
     let zero = T::constant(ctx, 0.0);
     let (rot, _) = link_transforms(model, ctx, trig);
@@ -105,10 +134,11 @@ pub fn inverse_dynamics_with<T: Scalar>(
         let h = inertials.first_moment[i];
         let inertia = inertials.inertia_origin[i];
         force[i] = add3(scale3(m, acc), mat_vec(&u_mat, h));
-        moment[i] = add3(
-            add3(mat_vec(&inertia, wd), cross(w, mat_vec(&inertia, w))),
-            cross(h, acc),
-        );
+        let rotational = match form {
+            MomentForm::ThroughU => rotational_moment(&u_mat, &inertia, wd),
+            MomentForm::Separate => add3(mat_vec(&inertia, wd), cross(w, mat_vec(&inertia, w))),
+        };
+        moment[i] = add3(rotational, cross(h, acc));
     }
     let mut tau = [zero; DOF];
     let mut f: Vec3<T> = [zero; 3];
@@ -141,5 +171,26 @@ pub fn angular_acceleration_operator<T: Scalar>(w: Vec3<T>, wd: Vec3<T>) -> Mat3
         [-(yy + zz), xy - wd[2], xz + wd[1]],
         [xy + wd[2], -(xx + zz), yz - wd[0]],
         [xz - wd[1], yz + wd[0], -(xx + yy)],
+    ]
+}
+
+/// The rotational part of a link's moment about its origin, I_O·ω̇ + ω × (I_O·ω) (N·m, link
+/// frame), written through U = [ω̇]× + [ω]×[ω]× of [`angular_acceleration_operator`], which the
+/// link has formed already: summing r × (U·r) over the link's mass gives vex(U·J − J·Uᵀ) with
+/// J = Σ m·r·rᵀ = ½·tr(I_O)·1 − I_O, that is
+/// `tr(I_O)·ω̇ − [(U·I)₃₂ − (U·I)₂₃, (U·I)₁₃ − (U·I)₃₁, (U·I)₂₁ − (U·I)₁₂]`.
+/// Only the six off-diagonal entries of U·I_O are formed, and U's entries are shared with the
+/// link's ω̇ × ρ + ω × (ω × ρ) and ω̇ × h + ω × (ω × h); after grouping I_O,yy is zero (it is
+/// carried by XXR = Ixx − Iyy), so this mostly costs fewer operations than I·ω̇ and ω × (I·ω)
+/// apart (`robots/ur5.toml`: h 291 → 277, τ 336 → 326).
+pub fn rotational_moment<T: Scalar>(u: &Mat3<T>, inertia: &Mat3<T>, wd: Vec3<T>) -> Vec3<T> {
+    let ui = |k: usize, j: usize| {
+        u[k][0] * inertia[0][j] + u[k][1] * inertia[1][j] + u[k][2] * inertia[2][j]
+    };
+    let trace = inertia[0][0] + inertia[1][1] + inertia[2][2];
+    [
+        trace * wd[0] - (ui(2, 1) - ui(1, 2)),
+        trace * wd[1] - (ui(0, 2) - ui(2, 0)),
+        trace * wd[2] - (ui(1, 0) - ui(0, 1)),
     ]
 }

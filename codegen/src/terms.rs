@@ -15,7 +15,8 @@ use crate::inertials::Inertials;
 use crate::kinematics;
 use crate::model::Model;
 use crate::regressor::{self, ParameterLayout};
-use crate::rnea::{self, JointTrig};
+use crate::representative::Representatives;
+use crate::rnea::{self, JointTrig, MomentForm};
 use crate::robot::DOF;
 use crate::scalar::Scalar;
 use crate::solve::solve_spd;
@@ -135,6 +136,7 @@ fn mass_matrix_sym<'g>(
     graph: &'g Graph,
     trig: &JointTrig<Sym<'g>>,
     method: MassMatrixMethod,
+    form: MomentForm,
 ) -> [[Sym<'g>; DOF]; DOF] {
     match method {
         MassMatrixMethod::CompositeRigidBody => {
@@ -146,8 +148,9 @@ fn mass_matrix_sym<'g>(
             for j in 0..DOF {
                 let mut unit = zero;
                 unit[j] = Sym::constant(graph, 1.0);
-                let column =
-                    rnea::inverse_dynamics_with(model, inertials, graph, trig, &zero, &unit, false);
+                let column = rnea::inverse_dynamics_with(
+                    model, inertials, graph, trig, &zero, &unit, false, form,
+                );
                 for i in 0..DOF {
                     m[i][j] = column[i];
                 }
@@ -194,19 +197,27 @@ fn traced(
     doc: &'static str,
     params: Vec<Param>,
     shape: Shape,
-    build: impl for<'g> FnOnce(&'g Graph) -> Vec<ExprId>,
+    build: impl for<'g> Fn(&'g Graph, MomentForm) -> Vec<ExprId>,
 ) -> Option<TracedFunction> {
     if selection == Selection::WithMassMatrix && !USES_MASS_MATRIX.contains(&name) {
         return None;
     }
-    let traced = Graph::new();
-    let outputs = build(&traced);
-    // a graph with an overflow is kept as traced, so generation reports it
-    let (graph, outputs) = if traced.overflow().is_some() {
-        (traced, outputs)
-    } else {
-        crate::factor::factor_sums(&traced, &outputs)
-    };
+    // both ways of writing the link moments, each factored; the one with fewer operations as
+    // emitted is kept (the default on a tie)
+    let (mut fewest, mut graph, mut outputs) = trace_in_form(&build, MomentForm::default());
+    if fewest.is_some() {
+        for form in MomentForm::ALL
+            .into_iter()
+            .filter(|&f| f != MomentForm::default())
+        {
+            let (total, other_graph, other_outputs) = trace_in_form(&build, form);
+            if let (Some(total), Some(best)) = (total, fewest)
+                && total < best
+            {
+                (fewest, graph, outputs) = (Some(total), other_graph, other_outputs);
+            }
+        }
+    }
     Some(TracedFunction {
         name,
         doc,
@@ -217,24 +228,171 @@ fn traced(
     })
 }
 
-/// The inertials over the base parameters: standard parameter `independent[b]` is β_b, every
-/// other standard parameter is zero (its effect is carried by the β it is grouped into), so
-/// Newton–Euler over them gives τ = Y_b(q, q̇, q̈)·β. With `beta = None` each β_b is the runtime
-/// input (the parametric functions); with `Some(values)` the numbers are folded in (the fixed
-/// functions, which so drop every product with a parameter that grouping made zero).
-fn grouped_inertials<'g>(
-    graph: &'g Graph,
-    base: &BaseParameters,
-    beta: Option<&[f64]>,
-) -> Inertials<Sym<'g>> {
+/// Traces `build` with the link moments in `form` and factors it: the operation count as emitted
+/// and the graph, or no count and the graph as traced if it overflowed (generation reports it).
+fn trace_in_form(
+    build: &impl for<'g> Fn(&'g Graph, MomentForm) -> Vec<ExprId>,
+    form: MomentForm,
+) -> (Option<usize>, Graph, Vec<ExprId>) {
+    let traced = Graph::new();
+    let outputs = build(&traced, form);
+    if traced.overflow().is_some() {
+        return (None, traced, outputs);
+    }
+    let (graph, outputs) = crate::factor::factor_sums(&traced, &outputs);
+    let total = crate::emit::operation_counts(&graph, &outputs).total();
+    (Some(total), graph, outputs)
+}
+
+/// The inertials over the base parameters: standard parameter `independent[b]` is the runtime
+/// input β_b, every other standard parameter is zero (its effect is carried by the β it is
+/// grouped into), so Newton–Euler over them gives τ = Y_b(q, q̇, q̈)·β (the parametric functions).
+fn base_inertials<'g>(graph: &'g Graph, base: &BaseParameters) -> Inertials<Sym<'g>> {
     let mut pi = vec![Sym::constant(graph, 0.0); base.layout.len()];
     for (b, &k) in base.independent.iter().enumerate() {
-        pi[k] = match beta {
-            Some(values) => Sym::constant(graph, values[b]),
-            None => graph.sym(graph.var(Input::Beta(b as u8))),
-        };
+        pi[k] = graph.sym(graph.var(Input::Beta(b as u8)));
     }
     Inertials::from_standard(graph, &pi)
+}
+
+/// The inertials of the standard parameters `pi`, folded in as constants (the fixed functions).
+fn constant_inertials<'g>(graph: &'g Graph, pi: &[f64]) -> Inertials<Sym<'g>> {
+    let pi: Vec<Sym<'g>> = pi.iter().map(|&v| Sym::constant(graph, v)).collect();
+    Inertials::from_standard(graph, &pi)
+}
+
+/// The standard parameters of the nominal base parameters (folded, see
+/// [`folded_base_parameters`]) in their own slots and zero elsewhere: Newton–Euler over them
+/// drops every product with a parameter that grouping made zero.
+fn grouped_standard_parameters(model: &Model, base: &BaseParameters) -> Vec<f64> {
+    let mut pi = vec![0.0; base.layout.len()];
+    for (b, &k) in folded_base_parameters(model, base)
+        .iter()
+        .zip(&base.independent)
+    {
+        pi[k] = *b;
+    }
+    pi
+}
+
+/// The standard parameters each part of the fixed functions folds in: per part, the
+/// representative of the robot's parameters that makes it shortest ([`crate::representative`]),
+/// starting from the base parameters' own zeros.
+#[derive(Clone, Debug)]
+pub struct FixedParameters {
+    /// For M(q) by the composite-rigid-body algorithm (every function that forms M so).
+    mass_matrix_composite: Vec<f64>,
+    /// For M(q) by columns.
+    mass_matrix_columns: Vec<f64>,
+    /// For g(q).
+    gravity: Vec<f64>,
+    /// For C(q, q̇)q̇ and h(q, q̇) (also the h of the fused functions).
+    bias: Vec<f64>,
+    /// For τ(q, q̇, q̈).
+    inverse_dynamics: Vec<f64>,
+}
+
+impl FixedParameters {
+    /// Searches the parts that `methods` and `selection` need (the others keep the start).
+    pub fn search(
+        model: &Model,
+        base: &BaseParameters,
+        methods: &[MassMatrixMethod],
+        selection: Selection,
+    ) -> FixedParameters {
+        let start = grouped_standard_parameters(model, base);
+        let reps = Representatives::new(model, base);
+        let shortest =
+            |build: &dyn for<'g> Fn(&'g Graph, &Inertials<Sym<'g>>) -> Vec<ExprId>| match &reps {
+                None => start.clone(),
+                Some(reps) => reps.shortest(start.clone(), |pi| {
+                    let (total, _, _) = trace_in_form(
+                        &|g, _form| build(g, &constant_inertials(g, pi)),
+                        MomentForm::default(),
+                    );
+                    total.unwrap_or(usize::MAX)
+                }),
+            };
+        let form = MomentForm::default();
+        let mass = |method: MassMatrixMethod| {
+            if methods.contains(&method) {
+                shortest(&|g, inertials| {
+                    flatten(&mass_matrix_sym(
+                        model,
+                        inertials,
+                        g,
+                        &trig(g),
+                        method,
+                        form,
+                    ))
+                })
+            } else {
+                start.clone()
+            }
+        };
+        let mass_matrix_composite = mass(MassMatrixMethod::CompositeRigidBody);
+        let mass_matrix_columns = mass(MassMatrixMethod::Columns);
+        let bias = shortest(&|g, inertials| {
+            let qd = inputs(g, Input::Qd);
+            let h = rnea::inverse_dynamics_with(
+                model,
+                inertials,
+                g,
+                &trig(g),
+                &qd,
+                &zeros(g),
+                true,
+                form,
+            );
+            ids(&h)
+        });
+        let (gravity, inverse_dynamics) = if selection == Selection::All {
+            let gravity = shortest(&|g, inertials| {
+                let g0 = rnea::inverse_dynamics_with(
+                    model,
+                    inertials,
+                    g,
+                    &trig(g),
+                    &zeros(g),
+                    &zeros(g),
+                    true,
+                    form,
+                );
+                ids(&g0)
+            });
+            let inverse_dynamics = shortest(&|g, inertials| {
+                let qd = inputs(g, Input::Qd);
+                let qdd = inputs(g, Input::Qdd);
+                ids(&rnea::inverse_dynamics_with(
+                    model,
+                    inertials,
+                    g,
+                    &trig(g),
+                    &qd,
+                    &qdd,
+                    true,
+                    form,
+                ))
+            });
+            (gravity, inverse_dynamics)
+        } else {
+            (start.clone(), start)
+        };
+        FixedParameters {
+            mass_matrix_composite,
+            mass_matrix_columns,
+            gravity,
+            bias,
+            inverse_dynamics,
+        }
+    }
+
+    fn mass_matrix(&self, method: MassMatrixMethod) -> &[f64] {
+        match method {
+            MassMatrixMethod::CompositeRigidBody => &self.mass_matrix_composite,
+            MassMatrixMethod::Columns => &self.mass_matrix_columns,
+        }
+    }
 }
 
 /// |β_b| at or below this many ulps of the size of its own sum (|π_i| + Σ|K·π_d|) is the
@@ -260,10 +418,6 @@ pub fn folded_base_parameters(model: &Model, base: &BaseParameters) -> Vec<f64> 
             }
         })
         .collect()
-}
-
-fn base_inertials<'g>(graph: &'g Graph, base: &BaseParameters) -> Inertials<Sym<'g>> {
-    grouped_inertials(graph, base, None)
 }
 
 /// One lower-triangle entry of a mass matrix as `solve_mass_matrix` reads it.
@@ -371,11 +525,11 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             "Inverse dynamics τ = Y_b(q, q̇, q̈)·β (N·m) for base parameters β, by recursive Newton–Euler over them.",
             vec![Beta, Q, Qd, Qdd],
             Shape::Vector,
-            |g| {
+            |g, form| {
                 let inertials = base_inertials(g, base);
                 let qd = inputs(g, Input::Qd);
                 let qdd = inputs(g, Input::Qdd);
-                ids(&rnea::inverse_dynamics_with(model, &inertials, g, &trig(g), &qd, &qdd, true))
+                ids(&rnea::inverse_dynamics_with(model, &inertials, g, &trig(g), &qd, &qdd, true, form))
             },
         ),
         traced(
@@ -384,7 +538,7 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             "Mass matrix M(q) (kg·m²) for base parameters β, composite rigid body.",
             vec![Beta, Q],
             Shape::Matrix,
-            |g| {
+            |g, _form| {
                 let inertials = base_inertials(g, base);
                 flatten(&crba::mass_matrix_with(model, &inertials, g, &trig(g)))
             },
@@ -395,10 +549,10 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             "h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m) for base parameters β.",
             vec![Beta, Q, Qd],
             Shape::Vector,
-            |g| {
+            |g, form| {
                 let inertials = base_inertials(g, base);
                 let qd = inputs(g, Input::Qd);
-                ids(&rnea::inverse_dynamics_with(model, &inertials, g, &trig(g), &qd, &zeros(g), true))
+                ids(&rnea::inverse_dynamics_with(model, &inertials, g, &trig(g), &qd, &zeros(g), true, form))
             },
         ),
         traced(
@@ -407,12 +561,12 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             "M(q) (kg·m²) and h(q, q̇) (N·m) for base parameters β, from one fused evaluation.",
             vec![Beta, Q, Qd],
             Shape::MatrixAndVector,
-            |g| {
+            |g, form| {
                 let inertials = base_inertials(g, base);
                 let t = trig(g);
                 let qd = inputs(g, Input::Qd);
                 let mut out = flatten(&crba::mass_matrix_with(model, &inertials, g, &t));
-                out.extend(ids(&rnea::inverse_dynamics_with(model, &inertials, g, &t, &qd, &zeros(g), true)));
+                out.extend(ids(&rnea::inverse_dynamics_with(model, &inertials, g, &t, &qd, &zeros(g), true, form)));
                 out
             },
         ),
@@ -422,13 +576,13 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             "Forward dynamics q̈ = M(q)⁻¹(τ − h(q, q̇)) (rad/s²) for base parameters β, unrolled tip-first UDUᵀ solve.",
             vec![Beta, Q, Qd, Tau],
             Shape::Vector,
-            |g| {
+            |g, form| {
                 let inertials = base_inertials(g, base);
                 let t = trig(g);
                 let qd = inputs(g, Input::Qd);
                 let tau = inputs(g, Input::Tau);
                 let m = crba::mass_matrix_with(model, &inertials, g, &t);
-                let h = rnea::inverse_dynamics_with(model, &inertials, g, &t, &qd, &zeros(g), true);
+                let h = rnea::inverse_dynamics_with(model, &inertials, g, &t, &qd, &zeros(g), true, form);
                 let rhs: [Sym<'_>; DOF] = std::array::from_fn(|i| tau[i] - h[i]);
                 ids(&solve_spd(g, &m, &rhs))
             },
@@ -441,10 +595,10 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
 
 /// The P columns of the regressor as traced expressions: the link columns by Newton–Euler,
 /// then per joint (when the layout has drive terms) q̈_i, q̇_i and tanh(q̇_i/v_s) on row i.
-fn regressor_columns<'g>(model: &Model, g: &'g Graph) -> Vec<[Sym<'g>; DOF]> {
+fn regressor_columns<'g>(model: &Model, g: &'g Graph, form: MomentForm) -> Vec<[Sym<'g>; DOF]> {
     let qd = inputs(g, Input::Qd);
     let qdd = inputs(g, Input::Qdd);
-    let mut columns = regressor::link_regressor_columns(model, g, &trig(g), &qd, &qdd);
+    let mut columns = regressor::link_regressor_columns(model, g, &trig(g), &qd, &qdd, form);
     if ParameterLayout::of(model).drive {
         let zero = Sym::constant(g, 0.0);
         for i in 0..DOF {
@@ -481,7 +635,7 @@ pub fn trace_regressors(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
              parameters π (`STANDARD_PARAMETER_NAMES`); structurally zero entries are the literal 0.",
             vec![Q, Qd, Qdd],
             Shape::Rows(RowWidth::Standard),
-            |g| rows_of(&regressor_columns(model, g), &(0..p).collect::<Vec<_>>()),
+            |g, form| rows_of(&regressor_columns(model, g, form), &(0..p).collect::<Vec<_>>()),
         ),
         traced(
             all,
@@ -490,7 +644,7 @@ pub fn trace_regressors(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
              base parameters β = `base_parameters(π)`; the columns of Y named by `BASE_PARAMETER_NAMES`.",
             vec![Q, Qd, Qdd],
             Shape::Rows(RowWidth::Base),
-            |g| rows_of(&regressor_columns(model, g), &base.independent),
+            |g, form| rows_of(&regressor_columns(model, g, form), &base.independent),
         ),
     ]
     .into_iter()
@@ -500,16 +654,27 @@ pub fn trace_regressors(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
 
 /// Traces the selected generated functions of `model`, in emission order.
 ///
-/// The inertial parameters enter as the nominal base parameters of `base`, folded in.
+/// The inertial parameters enter as constants: per part (M, g, h, τ) the representative of the
+/// robot's parameters (nominal base parameters of `base` moved along the regressor's null
+/// vectors) that makes that part shortest, see [`FixedParameters`].
 pub fn trace_all(
     model: &Model,
     base: &BaseParameters,
     method: MassMatrixMethod,
     selection: Selection,
 ) -> Vec<TracedFunction> {
+    let fixed = FixedParameters::search(model, base, &[method], selection);
+    trace_all_with(model, &fixed, method, selection)
+}
+
+/// [`trace_all`] with the fixed parameters already searched (for every method it is called with).
+pub fn trace_all_with(
+    model: &Model,
+    fixed: &FixedParameters,
+    method: MassMatrixMethod,
+    selection: Selection,
+) -> Vec<TracedFunction> {
     use Param::*;
-    let beta = folded_base_parameters(model, base);
-    let beta = Some(beta.as_slice());
     [
         traced(
             selection,
@@ -517,7 +682,7 @@ pub fn trace_all(
             "Joint-space mass matrix M(q) (kg·m², symmetric positive definite), armature included.",
             vec![Q],
             Shape::Matrix,
-            |g| flatten(&mass_matrix_sym(model, &grouped_inertials(g, base, beta), g, &trig(g), method)),
+            |g, form| flatten(&mass_matrix_sym(model, &constant_inertials(g, fixed.mass_matrix(method)), g, &trig(g), method, form)),
         ),
         traced(
             selection,
@@ -525,12 +690,13 @@ pub fn trace_all(
             "Gravity torque g(q) = ∂V/∂q (N·m).",
             vec![Q],
             Shape::Vector,
-            |g| {
-                ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g,
+            |g, form| {
+                ids(&rnea::inverse_dynamics_with(model, &constant_inertials(g, &fixed.gravity), g,
                     &trig(g),
                     &zeros(g),
                     &zeros(g),
                     true,
+                    form,
                 ))
             },
         ),
@@ -540,13 +706,14 @@ pub fn trace_all(
             "Coriolis and centrifugal torque C(q, q̇)q̇ (N·m).",
             vec![Q, Qd],
             Shape::Vector,
-            |g| {
+            |g, form| {
                 let qd = inputs(g, Input::Qd);
-                ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g,
+                ids(&rnea::inverse_dynamics_with(model, &constant_inertials(g, &fixed.bias), g,
                     &trig(g),
                     &qd,
                     &zeros(g),
                     false,
+                    form,
                 ))
             },
         ),
@@ -556,13 +723,14 @@ pub fn trace_all(
             "Bias torque h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m).",
             vec![Q, Qd],
             Shape::Vector,
-            |g| {
+            |g, form| {
                 let qd = inputs(g, Input::Qd);
-                ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g,
+                ids(&rnea::inverse_dynamics_with(model, &constant_inertials(g, &fixed.bias), g,
                     &trig(g),
                     &qd,
                     &zeros(g),
                     true,
+                    form,
                 ))
             },
         ),
@@ -573,8 +741,8 @@ pub fn trace_all(
              C_ij = ½ Σ_k (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k, so Ṁ − 2C is skew-symmetric.",
             vec![Q, Qd],
             Shape::Matrix,
-            |g| {
-                let m = mass_matrix_sym(model, &grouped_inertials(g, base, beta), g, &trig(g), method);
+            |g, form| {
+                let m = mass_matrix_sym(model, &constant_inertials(g, fixed.mass_matrix(method)), g, &trig(g), method, form);
                 let qd = inputs(g, Input::Qd);
                 // dm[k][i][j] = ∂M_ij/∂q_k
                 let dm: Vec<[[Sym<'_>; DOF]; DOF]> = (0..DOF)
@@ -604,10 +772,10 @@ pub fn trace_all(
             "Inverse dynamics τ = M(q)q̈ + C(q, q̇)q̇ + g(q) (N·m), by recursive Newton–Euler.",
             vec![Q, Qd, Qdd],
             Shape::Vector,
-            |g| {
+            |g, form| {
                 let qd = inputs(g, Input::Qd);
                 let qdd = inputs(g, Input::Qdd);
-                ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g, &trig(g), &qd, &qdd, true))
+                ids(&rnea::inverse_dynamics_with(model, &constant_inertials(g, &fixed.inverse_dynamics), g, &trig(g), &qd, &qdd, true, form))
             },
         ),
         traced(
@@ -616,15 +784,16 @@ pub fn trace_all(
             "M(q) (kg·m²) and h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m) from one fused evaluation.",
             vec![Q, Qd],
             Shape::MatrixAndVector,
-            |g| {
+            |g, form| {
                 let t = trig(g);
                 let qd = inputs(g, Input::Qd);
-                let mut out = flatten(&mass_matrix_sym(model, &grouped_inertials(g, base, beta), g, &t, method));
-                out.extend(ids(&rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g,
+                let mut out = flatten(&mass_matrix_sym(model, &constant_inertials(g, fixed.mass_matrix(method)), g, &t, method, form));
+                out.extend(ids(&rnea::inverse_dynamics_with(model, &constant_inertials(g, &fixed.bias), g,
                     &t,
                     &qd,
                     &zeros(g),
                     true,
+                    form,
                 )));
                 out
             },
@@ -635,12 +804,12 @@ pub fn trace_all(
             "Forward dynamics q̈ = M(q)⁻¹(τ − C(q, q̇)q̇ − g(q)) (rad/s²), with an unrolled tip-first UDUᵀ solve.",
             vec![Q, Qd, Tau],
             Shape::Vector,
-            |g| {
+            |g, form| {
                 let t = trig(g);
                 let qd = inputs(g, Input::Qd);
                 let tau = inputs(g, Input::Tau);
-                let m = mass_matrix_sym(model, &grouped_inertials(g, base, beta), g, &t, method);
-                let h = rnea::inverse_dynamics_with(model, &grouped_inertials(g, base, beta), g, &t, &qd, &zeros(g), true);
+                let m = mass_matrix_sym(model, &constant_inertials(g, fixed.mass_matrix(method)), g, &t, method, form);
+                let h = rnea::inverse_dynamics_with(model, &constant_inertials(g, &fixed.bias), g, &t, &qd, &zeros(g), true, form);
                 let rhs: [Sym<'_>; DOF] = std::array::from_fn(|i| tau[i] - h[i]);
                 ids(&solve_spd(g, &m, &rhs))
             },
@@ -651,7 +820,7 @@ pub fn trace_all(
             "Flange pose in the base frame: orientation ^0R_6 (rows) and position ^0p_6 (m).",
             vec![Q],
             Shape::Pose,
-            |g| {
+            |g, _form| {
                 let (r, p) = kinematics::flange_pose(model, g, &trig(g));
                 let mut out: Vec<ExprId> = r.iter().flatten().map(|s| s.id).collect();
                 out.extend(p.iter().map(|s| s.id));
