@@ -147,7 +147,7 @@ pub fn link_regressor_columns<T: Scalar>(
     trig: &JointTrig<T>,
     qd: &[T; DOF],
     qdd: &[T; DOF],
-    form: rnea::MomentForm,
+    forms: rnea::MomentForms,
 ) -> Vec<[T; DOF]> {
     let base = massless(model);
     let mut columns = Vec::with_capacity(DOF * LINK_PARAMETERS);
@@ -157,7 +157,7 @@ pub fn link_regressor_columns<T: Scalar>(
             set_unit(&mut unit, i, p);
             let inertials = crate::inertials::Inertials::of(&unit, ctx);
             columns.push(rnea::inverse_dynamics_with(
-                &unit, &inertials, ctx, trig, qd, qdd, true, form,
+                &unit, &inertials, ctx, trig, qd, qdd, true, forms,
             ));
         }
     }
@@ -178,7 +178,7 @@ pub fn regressor(
         &JointTrig::of(q),
         qd,
         qdd,
-        rnea::MomentForm::default(),
+        rnea::MomentForms::default(),
     );
     if ParameterLayout::of(model).drive {
         for i in 0..DOF {

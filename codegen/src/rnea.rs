@@ -67,14 +67,14 @@ pub fn inverse_dynamics<T: Scalar>(
         qd,
         qdd,
         with_gravity,
-        MomentForm::default(),
+        MomentForms::default(),
     )
 }
 
 /// How Newton–Euler writes a link's rotational moment I_O·ω̇ + ω × (I_O·ω): one value, two
-/// sequences of operations. Which is shorter depends on the robot's numbers and on the function
-/// (the generator traces both and keeps the shorter, see `terms`); the numeric reference uses
-/// the default.
+/// sequences of operations. Which is shorter depends on the link's numbers and on the function
+/// (the generator chooses per link and function, see `terms`); the numeric reference uses the
+/// default.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum MomentForm {
     /// [`rotational_moment`]: through the U = [ω̇]× + [ω]×[ω]× the link forms anyway.
@@ -84,13 +84,12 @@ pub enum MomentForm {
     Separate,
 }
 
-impl MomentForm {
-    /// Both forms, the default first.
-    pub const ALL: [MomentForm; 2] = [MomentForm::ThroughU, MomentForm::Separate];
-}
+/// The [`MomentForm`] of each link (index i for link i + 1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MomentForms(pub [MomentForm; DOF]);
 
 /// [`inverse_dynamics`] with the inertial parameters given as scalars (the kinematics and
-/// gravity from `model`; the parametric form) and the link moments written in `form`.
+/// gravity from `model`; the parametric form) and each link's moment written in its `forms`.
 #[allow(clippy::too_many_arguments)]
 pub fn inverse_dynamics_with<T: Scalar>(
     model: &Model,
@@ -100,7 +99,7 @@ pub fn inverse_dynamics_with<T: Scalar>(
     qd: &[T; DOF],
     qdd: &[T; DOF],
     with_gravity: bool,
-    form: MomentForm,
+    forms: MomentForms,
 ) -> [T; DOF] {
     let zero = T::constant(ctx, 0.0);
     let (rot, _) = link_transforms(model, ctx, trig);
@@ -134,7 +133,7 @@ pub fn inverse_dynamics_with<T: Scalar>(
         let h = inertials.first_moment[i];
         let inertia = inertials.inertia_origin[i];
         force[i] = add3(scale3(m, acc), mat_vec(&u_mat, h));
-        let rotational = match form {
+        let rotational = match forms.0[i] {
             MomentForm::ThroughU => rotational_moment(&u_mat, &inertia, wd),
             MomentForm::Separate => add3(mat_vec(&inertia, wd), cross(w, mat_vec(&inertia, w))),
         };

@@ -16,7 +16,7 @@ use crate::kinematics;
 use crate::model::Model;
 use crate::regressor::{self, ParameterLayout};
 use crate::representative::Representatives;
-use crate::rnea::{self, JointTrig, MomentForm};
+use crate::rnea::{self, JointTrig, MomentForm, MomentForms};
 use crate::robot::DOF;
 use crate::scalar::Scalar;
 use crate::solve::solve_spd;
@@ -136,7 +136,7 @@ fn mass_matrix_sym<'g>(
     graph: &'g Graph,
     trig: &JointTrig<Sym<'g>>,
     method: MassMatrixMethod,
-    form: MomentForm,
+    form: MomentForms,
 ) -> [[Sym<'g>; DOF]; DOF] {
     match method {
         MassMatrixMethod::CompositeRigidBody => {
@@ -197,24 +197,23 @@ fn traced(
     doc: &'static str,
     params: Vec<Param>,
     shape: Shape,
-    build: impl for<'g> Fn(&'g Graph, MomentForm) -> Vec<ExprId>,
+    build: impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
 ) -> Option<TracedFunction> {
     if selection == Selection::WithMassMatrix && !USES_MASS_MATRIX.contains(&name) {
         return None;
     }
-    // both ways of writing the link moments, each factored; the one with fewer operations as
-    // emitted is kept (the default on a tie)
-    let (mut fewest, mut graph, mut outputs) = trace_in_form(&build, MomentForm::default());
-    if fewest.is_some() {
-        for form in MomentForm::ALL
-            .into_iter()
-            .filter(|&f| f != MomentForm::default())
-        {
-            let (total, other_graph, other_outputs) = trace_in_form(&build, form);
-            if let (Some(total), Some(best)) = (total, fewest)
+    // each link's moment written through U, then per link the other way where that is shorter
+    // as emitted (one pass, links in order)
+    let mut forms = MomentForms::default();
+    let (fewest, mut graph, mut outputs) = trace_in_form(&build, forms);
+    if let Some(mut best) = fewest {
+        for link in 0..DOF {
+            let mut trial = forms;
+            trial.0[link] = MomentForm::Separate;
+            if let (Some(total), other_graph, other_outputs) = trace_in_form(&build, trial)
                 && total < best
             {
-                (fewest, graph, outputs) = (Some(total), other_graph, other_outputs);
+                (best, forms, graph, outputs) = (total, trial, other_graph, other_outputs);
             }
         }
     }
@@ -231,11 +230,11 @@ fn traced(
 /// Traces `build` with the link moments in `form` and factors it: the operation count as emitted
 /// and the graph, or no count and the graph as traced if it overflowed (generation reports it).
 fn trace_in_form(
-    build: &impl for<'g> Fn(&'g Graph, MomentForm) -> Vec<ExprId>,
-    form: MomentForm,
+    build: &impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
+    forms: MomentForms,
 ) -> (Option<usize>, Graph, Vec<ExprId>) {
     let traced = Graph::new();
-    let outputs = build(&traced, form);
+    let outputs = build(&traced, forms);
     if traced.overflow().is_some() {
         return (None, traced, outputs);
     }
@@ -308,12 +307,12 @@ impl FixedParameters {
                 Some(reps) => reps.shortest(start.clone(), |pi| {
                     let (total, _, _) = trace_in_form(
                         &|g, _form| build(g, &constant_inertials(g, pi)),
-                        MomentForm::default(),
+                        MomentForms::default(),
                     );
                     total.unwrap_or(usize::MAX)
                 }),
             };
-        let form = MomentForm::default();
+        let form = MomentForms::default();
         let mass = |method: MassMatrixMethod| {
             if methods.contains(&method) {
                 shortest(&|g, inertials| {
@@ -595,7 +594,7 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
 
 /// The P columns of the regressor as traced expressions: the link columns by Newton–Euler,
 /// then per joint (when the layout has drive terms) q̈_i, q̇_i and tanh(q̇_i/v_s) on row i.
-fn regressor_columns<'g>(model: &Model, g: &'g Graph, form: MomentForm) -> Vec<[Sym<'g>; DOF]> {
+fn regressor_columns<'g>(model: &Model, g: &'g Graph, form: MomentForms) -> Vec<[Sym<'g>; DOF]> {
     let qd = inputs(g, Input::Qd);
     let qdd = inputs(g, Input::Qdd);
     let mut columns = regressor::link_regressor_columns(model, g, &trig(g), &qd, &qdd, form);
