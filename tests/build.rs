@@ -1,5 +1,6 @@
-//! Generates the dynamics of every robot file in `robots/` into `OUT_DIR`, plus a registry of
-//! function pointers, so the integration tests exercise the emitted code of every arm.
+//! A registry of function pointers into the dynamics `ur5-dyn-generated` emits for every robot
+//! file in `robots/` (its build script runs the generator; this one only lists the files), so the
+//! integration tests exercise the emitted code of every arm.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -28,17 +29,9 @@ fn main() {
             "robots/{}",
             path.file_name().expect("file name").to_string_lossy()
         );
-        let text = std::fs::read_to_string(path).expect("readable robot file");
-        let robot = codegen::Robot::from_str_with_extension(&text, &label)
-            .unwrap_or_else(|e| panic!("{e}"));
-        let generated =
-            codegen::generate_module(&robot, &label, &text, codegen::RuntimeLocation::Parent)
-                .unwrap_or_else(|e| panic!("{e}"));
-        std::fs::write(out_dir.join(format!("{module}.rs")), generated.source)
-            .expect("write module");
         writeln!(
             modules,
-            "/// Generated from `{label}`.\n#[allow(missing_docs)]\npub mod {module} {{ include!(concat!(env!(\"OUT_DIR\"), \"/{module}.rs\")); }}"
+            "/// Generated from `{label}`.\npub use ur5_dyn_generated::{module};"
         )
         .expect("string write");
         let fd4 = lane3(&module, "forward_dynamics", "f64x4");
@@ -83,9 +76,4 @@ fn main() {
     }
     registry.push_str("];\n");
     std::fs::write(out_dir.join("models.rs"), modules + &registry).expect("write registry");
-    std::fs::write(
-        out_dir.join("real.rs"),
-        codegen::emit::generate_runtime_with_lanes().expect("runtime parses"),
-    )
-    .expect("write runtime");
 }

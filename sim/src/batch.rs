@@ -317,7 +317,7 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             let m = member(k);
             let sim = m.simulation;
             let sc = sim.scenario();
-            let x0 = sim.initial_plant_state(0.0);
+            let x0 = sim.initial_plant_state(&[0.0; DOF]);
             RunState {
                 sim,
                 run: m.run,

@@ -1001,7 +1001,9 @@ fn check_convergence(
 ) -> Result<(), Failure> {
     let sim = sim::simulate::Simulation::new(sc)?;
     let mut failed = Vec::new();
-    outln!("convergence check (step halved; rounding floor from q(0) + 1e-12 rad):")?;
+    outln!(
+        "convergence check (step halved; rounding floor from q(0) ± 1e-12 rad, three directions):"
+    )?;
     for run in runs {
         let report = sim.check_convergence(run, common.convergence_tolerance)?;
         outln!("  {report}")?;

@@ -279,8 +279,8 @@ pub struct Simulation {
 struct Integration {
     substeps: u32,
     dopri: Dopri5Options,
-    /// Added to every q(0) (rad): the convergence check's rounding-floor probe.
-    initial_perturbation: f64,
+    /// Added to q(0) (rad, per joint): the convergence check's rounding-floor probes.
+    initial_perturbation: [f64; DOF],
 }
 
 impl Simulation {
@@ -478,7 +478,7 @@ impl Simulation {
         Integration {
             substeps: self.substeps,
             dopri: self.scenario.timing.dopri,
-            initial_perturbation: 0.0,
+            initial_perturbation: [0.0; DOF],
         }
     }
 
@@ -651,12 +651,12 @@ impl Simulation {
 
     /// The plant state (q, q̇) at t = 0: the reference's plus the scenario's offsets, plus
     /// `perturbation` (rad) on every q (the convergence check's rounding probe; 0 otherwise).
-    pub(crate) fn initial_plant_state(&self, perturbation: f64) -> [f64; STATE] {
+    pub(crate) fn initial_plant_state(&self, perturbation: &[f64; DOF]) -> [f64; STATE] {
         let sc = &self.scenario;
         let r0 = self.trajectory.sample(0.0);
         std::array::from_fn(|i| {
             if i < DOF {
-                r0.q[i] + sc.initial_offset[i] + perturbation
+                r0.q[i] + sc.initial_offset[i] + perturbation[i]
             } else {
                 r0.qd[i - DOF] + sc.initial_velocity[i - DOF]
             }
@@ -698,8 +698,10 @@ impl Simulation {
 
     /// The convergence check of `--check-convergence`: runs `run` at the scenario's step, at
     /// half of it (twice the RK4 substeps; in continuous mode tolerances ÷ 32, which halves a
-    /// fifth-order step), and once more at half the step from q(0) + 1e-12 rad (the
-    /// rounding-amplification floor), in lockstep, and compares them sample by sample.
+    /// fifth-order step), and three times more at half the step from q(0) perturbed by
+    /// 1e-12 rad in the directions of [`CONVERGENCE_PROBE_SIGNS`] (the rounding-amplification
+    /// floor: the largest difference any of them makes), in lockstep, and compares them sample
+    /// by sample.
     ///
     /// # Errors
     /// Set-up errors of the controller.
@@ -716,14 +718,24 @@ impl Simulation {
         fine.dopri.max_steps_per_call = fine.dopri.max_steps_per_call.saturating_mul(2);
         // The rounding floor is measured at the finer step, where the integration is at least
         // as stable as at the base step.
-        let mut probe = fine;
-        probe.initial_perturbation = CONVERGENCE_PROBE;
+        let probe = |signs: &[f64; DOF]| {
+            let mut probe = fine;
+            probe.initial_perturbation = signs.map(|s| s * CONVERGENCE_PROBE);
+            probe
+        };
         let mut c0 = self.build_controller(run)?;
         let mut c1 = self.build_controller(run)?;
-        let mut c2 = self.build_controller(run)?;
+        let mut probe_controllers = CONVERGENCE_PROBE_SIGNS
+            .iter()
+            .map(|_| self.build_controller(run))
+            .collect::<Result<Vec<_>, _>>()?;
         let mut a = ClosedLoop::new(self, c0.as_mut(), base);
         let mut b = ClosedLoop::new(self, c1.as_mut(), fine);
-        let mut p = ClosedLoop::new(self, c2.as_mut(), probe);
+        let mut probes: Vec<ClosedLoop<'_>> = probe_controllers
+            .iter_mut()
+            .zip(&CONVERGENCE_PROBE_SIGNS)
+            .map(|(c, signs)| ClosedLoop::new(self, c.as_mut(), probe(signs)))
+            .collect();
         let mut report = ConvergenceReport {
             label: run.label.clone(),
             mode: self.scenario.timing.mode,
@@ -760,15 +772,19 @@ impl Simulation {
         let mut stop_b: Option<f64> = None;
         let mut steps_after_stop = 0;
         loop {
-            let (sa, sb, sp) = (a.sample(), b.sample(), p.sample());
+            let (sa, sb) = (a.sample(), b.sample());
+            let sp: [Sample; CONVERGENCE_PROBE_SIGNS.len()] =
+                std::array::from_fn(|k| probes[k].sample());
             if stop_a.is_none() && stop_b.is_none() {
                 let mut d = (sa.t, 0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
                 for i in 0..DOF {
                     let dq = (sa.q[i] - sb.q[i]).abs();
                     d.1 = if dq.is_nan() { dq } else { d.1.max(dq) };
                     d.2 = d.2.max((sa.tau[i] - sb.tau[i]).abs());
-                    d.3 = d.3.max((sb.q[i] - sp.q[i]).abs());
-                    d.4 = d.4.max((sb.tau[i] - sp.tau[i]).abs());
+                    for sp in &sp {
+                        d.3 = d.3.max((sb.q[i] - sp.q[i]).abs());
+                        d.4 = d.4.max((sb.tau[i] - sp.tau[i]).abs());
+                    }
                 }
                 pending.push_back(d);
                 if pending.len() > guard
@@ -788,7 +804,9 @@ impl Simulation {
             if stop_b.is_none() {
                 stop_b = b.advance(&sb).map(|r| r.time());
             }
-            let _ = p.advance(&sp);
+            for (p, sp) in probes.iter_mut().zip(&sp) {
+                let _ = p.advance(sp);
+            }
             if stop_a.is_some() || stop_b.is_some() {
                 steps_after_stop += 1;
                 if stop_a.is_some() && stop_b.is_some() {
@@ -839,8 +857,13 @@ impl Simulation {
     }
 }
 
-/// q(0) perturbation of the rounding-floor probe of the convergence check (rad).
+/// q(0) perturbation of the rounding-floor probes of the convergence check (rad).
 pub const CONVERGENCE_PROBE: f64 = 1e-12;
+/// The directions of the rounding-floor probes (signs per joint): a chaotic closed loop (a
+/// limit cycle of a non-Lipschitz law) amplifies perturbations by amounts that depend on their
+/// direction by an order of magnitude, so the floor is the largest response of three.
+pub const CONVERGENCE_PROBE_SIGNS: [[f64; DOF]; 3] =
+    [[1.0; DOF], [-1.0; DOF], [1.0, -1.0, 1.0, -1.0, 1.0, -1.0]];
 /// A step-halving difference up to this multiple of the rounding floor counts as converged.
 pub const FLOOR_FACTOR: f64 = 10.0;
 /// Default tolerance of the convergence check on max |Δq| (rad). Smooth laws on a non-stiff
@@ -1132,7 +1155,7 @@ impl<'a> ClosedLoop<'a> {
         let sc = &sim.scenario;
         let period = sc.timing.period();
         let r0 = sim.trajectory.sample(0.0);
-        let x0 = sim.initial_plant_state(integration.initial_perturbation);
+        let x0 = sim.initial_plant_state(&integration.initial_perturbation);
         let mut y = [0.0; AUGMENTED];
         y[..STATE].copy_from_slice(&x0);
         let (q0, qd0) = split(&x0);

@@ -1,10 +1,7 @@
 //! Support for the cross-crate integration tests in `tests/tests/`: the generated code of every
-//! robot file (built by this crate's build script) behind one registry of function pointers.
+//! robot file (`ur5-dyn-generated`'s modules) behind one registry of function pointers.
 
-mod real {
-    include!(concat!(env!("OUT_DIR"), "/real.rs"));
-}
-pub use real::{Real, sin_cos_f64};
+pub use ur5_dyn_generated::{Real, sin_cos_f64};
 
 include!(concat!(env!("OUT_DIR"), "/models.rs"));
 
