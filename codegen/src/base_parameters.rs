@@ -350,50 +350,16 @@ fn structural_grouping(
     scale: &[f64],
 ) -> Option<Vec<Vec<(usize, f64)>>> {
     let p = y.ncols();
-    let rules = structural_null_vectors(model);
-    // rows: the rule vectors and a unit vector per unidentifiable parameter
-    let mut rows: Vec<Vec<f64>> = rules
-        .column_iter()
-        .map(|c| c.iter().copied().collect())
-        .collect();
-    rows.extend(unidentifiable.iter().map(|&z| {
-        let mut e = vec![0.0; p];
-        e[z] = 1.0;
-        e
-    }));
+    let mut rows = null_vectors(model, unidentifiable);
     // each vector's size before elimination: the scale of its rounding residue after it
-    let sizes: Vec<f64> = rows
-        .iter()
-        .map(|r| r.iter().fold(0.0f64, |m, v| m.max(v.abs())))
-        .collect();
+    let sizes = vector_sizes(&rows);
     // Gauss–Jordan on the dependent and unidentifiable parameters, last parameter first
     let mut eliminated: Vec<usize> = dependent.iter().chain(unidentifiable).copied().collect();
     eliminated.sort_unstable_by(|a, b| b.cmp(a));
     let mut pivot_row = vec![usize::MAX; p];
-    let mut used = vec![false; rows.len()];
-    for &d in &eliminated {
-        let best = (0..rows.len())
-            .filter(|&r| !used[r])
-            .max_by(|&a, &b| rows[a][d].abs().total_cmp(&rows[b][d].abs()))?;
-        // a pivot lost in its vector's rounding means the vectors do not span this dependency
-        if rows[best][d].abs() <= 1e-9 * sizes[best] {
-            return None;
-        }
-        used[best] = true;
-        pivot_row[d] = best;
-        let pivot = rows[best][d];
-        let row: Vec<f64> = rows[best].iter().map(|v| v / pivot).collect();
-        for (r, other) in rows.iter_mut().enumerate() {
-            let f = other[d];
-            if r != best && f != 0.0 {
-                for (o, v) in other.iter_mut().zip(&row) {
-                    *o -= f * v;
-                }
-                other[d] = 0.0;
-            }
-        }
-        rows[best] = row;
-        rows[best][d] = 1.0;
+    let Elimination { pivots, used } = eliminate(&mut rows, &sizes, &eliminated)?;
+    for (d, r) in pivots {
+        pivot_row[d] = r;
     }
     // what is left are combinations of the others; a leftover that is not zero would be a
     // dependency among the base columns, which the numerical rank test says do not have one
@@ -420,6 +386,75 @@ fn structural_grouping(
         }
     }
     Some(grouping)
+}
+
+/// The null vectors of Y as rows of length P: the structural moves
+/// ([`structural_null_vectors`]) and a unit vector per parameter in `unidentifiable`.
+pub(crate) fn null_vectors(model: &Model, unidentifiable: &[usize]) -> Vec<Vec<f64>> {
+    let rules = structural_null_vectors(model);
+    let p = rules.nrows();
+    let mut rows: Vec<Vec<f64>> = rules
+        .column_iter()
+        .map(|c| c.iter().copied().collect())
+        .collect();
+    rows.extend(unidentifiable.iter().map(|&z| {
+        let mut e = vec![0.0; p];
+        e[z] = 1.0;
+        e
+    }));
+    rows
+}
+
+/// Each vector's largest entry: the scale of its rounding residue after elimination.
+pub(crate) fn vector_sizes(rows: &[Vec<f64>]) -> Vec<f64> {
+    rows.iter()
+        .map(|r| r.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+        .collect()
+}
+
+/// What [`eliminate`] did: per eliminated parameter its pivot row, and which rows were used.
+pub(crate) struct Elimination {
+    /// (parameter, row) in elimination order.
+    pub pivots: Vec<(usize, usize)>,
+    /// Rows that became a pivot.
+    pub used: Vec<bool>,
+}
+
+/// Gauss–Jordan elimination of the vectors `rows` on the parameters `set`, in that order, with
+/// the largest remaining entry as pivot: afterwards each pivot row has 1 at its parameter and 0
+/// at every other member of `set`. `None` if a pivot is lost in its vector's rounding (below
+/// 1e-9 of its original size `sizes[r]`): the vectors do not reach that parameter.
+pub(crate) fn eliminate(
+    rows: &mut [Vec<f64>],
+    sizes: &[f64],
+    set: &[usize],
+) -> Option<Elimination> {
+    let mut used = vec![false; rows.len()];
+    let mut pivots = Vec::with_capacity(set.len());
+    for &d in set {
+        let best = (0..rows.len())
+            .filter(|&r| !used[r])
+            .max_by(|&a, &b| rows[a][d].abs().total_cmp(&rows[b][d].abs()))?;
+        if rows[best][d].abs() <= 1e-9 * sizes[best] {
+            return None;
+        }
+        used[best] = true;
+        let pivot = rows[best][d];
+        let row: Vec<f64> = rows[best].iter().map(|v| v / pivot).collect();
+        for (r, other) in rows.iter_mut().enumerate() {
+            let f = other[d];
+            if r != best && f != 0.0 {
+                for (o, v) in other.iter_mut().zip(&row) {
+                    *o -= f * v;
+                }
+                other[d] = 0.0;
+            }
+        }
+        rows[best] = row;
+        rows[best][d] = 1.0;
+        pivots.push((d, best));
+    }
+    Some(Elimination { pivots, used })
 }
 
 fn select(y: &DMatrix<f64>, cols: &[usize]) -> DMatrix<f64> {

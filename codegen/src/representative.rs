@@ -2,8 +2,8 @@
 //! torques, one whose zeros make that function short.
 //!
 //! Every π′ = π + N·z, with N the null vectors of the regressor (Y·N = 0: the structural moves
-//! of [`structural_null_vectors`] and a unit vector per unidentifiable parameter), gives
-//! Y·π′ = Y·π, so the same M, h and τ at every state. Choosing a set D′ of as many parameters as
+//! of [`crate::base_parameters::structural_null_vectors`] and a unit vector per unidentifiable
+//! parameter), gives Y·π′ = Y·π, so the same M, h and τ at every state. Choosing a set D′ of as many parameters as
 //! N has independent columns and asking π′_D′ = 0 fixes z (when N restricted to D′ is
 //! invertible); the base parameters' own choice D (the dependent and unidentifiable parameters)
 //! gives π′ = β in the base slots, the default. Newton–Euler over π′ drops every product with a
@@ -15,15 +15,14 @@
 //! helps or [`MAX_SWEEPS`] passes are done: deterministic, and a local optimum (random restarts
 //! from that optimum found one operation more on the UR5's τ and none on h or M).
 
-use crate::base_parameters::{BaseParameters, GroupingMethod, structural_null_vectors};
+use crate::base_parameters::{
+    BaseParameters, Elimination, GroupingMethod, eliminate, null_vectors, vector_sizes,
+};
 use crate::model::Model;
 use crate::regressor::standard_parameters;
 
 /// Passes over all exchanges at most.
 pub const MAX_SWEEPS: usize = 6;
-
-/// A pivot below this fraction of its vector's size means the zero set is not a valid one.
-const PIVOT_TOLERANCE: f64 = 1e-9;
 
 /// |π′_k| at or below this many ulps of the size of the sum that formed it is the rounding of
 /// an exact zero and is folded as 0 (as for the base parameters, see
@@ -53,16 +52,7 @@ impl Representatives {
         }
         let pi = standard_parameters(model);
         let p = pi.len();
-        let rules = structural_null_vectors(model);
-        let mut nulls: Vec<Vec<f64>> = rules
-            .column_iter()
-            .map(|c| c.iter().copied().collect())
-            .collect();
-        nulls.extend(base.unidentifiable.iter().map(|&z| {
-            let mut e = vec![0.0; p];
-            e[z] = 1.0;
-            e
-        }));
+        let nulls = null_vectors(model, &base.unidentifiable);
         let dependent: Vec<usize> = (0..p)
             .filter(|k| !base.independent.contains(k) && !base.unidentifiable.contains(k))
             .collect();
@@ -83,38 +73,11 @@ impl Representatives {
     /// if no null combination does that (N restricted to the set is singular).
     pub fn with_zeros(&self, zeros: &[usize]) -> Option<Vec<f64>> {
         let mut rows = self.nulls.clone();
-        let sizes: Vec<f64> = rows
-            .iter()
-            .map(|r| r.iter().fold(0.0f64, |m, v| m.max(v.abs())))
-            .collect();
+        let sizes = vector_sizes(&rows);
         let mut set: Vec<usize> = zeros.iter().chain(&self.unidentifiable).copied().collect();
         set.sort_unstable_by(|a, b| b.cmp(a));
-        let mut used = vec![false; rows.len()];
-        let mut pivots = Vec::with_capacity(set.len());
         // Gauss–Jordan on the zero set: row_d has 1 at d and 0 at every other member
-        for &d in &set {
-            let best = (0..rows.len())
-                .filter(|&r| !used[r])
-                .max_by(|&a, &b| rows[a][d].abs().total_cmp(&rows[b][d].abs()))?;
-            if rows[best][d].abs() <= PIVOT_TOLERANCE * sizes[best] {
-                return None;
-            }
-            used[best] = true;
-            let pivot = rows[best][d];
-            let row: Vec<f64> = rows[best].iter().map(|v| v / pivot).collect();
-            for (r, other) in rows.iter_mut().enumerate() {
-                let f = other[d];
-                if r != best && f != 0.0 {
-                    for (o, v) in other.iter_mut().zip(&row) {
-                        *o -= f * v;
-                    }
-                    other[d] = 0.0;
-                }
-            }
-            rows[best] = row;
-            rows[best][d] = 1.0;
-            pivots.push((d, best));
-        }
+        let Elimination { pivots, .. } = eliminate(&mut rows, &sizes, &set)?;
         // π′ = π − Σ_d π_d·row_d, the size of each sum kept to recognise a rounded zero
         let mut out = self.pi.clone();
         let mut size: Vec<f64> = self.pi.iter().map(|v| v.abs()).collect();
