@@ -8,12 +8,14 @@
 //! invertible); the base parameters' own choice D (the dependent and unidentifiable parameters)
 //! gives π′ = β in the base slots, the default. Newton–Euler over π′ drops every product with a
 //! zero, and which products those are depends on D′: for `robots/ur5.toml` moving the zeros
-//! takes τ from 326 operations to 315, h from 277 to 264 and M from 180 to 165 (`--stats`).
+//! takes τ from 326 operations to 315, h from 277 to 264 and M from 180 to 165 (`--stats`, with
+//! every link moment through U; choosing the form per link then takes one more off τ and h).
 //!
 //! [`Representatives::shortest`] searches D′ by single exchanges (one parameter leaves D′, one
 //! joins), keeping an exchange whenever the function's operation count drops, until no exchange
 //! helps or [`MAX_SWEEPS`] passes are done: deterministic, and a local optimum (random restarts
-//! from that optimum found one operation more on the UR5's τ and none on h or M).
+//! from that optimum found a representative one operation shorter for the UR5's τ, none for h
+//! or M).
 
 use crate::base_parameters::{
     BaseParameters, Elimination, GroupingMethod, eliminate, null_vectors, vector_sizes,
@@ -23,6 +25,11 @@ use crate::regressor::standard_parameters;
 
 /// Passes over all exchanges at most.
 pub const MAX_SWEEPS: usize = 6;
+
+/// A π′ with an entry above this multiple of Σ|π_k| is refused: it would reach the robot's
+/// torques by cancelling large terms (a nearly singular exchange, e.g. a first moment zeroed
+/// through an axis offset of a micrometre), losing digits the operation count does not see.
+pub const GROWTH_LIMIT: f64 = 10.0;
 
 /// |π′_k| at or below this many ulps of the size of the sum that formed it is the rounding of
 /// an exact zero and is folded as 0 (as for the base parameters, see
@@ -70,7 +77,8 @@ impl Representatives {
     }
 
     /// π′ with π′_d = 0 for every d in `zeros` and for the unidentifiable parameters, or `None`
-    /// if no null combination does that (N restricted to the set is singular).
+    /// if no null combination does that (N restricted to the set is singular) or it would need
+    /// entries beyond [`GROWTH_LIMIT`].
     pub fn with_zeros(&self, zeros: &[usize]) -> Option<Vec<f64>> {
         let mut rows = self.nulls.clone();
         let sizes = vector_sizes(&rows);
@@ -97,6 +105,13 @@ impl Representatives {
             if v.abs() <= ZERO_ULPS * f64::EPSILON * s {
                 *v = 0.0;
             }
+        }
+        let total: f64 = self.pi.iter().map(|v| v.abs()).sum();
+        if out
+            .iter()
+            .any(|v| !v.is_finite() || v.abs() > GROWTH_LIMIT * total)
+        {
+            return None;
         }
         Some(out)
     }

@@ -193,3 +193,35 @@ pub fn rotational_moment<T: Scalar>(u: &Mat3<T>, inertia: &Mat3<T>, wd: Vec3<T>)
         trace * wd[2] - (ui(1, 0) - ui(0, 1)),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two moment forms are one value: for random ω, ω̇ and symmetric inertias (not only
+    /// physical ones: the identity is linear in I), agreement to 1e-13 of the terms' size.
+    #[test]
+    fn the_moment_through_u_equals_the_euler_moment() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut unit = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..1000 {
+            let w: Vec3<f64> = [3.0 * unit(), 3.0 * unit(), 3.0 * unit()];
+            let wd: Vec3<f64> = [10.0 * unit(), 10.0 * unit(), 10.0 * unit()];
+            let (a, b, c, d, e, f) = (unit(), unit(), unit(), unit(), unit(), unit());
+            let inertia: Mat3<f64> = [[a, d, e], [d, b, f], [e, f, c]];
+            let through_u = rotational_moment(&angular_acceleration_operator(w, wd), &inertia, wd);
+            let euler = add3(mat_vec(&inertia, wd), cross(w, mat_vec(&inertia, w)));
+            for k in 0..3 {
+                assert!(
+                    (through_u[k] - euler[k]).abs() <= 1e-13 * 100.0,
+                    "{through_u:?} {euler:?}"
+                );
+            }
+        }
+    }
+}

@@ -768,6 +768,7 @@ impl Simulation {
             report.floor_dtau = report.floor_dtau.max(fdtau);
             report.compared_until = t;
         };
+        let mut probe_running = [true; CONVERGENCE_PROBE_SIGNS.len()];
         let mut stop_a: Option<StopReason> = None;
         let mut stop_b: Option<f64> = None;
         let mut steps_after_stop = 0;
@@ -781,7 +782,7 @@ impl Simulation {
                     let dq = (sa.q[i] - sb.q[i]).abs();
                     d.1 = if dq.is_nan() { dq } else { d.1.max(dq) };
                     d.2 = d.2.max((sa.tau[i] - sb.tau[i]).abs());
-                    for sp in &sp {
+                    for (sp, _) in sp.iter().zip(&probe_running).filter(|(_, r)| **r) {
                         d.3 = d.3.max((sb.q[i] - sp.q[i]).abs());
                         d.4 = d.4.max((sb.tau[i] - sp.tau[i]).abs());
                     }
@@ -804,8 +805,12 @@ impl Simulation {
             if stop_b.is_none() {
                 stop_b = b.advance(&sb).map(|r| r.time());
             }
-            for (p, sp) in probes.iter_mut().zip(&sp) {
-                let _ = p.advance(sp);
+            // a probe that stops is not compared any further (its state after the stop is
+            // not a trajectory of the closed loop)
+            for ((p, sp), running) in probes.iter_mut().zip(&sp).zip(probe_running.iter_mut()) {
+                if *running && p.advance(sp).is_some() {
+                    *running = false;
+                }
             }
             if stop_a.is_some() || stop_b.is_some() {
                 steps_after_stop += 1;
@@ -888,9 +893,10 @@ pub struct ConvergenceReport {
     pub max_dq_at: f64,
     /// max |τ_h − τ_{h/2}| (N·m).
     pub max_dtau: f64,
-    /// max |q_{h/2} − q_{h/2}(q(0) + 1e-12 rad)| (rad): how much the closed loop amplifies a
-    /// rounding-sized perturbation; step-halving differences below `FLOOR_FACTOR ×` this are
-    /// rounding.
+    /// max |q_{h/2} − q_{h/2}(q(0) + 1e-12 rad·s)| over the probe directions s of
+    /// [`CONVERGENCE_PROBE_SIGNS`] (rad): how much the closed loop amplifies a rounding-sized
+    /// perturbation; step-halving differences below `FLOOR_FACTOR ×` this are rounding. A probe
+    /// that stops (diverges) counts up to its last sample before the stop.
     pub floor_dq: f64,
     /// The same for τ (N·m).
     pub floor_dtau: f64,

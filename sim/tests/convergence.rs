@@ -1,7 +1,8 @@
 //! Every built-in scenario integrates to a converged result at its default settings: halving
 //! the RK4 step (or dividing the adaptive tolerances by 32) changes q by at most the default
 //! tolerance (1e-8 rad) or, for laws whose limit cycles amplify rounding, by at most 10× the
-//! closed loop's own response to a 1e-12 rad change of q(0) (the rounding floor). Also: the
+//! closed loop's own response to a 1e-12 rad change of q(0) (the rounding floor: the largest of
+//! three probe directions). Also: the
 //! automatic substep count follows the stiffness, and an unstable explicit count is refused.
 
 use sim::config::Scenario;
