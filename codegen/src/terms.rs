@@ -199,24 +199,28 @@ fn traced(
     shape: Shape,
     build: impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
 ) -> Option<TracedFunction> {
+    traced_in(selection, name, doc, params, shape, None, build)
+}
+
+/// [`traced`] with the link-moment forms given (`Some`) or chosen for `build` (`None`): each
+/// link's moment written through U, then per link the other way where that is shorter as
+/// emitted (one pass, links in order).
+fn traced_in(
+    selection: Selection,
+    name: &'static str,
+    doc: &'static str,
+    params: Vec<Param>,
+    shape: Shape,
+    forms: Option<MomentForms>,
+    build: impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
+) -> Option<TracedFunction> {
     if selection == Selection::WithMassMatrix && !USES_MASS_MATRIX.contains(&name) {
         return None;
     }
-    // each link's moment written through U, then per link the other way where that is shorter
-    // as emitted (one pass, links in order)
-    let mut forms = MomentForms::default();
-    let (fewest, mut graph, mut outputs) = trace_in_form(&build, forms);
-    if let Some(mut best) = fewest {
-        for link in 0..DOF {
-            let mut trial = forms;
-            trial.0[link] = MomentForm::Separate;
-            if let (Some(total), other_graph, other_outputs) = trace_in_form(&build, trial)
-                && total < best
-            {
-                (best, forms, graph, outputs) = (total, trial, other_graph, other_outputs);
-            }
-        }
-    }
+    let (_, graph, outputs) = match forms {
+        Some(forms) => trace_in_form(&build, forms),
+        None => shortest_forms(&build).1,
+    };
     Some(TracedFunction {
         name,
         doc,
@@ -225,6 +229,29 @@ fn traced(
         graph,
         outputs,
     })
+}
+
+/// The per-link moment forms that make `build` shortest as emitted (module docs of
+/// [`traced_in`]), with that trace.
+#[allow(clippy::type_complexity)]
+fn shortest_forms(
+    build: &impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
+) -> (MomentForms, (Option<usize>, Graph, Vec<ExprId>)) {
+    let mut forms = MomentForms::default();
+    let (fewest, mut graph, mut outputs) = trace_in_form(build, forms);
+    if let Some(mut best) = fewest {
+        for link in 0..DOF {
+            let mut trial = forms;
+            trial.0[link] = MomentForm::Separate;
+            if let (Some(total), other_graph, other_outputs) = trace_in_form(build, trial)
+                && total < best
+            {
+                (best, forms, graph, outputs) = (total, trial, other_graph, other_outputs);
+            }
+        }
+        return (forms, (Some(best), graph, outputs));
+    }
+    (forms, (fewest, graph, outputs))
 }
 
 /// Traces `build` with the link moments in `form` and factors it: the operation count as emitted
@@ -626,23 +653,32 @@ pub fn trace_regressors(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
     use Param::*;
     let all = Selection::All;
     let p = base.layout.len();
+    // one choice of moment forms for both, so every base column is a column of Y bit for bit
+    let (forms, _) = shortest_forms(&|g, form| {
+        rows_of(
+            &regressor_columns(model, g, form),
+            &(0..p).collect::<Vec<_>>(),
+        )
+    });
     [
-        traced(
+        traced_in(
             all,
             "regressor",
             "Regressor Y(q, q̇, q̈) (N·m per unit parameter): τ + τ_friction = Y·π for the standard \
              parameters π (`STANDARD_PARAMETER_NAMES`); structurally zero entries are the literal 0.",
             vec![Q, Qd, Qdd],
             Shape::Rows(RowWidth::Standard),
+            Some(forms),
             |g, form| rows_of(&regressor_columns(model, g, form), &(0..p).collect::<Vec<_>>()),
         ),
-        traced(
+        traced_in(
             all,
             "base_regressor",
             "Base regressor Y_b(q, q̇, q̈) (N·m per unit parameter): τ + τ_friction = Y_b·β for the \
              base parameters β = `base_parameters(π)`; the columns of Y named by `BASE_PARAMETER_NAMES`.",
             vec![Q, Qd, Qdd],
             Shape::Rows(RowWidth::Base),
+            Some(forms),
             |g, form| rows_of(&regressor_columns(model, g, form), &base.independent),
         ),
     ]
