@@ -68,10 +68,10 @@ pub struct BaseParameters {
 
 /// Deterministic pseudo-random numbers in [−1, 1] (splitmix64), so the grouping does not depend
 /// on a random-number crate.
-struct Unit(u64);
+pub(crate) struct Unit(pub(crate) u64);
 
 impl Unit {
-    fn next(&mut self) -> f64 {
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

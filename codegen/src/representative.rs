@@ -188,13 +188,8 @@ mod tests {
                 "β{b}"
             );
         }
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut unit = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = crate::base_parameters::Unit(0x2545_f491_4f6c_dd1d);
+        let mut unit = || rng.next();
         let mut checked = 0;
         for slot in 0..reps.dependent.len() {
             for &k in &reps.movable {

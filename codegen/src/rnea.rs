@@ -202,13 +202,8 @@ mod tests {
     /// physical ones: the identity is linear in I), agreement to 1e-13 of the terms' size.
     #[test]
     fn the_moment_through_u_equals_the_euler_moment() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut unit = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = crate::base_parameters::Unit(0x9e37_79b9_7f4a_7c15);
+        let mut unit = || rng.next();
         for _ in 0..1000 {
             let w: Vec3<f64> = [3.0 * unit(), 3.0 * unit(), 3.0 * unit()];
             let wd: Vec3<f64> = [10.0 * unit(), 10.0 * unit(), 10.0 * unit()];
