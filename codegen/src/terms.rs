@@ -254,7 +254,7 @@ fn shortest_forms(
     (forms, (fewest, graph, outputs))
 }
 
-/// Traces `build` with the link moments in `form` and factors it: the operation count as emitted
+/// Traces `build` with the link moments in `forms` and factors it: the operation count as emitted
 /// and the graph, or no count and the graph as traced if it overflowed (generation reports it).
 fn trace_in_form(
     build: &impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
@@ -299,6 +299,67 @@ fn grouped_standard_parameters(model: &Model, base: &BaseParameters) -> Vec<f64>
         pi[k] = *b;
     }
     pi
+}
+
+/// g(q) by Newton–Euler over `inertials` (the outputs of `gravity`).
+fn gravity_outputs(
+    model: &Model,
+    g: &Graph,
+    inertials: &Inertials<Sym<'_>>,
+    forms: MomentForms,
+) -> Vec<ExprId> {
+    let zero = zeros(g);
+    ids(&rnea::inverse_dynamics_with(
+        model,
+        inertials,
+        g,
+        &trig(g),
+        &zero,
+        &zero,
+        true,
+        forms,
+    ))
+}
+
+/// h(q, q̇) by Newton–Euler over `inertials` (the outputs of `bias`).
+fn bias_outputs(
+    model: &Model,
+    g: &Graph,
+    inertials: &Inertials<Sym<'_>>,
+    forms: MomentForms,
+) -> Vec<ExprId> {
+    let qd = inputs(g, Input::Qd);
+    ids(&rnea::inverse_dynamics_with(
+        model,
+        inertials,
+        g,
+        &trig(g),
+        &qd,
+        &zeros(g),
+        true,
+        forms,
+    ))
+}
+
+/// τ(q, q̇, q̈) by Newton–Euler over `inertials` (the outputs of `inverse_dynamics`).
+fn inverse_dynamics_outputs(
+    model: &Model,
+    g: &Graph,
+    inertials: &Inertials<Sym<'_>>,
+    forms: MomentForms,
+) -> Vec<ExprId> {
+    let qd = inputs(g, Input::Qd);
+    let qdd = inputs(g, Input::Qdd);
+    ids(&rnea::inverse_dynamics_with(
+        model,
+        inertials,
+        g,
+        &trig(g),
+        &qd,
+        &qdd,
+        true,
+        forms,
+    ))
 }
 
 /// The standard parameters each part of the fixed functions folds in: per part, the
@@ -358,49 +419,12 @@ impl FixedParameters {
         };
         let mass_matrix_composite = mass(MassMatrixMethod::CompositeRigidBody);
         let mass_matrix_columns = mass(MassMatrixMethod::Columns);
-        let bias = shortest(&|g, inertials| {
-            let qd = inputs(g, Input::Qd);
-            let h = rnea::inverse_dynamics_with(
-                model,
-                inertials,
-                g,
-                &trig(g),
-                &qd,
-                &zeros(g),
-                true,
-                form,
-            );
-            ids(&h)
-        });
+        let bias = shortest(&|g, inertials| bias_outputs(model, g, inertials, form));
         let (gravity, inverse_dynamics) = if selection == Selection::All {
-            let gravity = shortest(&|g, inertials| {
-                let g0 = rnea::inverse_dynamics_with(
-                    model,
-                    inertials,
-                    g,
-                    &trig(g),
-                    &zeros(g),
-                    &zeros(g),
-                    true,
-                    form,
-                );
-                ids(&g0)
-            });
-            let inverse_dynamics = shortest(&|g, inertials| {
-                let qd = inputs(g, Input::Qd);
-                let qdd = inputs(g, Input::Qdd);
-                ids(&rnea::inverse_dynamics_with(
-                    model,
-                    inertials,
-                    g,
-                    &trig(g),
-                    &qd,
-                    &qdd,
-                    true,
-                    form,
-                ))
-            });
-            (gravity, inverse_dynamics)
+            (
+                shortest(&|g, inertials| gravity_outputs(model, g, inertials, form)),
+                shortest(&|g, inertials| inverse_dynamics_outputs(model, g, inertials, form)),
+            )
         } else {
             (start.clone(), start)
         };
@@ -551,12 +575,7 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             "Inverse dynamics τ = Y_b(q, q̇, q̈)·β (N·m) for base parameters β, by recursive Newton–Euler over them.",
             vec![Beta, Q, Qd, Qdd],
             Shape::Vector,
-            |g, form| {
-                let inertials = base_inertials(g, base);
-                let qd = inputs(g, Input::Qd);
-                let qdd = inputs(g, Input::Qdd);
-                ids(&rnea::inverse_dynamics_with(model, &inertials, g, &trig(g), &qd, &qdd, true, form))
-            },
+            |g, form| inverse_dynamics_outputs(model, g, &base_inertials(g, base), form),
         ),
         traced(
             all,
@@ -575,11 +594,7 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             "h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m) for base parameters β.",
             vec![Beta, Q, Qd],
             Shape::Vector,
-            |g, form| {
-                let inertials = base_inertials(g, base);
-                let qd = inputs(g, Input::Qd);
-                ids(&rnea::inverse_dynamics_with(model, &inertials, g, &trig(g), &qd, &zeros(g), true, form))
-            },
+            |g, form| bias_outputs(model, g, &base_inertials(g, base), form),
         ),
         traced(
             all,
@@ -725,15 +740,7 @@ pub fn trace_all_with(
             "Gravity torque g(q) = ∂V/∂q (N·m).",
             vec![Q],
             Shape::Vector,
-            |g, form| {
-                ids(&rnea::inverse_dynamics_with(model, &constant_inertials(g, &fixed.gravity), g,
-                    &trig(g),
-                    &zeros(g),
-                    &zeros(g),
-                    true,
-                    form,
-                ))
-            },
+            |g, form| gravity_outputs(model, g, &constant_inertials(g, &fixed.gravity), form),
         ),
         traced(
             selection,
@@ -758,16 +765,7 @@ pub fn trace_all_with(
             "Bias torque h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m).",
             vec![Q, Qd],
             Shape::Vector,
-            |g, form| {
-                let qd = inputs(g, Input::Qd);
-                ids(&rnea::inverse_dynamics_with(model, &constant_inertials(g, &fixed.bias), g,
-                    &trig(g),
-                    &qd,
-                    &zeros(g),
-                    true,
-                    form,
-                ))
-            },
+            |g, form| bias_outputs(model, g, &constant_inertials(g, &fixed.bias), form),
         ),
         traced(
             selection,
@@ -808,9 +806,7 @@ pub fn trace_all_with(
             vec![Q, Qd, Qdd],
             Shape::Vector,
             |g, form| {
-                let qd = inputs(g, Input::Qd);
-                let qdd = inputs(g, Input::Qdd);
-                ids(&rnea::inverse_dynamics_with(model, &constant_inertials(g, &fixed.inverse_dynamics), g, &trig(g), &qd, &qdd, true, form))
+                inverse_dynamics_outputs(model, g, &constant_inertials(g, &fixed.inverse_dynamics), form)
             },
         ),
         traced(
