@@ -7,7 +7,9 @@
 //! `coefficient · Π factors`. Terms with equal factors are merged by adding their coefficients.
 //! Then, recursively, the factor that appears in the most terms (at least two) is pulled out of
 //! those terms; when no factor is shared, terms with an equal |coefficient| ≠ 1 share that
-//! coefficient. Each pull over k terms saves k − 1 multiplications. The rewrite changes the
+//! coefficient. Each pull over k terms saves k − 1 multiplications. Optionally
+//! ([`SharedScaled::Dissolved`]) a shared constant multiple `k·y` enters a term as k and y, so
+//! that it can merge or be pulled with the other terms in y. The rewrite changes the
 //! order of floating-point operations, not the value: results differ from the unfactored
 //! graph by rounding only.
 
@@ -24,16 +26,34 @@ struct Term {
     factors: Vec<ExprId>,
 }
 
+/// What a term does with a factor `k·y` (a constant times a node) that other nodes use too.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SharedScaled {
+    /// Keeps `k·y` as one factor (the shared node is reused).
+    Kept,
+    /// Multiplies k into the term's coefficient and collects y as if the term read it directly
+    /// (a product y used only there is flattened into the term), so the term can merge with
+    /// others in y (`a·(k·y) + b·y` → `(a k + b)·y`) or join the Horner pulls of y's factors;
+    /// the shared `k·y` stays for its other users. Not always shorter: a product k·y shared by
+    /// several sums may now be formed in each of them, hence the choice.
+    Dissolved,
+}
+
 struct Rewriter<'a> {
     source: &'a Graph,
+    shared_scaled: SharedScaled,
     target: Graph,
     uses: Vec<u32>,
     done: HashMap<ExprId, ExprId>,
 }
 
 /// Rewrites the DAG of `outputs` in `source` into a new graph; returns it with the outputs'
-/// ids in it (same order).
-pub fn factor_sums(source: &Graph, outputs: &[ExprId]) -> (Graph, Vec<ExprId>) {
+/// ids in it (same order). `shared_scaled` says how shared constant multiples enter a sum.
+pub fn factor_sums(
+    source: &Graph,
+    outputs: &[ExprId],
+    shared_scaled: SharedScaled,
+) -> (Graph, Vec<ExprId>) {
     let nodes = source.nodes();
     let mut uses = vec![0u32; nodes.len()];
     let mut reachable = vec![false; nodes.len()];
@@ -52,6 +72,7 @@ pub fn factor_sums(source: &Graph, outputs: &[ExprId]) -> (Graph, Vec<ExprId>) {
     }
     let mut rewriter = Rewriter {
         source,
+        shared_scaled,
         target: Graph::new(),
         uses,
         done: HashMap::default(),
@@ -128,6 +149,14 @@ impl Rewriter<'_> {
             Node::Neg(a) if self.dissolves(id, root) => {
                 term.coefficient = -term.coefficient;
                 self.collect_product(a, false, term);
+            }
+            Node::Mul(a, b)
+                if self.shared_scaled == SharedScaled::Dissolved
+                    && (self.source.constant_value(a).is_some()
+                        || self.source.constant_value(b).is_some()) =>
+            {
+                self.collect_product(a, false, term);
+                self.collect_product(b, false, term);
             }
             _ => {
                 let factor = self.rebuild(id);
@@ -236,4 +265,47 @@ fn merge_like_terms(terms: Vec<Term>) -> Vec<Term> {
     }
     merged.retain(|t| t.coefficient != 0.0);
     merged
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::expr::{Input, Sym};
+    use crate::scalar::Scalar;
+
+    /// Values of `outputs` of `graph` at q̇ = (0.7, −1.3, 0.4).
+    fn values(graph: &Graph, outputs: &[ExprId]) -> Vec<f64> {
+        let all = graph.evaluate(|input| match input {
+            Input::Qd(0) => 0.7,
+            Input::Qd(1) => -1.3,
+            Input::Qd(2) => 0.4,
+            _ => f64::NAN,
+        });
+        outputs.iter().map(|o| all[o.0 as usize]).collect()
+    }
+
+    /// s = 2.5·(x·y) is shared by two outputs; the first also reads x·y itself, 3·(x·y). Kept,
+    /// s + 3·(x·y) is a product and a sum over two different factors; dissolved, 2.5·(x·y) and
+    /// 3·(x·y) merge into 5.5·(x·y), one product: fewer operations, the same values.
+    #[test]
+    fn a_dissolved_shared_multiple_merges_with_its_like_term() {
+        let g = Graph::new();
+        let qd = |j| g.sym(g.var(Input::Qd(j)));
+        let (x, y, z) = (qd(0), qd(1), qd(2));
+        let p = x * y;
+        let s = Sym::constant(&g, 2.5) * p;
+        let outputs = [(s + Sym::constant(&g, 3.0) * p).id, (s * z).id];
+        let ops = |shared| {
+            let (graph, outs) = factor_sums(&g, &outputs, shared);
+            let total = crate::emit::operation_counts(&graph, &outs).total();
+            (total, values(&graph, &outs))
+        };
+        let (kept, kept_values) = ops(SharedScaled::Kept);
+        let (dissolved, dissolved_values) = ops(SharedScaled::Dissolved);
+        assert!(dissolved < kept, "{dissolved} < {kept} operations");
+        let traced = values(&g, &outputs);
+        for (v, (a, b)) in traced.iter().zip(kept_values.iter().zip(&dissolved_values)) {
+            assert!((a - v).abs() <= 1e-15 * v.abs() && (b - v).abs() <= 1e-15 * v.abs());
+        }
+    }
 }

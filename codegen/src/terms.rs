@@ -11,6 +11,7 @@ use crate::base_parameters::BaseParameters;
 use crate::crba;
 use crate::diff::Differentiator;
 use crate::expr::{ExprId, Graph, Input, Sym};
+use crate::factor::SharedScaled;
 use crate::inertials::Inertials;
 use crate::kinematics;
 use crate::model::Model;
@@ -254,8 +255,10 @@ fn shortest_forms(
     (forms, (fewest, graph, outputs))
 }
 
-/// Traces `build` with the link moments in `forms` and factors it: the operation count as emitted
-/// and the graph, or no count and the graph as traced if it overflowed (generation reports it).
+/// Traces `build` with the link moments in `forms` and factors it, shared constant multiples kept
+/// or dissolved ([`SharedScaled`]), whichever is shorter as emitted: the operation count as
+/// emitted and the graph, or no count and the graph as traced if it overflowed (generation
+/// reports it).
 fn trace_in_form(
     build: &impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
     forms: MomentForms,
@@ -265,9 +268,19 @@ fn trace_in_form(
     if traced.overflow().is_some() {
         return (None, traced, outputs);
     }
-    let (graph, outputs) = crate::factor::factor_sums(&traced, &outputs);
-    let total = crate::emit::operation_counts(&graph, &outputs).total();
-    (Some(total), graph, outputs)
+    let factored = |shared| {
+        let (graph, outputs) = crate::factor::factor_sums(&traced, &outputs, shared);
+        let total = crate::emit::operation_counts(&graph, &outputs).total();
+        (Some(total), graph, outputs)
+    };
+    let kept = factored(SharedScaled::Kept);
+    let dissolved = factored(SharedScaled::Dissolved);
+    // ties keep the shared multiples, as the factoring did before the choice existed
+    if dissolved.0 < kept.0 {
+        dissolved
+    } else {
+        kept
+    }
 }
 
 /// The inertials over the base parameters: standard parameter `independent[b]` is the runtime
