@@ -218,10 +218,10 @@ fn traced_in(
     if selection == Selection::WithMassMatrix && !USES_MASS_MATRIX.contains(&name) {
         return None;
     }
-    let (_, graph, outputs) = match forms {
+    let (_, graph, outputs) = refactored(match forms {
         Some(forms) => trace_in_form(&build, forms),
         None => shortest_forms(&build).1,
-    };
+    });
     Some(TracedFunction {
         name,
         doc,
@@ -281,6 +281,38 @@ fn trace_in_form(
     } else {
         kept
     }
+}
+
+/// Most rounds of [`refactored`].
+const REFACTORING_ROUNDS: usize = 3;
+
+/// Factors a factored function again, shared multiples kept or dissolved, while that makes it
+/// shorter as emitted (at most [`REFACTORING_ROUNDS`] rounds): nodes that were shared in the
+/// trace but are used once after factoring (or became constant multiples) dissolve into their
+/// users now, so like terms the first pass could not see meet. Only the final trace of each
+/// function gets this (the searches compare single passes, for time).
+#[allow(clippy::type_complexity)]
+fn refactored(
+    mut best: (Option<usize>, Graph, Vec<ExprId>),
+) -> (Option<usize>, Graph, Vec<ExprId>) {
+    if best.0.is_none() {
+        return best;
+    }
+    for _ in 0..REFACTORING_ROUNDS {
+        let mut improved = false;
+        for shared in [SharedScaled::Kept, SharedScaled::Dissolved] {
+            let (graph, outputs) = crate::factor::factor_sums(&best.1, &best.2, shared);
+            let total = crate::emit::operation_counts(&graph, &outputs).total();
+            if Some(total) < best.0 {
+                best = (Some(total), graph, outputs);
+                improved = true;
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    best
 }
 
 /// The inertials over the base parameters: standard parameter `independent[b]` is the runtime
