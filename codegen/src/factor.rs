@@ -4,7 +4,8 @@
 //!
 //! A sum is flattened through the sums, negations and products that are used once (a node
 //! used more than once stays one shared term, so sharing is never undone) into signed terms
-//! `coefficient · Π factors`. Terms with equal factors are merged by adding their coefficients.
+//! `coefficient · Π factors`; a constant multiple of a sum, k·(x + y), both used once, is
+//! distributed (k·x + k·y), so that its terms meet their like terms outside it. Terms with equal factors are merged by adding their coefficients.
 //! Then, recursively, the factor that appears in the most terms (at least two) is pulled out of
 //! those terms; when no factor is shared, terms with an equal |coefficient| ≠ 1 share that
 //! coefficient. Each pull over k terms saves k − 1 multiplications. Optionally
@@ -126,6 +127,11 @@ impl Rewriter<'_> {
                 self.collect_sum(b, sign, false, terms);
             }
             Node::Neg(a) if self.dissolves(id, root) => self.collect_sum(a, -sign, false, terms),
+            // k·(x + y) used once, of a sum used once: its terms join this sum as k·x + k·y
+            Node::Mul(a, b) if self.dissolves(id, root) && self.scaled_sum(a, b).is_some() => {
+                let (k, sum) = self.scaled_sum(a, b).unwrap_or((1.0, a));
+                self.collect_sum(sum, sign * k, false, terms);
+            }
             _ => {
                 let mut term = Term {
                     coefficient: sign,
@@ -136,6 +142,17 @@ impl Rewriter<'_> {
                 terms.push(term);
             }
         }
+    }
+
+    /// (k, s) if one of `a`, `b` is the constant k and the other a sum s used only here.
+    fn scaled_sum(&self, a: ExprId, b: ExprId) -> Option<(f64, ExprId)> {
+        let (k, s) = match (self.source.constant_value(a), self.source.constant_value(b)) {
+            (Some(k), None) => (k, b),
+            (None, Some(k)) => (k, a),
+            _ => return None,
+        };
+        let is_sum = matches!(self.source.node(s), Node::Add(..) | Node::Neg(_));
+        (is_sum && self.dissolves(s, false)).then_some((k, s))
     }
 
     /// Multiplies the factors of `id` into `term`.
@@ -282,6 +299,25 @@ mod tests {
             _ => f64::NAN,
         });
         outputs.iter().map(|o| all[o.0 as usize]).collect()
+    }
+
+    /// 0.5·(x + 4·y) + 3·y: distributed, 0.5·x + 2·y + 3·y merges to 0.5·x + 5·y, three
+    /// operations where the sum as written takes five.
+    #[test]
+    fn a_constant_multiple_of_a_sum_is_distributed_to_meet_its_like_terms() {
+        let g = Graph::new();
+        let qd = |j| g.sym(g.var(Input::Qd(j)));
+        let (x, y) = (qd(0), qd(1));
+        let k = |v| Sym::constant(&g, v);
+        let out = k(0.5) * (x + k(4.0) * y) + k(3.0) * y;
+        let (graph, outs) = factor_sums(&g, &[out.id], SharedScaled::Kept);
+        let total = crate::emit::operation_counts(&graph, &outs).total();
+        assert_eq!(total, 3, "0.5·x + 5·y");
+        let (v, expected) = (values(&graph, &outs)[0], values(&g, &[out.id])[0]);
+        assert!(
+            (v - expected).abs() <= 1e-15 * expected.abs(),
+            "{v} vs {expected}"
+        );
     }
 
     /// s = 2.5·(x·y) is shared by two outputs; the first also reads x·y itself, 3·(x·y). Kept,
