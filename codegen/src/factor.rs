@@ -36,7 +36,8 @@ pub enum SharedScaled {
     /// (a product y used only there is flattened into the term), so the term can merge with
     /// others in y (`a·(k·y) + b·y` → `(a k + b)·y`) or join the Horner pulls of y's factors;
     /// the shared `k·y` stays for its other users. Not always shorter: a product k·y shared by
-    /// several sums may now be formed in each of them, hence the choice.
+    /// several sums may now be formed in each of them (the generator factors each function
+    /// again both ways and keeps what is shorter).
     Dissolved,
 }
 

@@ -255,10 +255,9 @@ fn shortest_forms(
     (forms, (fewest, graph, outputs))
 }
 
-/// Traces `build` with the link moments in `forms` and factors it, shared constant multiples kept
-/// or dissolved ([`SharedScaled`]), whichever is shorter as emitted: the operation count as
-/// emitted and the graph, or no count and the graph as traced if it overflowed (generation
-/// reports it).
+/// Traces `build` with the link moments in `forms` and factors it, shared constant multiples
+/// dissolved ([`SharedScaled::Dissolved`]): the operation count as emitted and the graph, or no
+/// count and the graph as traced if it overflowed (generation reports it).
 fn trace_in_form(
     build: &impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
     forms: MomentForms,
@@ -268,29 +267,20 @@ fn trace_in_form(
     if traced.overflow().is_some() {
         return (None, traced, outputs);
     }
-    let factored = |shared| {
-        let (graph, outputs) = crate::factor::factor_sums(&traced, &outputs, shared);
-        let total = crate::emit::operation_counts(&graph, &outputs).total();
-        (Some(total), graph, outputs)
-    };
-    let kept = factored(SharedScaled::Kept);
-    let dissolved = factored(SharedScaled::Dissolved);
-    // ties keep the shared multiples, as the factoring did before the choice existed
-    if dissolved.0 < kept.0 {
-        dissolved
-    } else {
-        kept
-    }
+    let (graph, outputs) = crate::factor::factor_sums(&traced, &outputs, SharedScaled::Dissolved);
+    let total = crate::emit::operation_counts(&graph, &outputs).total();
+    (Some(total), graph, outputs)
 }
 
 /// Most rounds of [`refactored`].
 const REFACTORING_ROUNDS: usize = 3;
 
-/// Factors a factored function again, shared multiples kept or dissolved, while that makes it
-/// shorter as emitted (at most [`REFACTORING_ROUNDS`] rounds): nodes that were shared in the
-/// trace but are used once after factoring (or became constant multiples) dissolve into their
-/// users now, so like terms the first pass could not see meet. Only the final trace of each
-/// function gets this (the searches compare single passes, for time).
+/// Factors a factored function again, shared multiples kept or dissolved (whichever is
+/// shorter), while that makes it shorter as emitted (at most [`REFACTORING_ROUNDS`] rounds):
+/// nodes that were shared in the trace but are used once after factoring (or became constant
+/// multiples) dissolve into their users now, so like terms the first pass could not see meet.
+/// Only the final trace of each function gets this (the searches compare single passes, for
+/// time).
 #[allow(clippy::type_complexity)]
 fn refactored(
     mut best: (Option<usize>, Graph, Vec<ExprId>),
