@@ -3,16 +3,17 @@
 //! `k₁·x − k₂·x` → `(k₁ − k₂)·x`.
 //!
 //! A sum is flattened through the sums, negations and products that are used once (a node
-//! used more than once stays one shared term, so sharing is never undone) into signed terms
-//! `coefficient · Π factors`; a constant multiple of a sum, k·(x + y), both used once, is
-//! distributed (k·x + k·y), so that its terms meet their like terms outside it. Terms with equal factors are merged by adding their coefficients.
-//! Then, recursively, the factor that appears in the most terms (at least two) is pulled out of
-//! those terms; when no factor is shared, terms with an equal |coefficient| ≠ 1 share that
-//! coefficient. Each pull over k terms saves k − 1 multiplications. Optionally
-//! ([`SharedScaled::Dissolved`]) a shared constant multiple `k·y` enters a term as k and y, so
-//! that it can merge or be pulled with the other terms in y. The rewrite changes the
-//! order of floating-point operations, not the value: results differ from the unfactored
-//! graph by rounding only.
+//! used more than once stays one shared term, so sharing is never undone, except as
+//! [`SharedScaled::Dissolved`] says) into signed terms `coefficient · Π factors`; a constant
+//! multiple of a sum, k·(x + y), with the sum used only there, is distributed (k·x + k·y), so
+//! that its terms meet their like terms outside it. Terms with equal factors are merged by
+//! adding their coefficients. Then, recursively, the factor that appears in the most terms (at
+//! least two) is pulled out of those terms; when no factor is shared, terms with an equal
+//! |coefficient| ≠ 1 share that coefficient. Each pull over k terms saves k − 1
+//! multiplications. Optionally ([`SharedScaled::Dissolved`]) a shared constant multiple `k·y`
+//! enters a term as k and y, so that it can merge or be pulled with the other terms in y. The
+//! rewrite changes the order of floating-point operations, not the value: results differ from
+//! the unfactored graph by rounding only.
 
 use crate::fast_hash::FastMap as HashMap;
 use std::collections::BTreeMap;
@@ -32,12 +33,12 @@ struct Term {
 pub enum SharedScaled {
     /// Keeps `k·y` as one factor (the shared node is reused).
     Kept,
-    /// Multiplies k into the term's coefficient and collects y as if the term read it directly
-    /// (a product y used only there is flattened into the term), so the term can merge with
-    /// others in y (`a·(k·y) + b·y` → `(a k + b)·y`) or join the Horner pulls of y's factors;
-    /// the shared `k·y` stays for its other users. Not always shorter: a product k·y shared by
-    /// several sums may now be formed in each of them (the generator factors each function
-    /// again both ways and keeps what is shorter).
+    /// Multiplies k into the term's coefficient and collects y as if the term read it directly,
+    /// so the term can merge with others in y (`a·(k·y) + b·y` → `(a k + b)·y`) or join the
+    /// Horner pulls of y's factors. Every user does so, so k·y itself is built only where it
+    /// is an output or the operand of a reciprocal; and a product y that only k·y reads is
+    /// flattened into each user, its multiplications repeated there. Not always shorter,
+    /// hence the generator's refactoring rounds, which try both modes.
     Dissolved,
 }
 
@@ -152,7 +153,8 @@ impl Rewriter<'_> {
             (None, Some(k)) => (k, a),
             _ => return None,
         };
-        let is_sum = matches!(self.source.node(s), Node::Add(..) | Node::Neg(_));
+        // (a canonical product has no negated operand)
+        let is_sum = matches!(self.source.node(s), Node::Add(..));
         (is_sum && self.dissolves(s, false)).then_some((k, s))
     }
 

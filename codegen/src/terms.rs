@@ -275,8 +275,9 @@ fn trace_in_form(
 /// Most rounds of [`refactored`].
 const REFACTORING_ROUNDS: usize = 3;
 
-/// Factors a factored function again, shared multiples kept or dissolved (whichever is
-/// shorter), while that makes it shorter as emitted (at most [`REFACTORING_ROUNDS`] rounds):
+/// Factors a factored function again, shared multiples kept, then dissolved, keeping each pass
+/// that makes it shorter as emitted (at most [`REFACTORING_ROUNDS`] rounds; a pass whose
+/// constants overflowed is never kept):
 /// nodes that were shared in the trace but are used once after factoring (or became constant
 /// multiples) dissolve into their users now, so like terms the first pass could not see meet.
 /// Only the final trace of each function gets this (the searches compare single passes, for
@@ -293,7 +294,7 @@ fn refactored(
         for shared in [SharedScaled::Kept, SharedScaled::Dissolved] {
             let (graph, outputs) = crate::factor::factor_sums(&best.1, &best.2, shared);
             let total = crate::emit::operation_counts(&graph, &outputs).total();
-            if Some(total) < best.0 {
+            if graph.overflow().is_none() && Some(total) < best.0 {
                 best = (Some(total), graph, outputs);
                 improved = true;
             }
