@@ -129,21 +129,24 @@ impl Rewriter<'_> {
                 self.collect_sum(b, sign, false, terms);
             }
             Node::Neg(a) if self.dissolves(id, root) => self.collect_sum(a, -sign, false, terms),
-            // k·(x + y) used once, of a sum used once: its terms join this sum as k·x + k·y
-            Node::Mul(a, b) if self.dissolves(id, root) && self.scaled_sum(a, b).is_some() => {
-                let (k, sum) = self.scaled_sum(a, b).unwrap_or((1.0, a));
-                self.collect_sum(sum, sign * k, false, terms);
-            }
-            _ => {
-                let mut term = Term {
-                    coefficient: sign,
-                    factors: Vec::new(),
-                };
-                self.collect_product(id, root, &mut term);
-                term.factors.sort();
-                terms.push(term);
-            }
+            Node::Mul(a, b) if self.dissolves(id, root) => match self.scaled_sum(a, b) {
+                // k·(x + y) used once, of a sum used once: its terms join this sum as k·x + k·y
+                Some((k, sum)) => self.collect_sum(sum, sign * k, false, terms),
+                None => self.push_term(id, sign, root, terms),
+            },
+            _ => self.push_term(id, sign, root, terms),
         }
+    }
+
+    /// Appends `sign · id` to `terms` as one term (`id` flattened as a product).
+    fn push_term(&mut self, id: ExprId, sign: f64, root: bool, terms: &mut Vec<Term>) {
+        let mut term = Term {
+            coefficient: sign,
+            factors: Vec::new(),
+        };
+        self.collect_product(id, root, &mut term);
+        term.factors.sort();
+        terms.push(term);
     }
 
     /// (k, s) if one of `a`, `b` is the constant k and the other a sum s used only here.

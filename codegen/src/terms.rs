@@ -267,7 +267,17 @@ fn trace_in_form(
     if traced.overflow().is_some() {
         return (None, traced, outputs);
     }
-    let (graph, outputs) = crate::factor::factor_sums(&traced, &outputs, SharedScaled::Dissolved);
+    factored(&traced, &outputs, SharedScaled::Dissolved)
+}
+
+/// `outputs` of `graph` factored ([`crate::factor::factor_sums`]), with their operation count
+/// as emitted.
+fn factored(
+    graph: &Graph,
+    outputs: &[ExprId],
+    shared: SharedScaled,
+) -> (Option<usize>, Graph, Vec<ExprId>) {
+    let (graph, outputs) = crate::factor::factor_sums(graph, outputs, shared);
     let total = crate::emit::operation_counts(&graph, &outputs).total();
     (Some(total), graph, outputs)
 }
@@ -292,10 +302,9 @@ fn refactored(
     for _ in 0..REFACTORING_ROUNDS {
         let mut improved = false;
         for shared in [SharedScaled::Kept, SharedScaled::Dissolved] {
-            let (graph, outputs) = crate::factor::factor_sums(&best.1, &best.2, shared);
-            let total = crate::emit::operation_counts(&graph, &outputs).total();
-            if graph.overflow().is_none() && Some(total) < best.0 {
-                best = (Some(total), graph, outputs);
+            let candidate = factored(&best.1, &best.2, shared);
+            if candidate.1.overflow().is_none() && candidate.0 < best.0 {
+                best = candidate;
                 improved = true;
             }
         }
@@ -337,55 +346,30 @@ fn grouped_standard_parameters(model: &Model, base: &BaseParameters) -> Vec<f64>
     pi
 }
 
-/// g(q) by Newton–Euler over `inertials` (the outputs of `gravity`).
-fn gravity_outputs(
-    model: &Model,
-    g: &Graph,
-    inertials: &Inertials<Sym<'_>>,
-    forms: MomentForms,
-) -> Vec<ExprId> {
-    let zero = zeros(g);
-    ids(&rnea::inverse_dynamics_with(
-        model,
-        inertials,
-        g,
-        &trig(g),
-        &zero,
-        &zero,
-        true,
-        forms,
-    ))
+/// Which torque a Newton–Euler pass with gravity computes.
+#[derive(Clone, Copy)]
+enum Torque {
+    /// g(q): q̇ = q̈ = 0 (the outputs of `gravity`).
+    Gravity,
+    /// h(q, q̇): q̈ = 0 (the outputs of `bias`).
+    Bias,
+    /// τ(q, q̇, q̈) (the outputs of `inverse_dynamics`).
+    InverseDynamics,
 }
 
-/// h(q, q̇) by Newton–Euler over `inertials` (the outputs of `bias`).
-fn bias_outputs(
+/// `torque` by Newton–Euler over `inertials`, gravity included.
+fn newton_euler_outputs(
     model: &Model,
     g: &Graph,
     inertials: &Inertials<Sym<'_>>,
     forms: MomentForms,
+    torque: Torque,
 ) -> Vec<ExprId> {
-    let qd = inputs(g, Input::Qd);
-    ids(&rnea::inverse_dynamics_with(
-        model,
-        inertials,
-        g,
-        &trig(g),
-        &qd,
-        &zeros(g),
-        true,
-        forms,
-    ))
-}
-
-/// τ(q, q̇, q̈) by Newton–Euler over `inertials` (the outputs of `inverse_dynamics`).
-fn inverse_dynamics_outputs(
-    model: &Model,
-    g: &Graph,
-    inertials: &Inertials<Sym<'_>>,
-    forms: MomentForms,
-) -> Vec<ExprId> {
-    let qd = inputs(g, Input::Qd);
-    let qdd = inputs(g, Input::Qdd);
+    let (qd, qdd) = match torque {
+        Torque::Gravity => (zeros(g), zeros(g)),
+        Torque::Bias => (inputs(g, Input::Qd), zeros(g)),
+        Torque::InverseDynamics => (inputs(g, Input::Qd), inputs(g, Input::Qdd)),
+    };
     ids(&rnea::inverse_dynamics_with(
         model,
         inertials,
@@ -455,11 +439,16 @@ impl FixedParameters {
         };
         let mass_matrix_composite = mass(MassMatrixMethod::CompositeRigidBody);
         let mass_matrix_columns = mass(MassMatrixMethod::Columns);
-        let bias = shortest(&|g, inertials| bias_outputs(model, g, inertials, form));
+        let bias =
+            shortest(&|g, inertials| newton_euler_outputs(model, g, inertials, form, Torque::Bias));
         let (gravity, inverse_dynamics) = if selection == Selection::All {
             (
-                shortest(&|g, inertials| gravity_outputs(model, g, inertials, form)),
-                shortest(&|g, inertials| inverse_dynamics_outputs(model, g, inertials, form)),
+                shortest(&|g, inertials| {
+                    newton_euler_outputs(model, g, inertials, form, Torque::Gravity)
+                }),
+                shortest(&|g, inertials| {
+                    newton_euler_outputs(model, g, inertials, form, Torque::InverseDynamics)
+                }),
             )
         } else {
             (start.clone(), start)
@@ -611,7 +600,7 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             "Inverse dynamics τ = Y_b(q, q̇, q̈)·β (N·m) for base parameters β, by recursive Newton–Euler over them.",
             vec![Beta, Q, Qd, Qdd],
             Shape::Vector,
-            |g, form| inverse_dynamics_outputs(model, g, &base_inertials(g, base), form),
+            |g, form| newton_euler_outputs(model, g, &base_inertials(g, base), form, Torque::InverseDynamics),
         ),
         traced(
             all,
@@ -630,7 +619,7 @@ pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             "h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m) for base parameters β.",
             vec![Beta, Q, Qd],
             Shape::Vector,
-            |g, form| bias_outputs(model, g, &base_inertials(g, base), form),
+            |g, form| newton_euler_outputs(model, g, &base_inertials(g, base), form, Torque::Bias),
         ),
         traced(
             all,
@@ -776,7 +765,7 @@ pub fn trace_all_with(
             "Gravity torque g(q) = ∂V/∂q (N·m).",
             vec![Q],
             Shape::Vector,
-            |g, form| gravity_outputs(model, g, &constant_inertials(g, &fixed.gravity), form),
+            |g, form| newton_euler_outputs(model, g, &constant_inertials(g, &fixed.gravity), form, Torque::Gravity),
         ),
         traced(
             selection,
@@ -801,7 +790,7 @@ pub fn trace_all_with(
             "Bias torque h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m).",
             vec![Q, Qd],
             Shape::Vector,
-            |g, form| bias_outputs(model, g, &constant_inertials(g, &fixed.bias), form),
+            |g, form| newton_euler_outputs(model, g, &constant_inertials(g, &fixed.bias), form, Torque::Bias),
         ),
         traced(
             selection,
@@ -842,7 +831,7 @@ pub fn trace_all_with(
             vec![Q, Qd, Qdd],
             Shape::Vector,
             |g, form| {
-                inverse_dynamics_outputs(model, g, &constant_inertials(g, &fixed.inverse_dynamics), form)
+                newton_euler_outputs(model, g, &constant_inertials(g, &fixed.inverse_dynamics), form, Torque::InverseDynamics)
             },
         ),
         traced(
