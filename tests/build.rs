@@ -50,6 +50,18 @@ fn main() {
         let mh8 = format!(
             "|q, qd| unpack_matrix_and_vector({module}::mass_matrix_and_bias::<wide::f64x8>(&pack(q), &pack(qd)))"
         );
+        let family = |k: &str, suffix: &str| {
+            let k = format!("&{module}::{k}::<f64>(b.try_into().expect(\"B base parameters\"))");
+            format!(
+                "Parametric {{ inverse_dynamics: |b, q, qd, qdd| {module}::inverse_dynamics_{suffix}::<f64>({k}, q, qd, qdd), \
+                 mass_matrix: |b, q| {module}::mass_matrix_{suffix}::<f64>({k}, q), \
+                 bias: |b, q, qd| {module}::bias_{suffix}::<f64>({k}, q, qd), \
+                 mass_matrix_and_bias: |b, q, qd| {module}::mass_matrix_and_bias_{suffix}::<f64>({k}, q, qd), \
+                 forward_dynamics: |b, q, qd, tau| {module}::forward_dynamics_{suffix}::<f64>({k}, q, qd, tau) }}"
+            )
+        };
+        let general = family("parametric_coefficients", "p");
+        let sparse = family("sparse_parametric_coefficients", "ps");
         writeln!(
             registry,
             "    GeneratedRobot {{ file: {label:?}, toml: {module}::ROBOT_TOML, mass_matrix: {module}::mass_matrix::<f64>, \
@@ -60,11 +72,8 @@ fn main() {
              solve_mass_matrix: {module}::solve_mass_matrix::<f64>, \
              nominal_base_parameters: &{module}::NOMINAL_BASE_PARAMETERS, \
              base_parameters: |pi| {module}::base_parameters::<f64>(pi.try_into().expect(\"P standard parameters\")).to_vec(), \
-             inverse_dynamics_p: |b, q, qd, qdd| {module}::inverse_dynamics_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd, qdd), \
-             mass_matrix_p: |b, q| {module}::mass_matrix_p::<f64>(b.try_into().expect(\"B base parameters\"), q), \
-             bias_p: |b, q, qd| {module}::bias_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd), \
-             mass_matrix_and_bias_p: |b, q, qd| {module}::mass_matrix_and_bias_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd), \
-             forward_dynamics_p: |b, q, qd, tau| {module}::forward_dynamics_p::<f64>(b.try_into().expect(\"B base parameters\"), q, qd, tau), \
+             parametric: [{general}, {sparse}], \
+             sparse_base_parameters: &{module}::SPARSE_BASE_PARAMETERS, \
              regressor: |q, qd, qdd| {module}::regressor::<f64>(q, qd, qdd).iter().map(|r| r.to_vec()).collect(), \
              base_regressor: |q, qd, qdd| {module}::base_regressor::<f64>(q, qd, qdd).iter().map(|r| r.to_vec()).collect(), \
              forward_dynamics_lanes: [{fd4}, {fd8}], inverse_dynamics_lanes: [{id4}, {id8}], gravity_lanes: [{g4}, {g8}], friction_lanes: [{f4}, {f8}], \

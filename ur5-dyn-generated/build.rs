@@ -95,7 +95,7 @@ fn registry(robots: &[RobotFile]) -> String {
     for r in robots {
         writeln!(
             w,
-            "    /// β of `{}`.\n    {}([f64; {}::BASE_PARAMETERS]),",
+            "    /// β of `{}`.\n    {}(crate::ParametricValues<{{ {}::BASE_PARAMETERS }}>),",
             r.label, r.variant, r.module
         )
         .unwrap();
@@ -121,6 +121,16 @@ fn registry(robots: &[RobotFile]) -> String {
         robots
             .iter()
             .map(|r| format!("{}::BASE_PARAMETERS", r.module))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "/// The largest coefficient count of the parametric functions of the compiled-in robots (both\n/// families).\npub const MAX_PARAMETRIC_COEFFICIENTS: usize = {{\n    let all = [{}];\n    let mut max = 0;\n    let mut i = 0;\n    while i < all.len() {{\n        if all[i] > max {{\n            max = all[i];\n        }}\n        i += 1;\n    }}\n    max\n}};\n",
+        robots
+            .iter()
+            .map(|r| format!("{m}::PARAMETRIC_COEFFICIENTS, {m}::SPARSE_PARAMETRIC_COEFFICIENTS", m = r.module))
             .collect::<Vec<_>>()
             .join(", ")
     )
@@ -182,7 +192,7 @@ fn registry(robots: &[RobotFile]) -> String {
     writeln!(w, "        }}\n    }};\n}}\n").unwrap();
     writeln!(
         w,
-        "/// `for_beta!(set, m, b => expr)`: `expr` with `m` the module and `b` the β array of `set`.\n\
+        "/// `for_beta!(set, m, b => expr)`: `expr` with `m` the module and `b` the `ParametricValues` of `set`.\n\
          macro_rules! for_beta {{\n    ($set:expr, $m:ident, $b:ident => $body:expr) => {{\n        match $set {{"
     )
     .unwrap();
@@ -197,14 +207,15 @@ fn registry(robots: &[RobotFile]) -> String {
     writeln!(w, "        }}\n    }};\n}}\n").unwrap();
     writeln!(
         w,
-        "/// `beta_of!(robot, m => expr)`: wraps the array `expr` (β of module `m`) in the\n\
-         /// `BaseParameterSet` variant of `robot`.\nmacro_rules! beta_of {{\n    ($robot:expr, $m:ident => $body:expr) => {{\n        match $robot {{"
+        "/// `beta_of!(robot, m, beta => expr; sparse)`: the `BaseParameterSet` variant of `robot` for\n\
+         /// the array `expr` (β of module `m`), with the coefficients of the sparse family if the\n\
+         /// `bool` `sparse` (which may read `beta`) holds, else of the general family.\nmacro_rules! beta_of {{\n    ($robot:expr, $m:ident, $beta:ident => $body:expr; $sparse:expr) => {{\n        match $robot {{"
     )
     .unwrap();
     for r in robots {
         writeln!(
             w,
-            "            GeneratedRobot::{v} => {{\n                #[allow(unused_imports)]\n                use crate::{m} as $m;\n                BaseParameterSet::{v}($body)\n            }}",
+            "            GeneratedRobot::{v} => {{\n                #[allow(unused_imports)]\n                use crate::{m} as $m;\n                let $beta: [f64; $m::BASE_PARAMETERS] = $body;\n                let sparse: bool = $sparse;\n                BaseParameterSet::{v}(crate::ParametricValues::new(\n                    $beta,\n                    sparse,\n                    $m::sparse_parametric_coefficients::<f64>,\n                    $m::parametric_coefficients::<f64>,\n                ))\n            }}",
             v = r.variant,
             m = r.module
         )

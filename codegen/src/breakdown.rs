@@ -42,7 +42,7 @@ impl InputClass {
             Input::Qd(_) | Input::CoulombTanh(_) => Self::QD,
             Input::Qdd(_) => Self::QDD,
             Input::Tau(_) => Self::TAU,
-            Input::Beta(_) => Self::BETA,
+            Input::Beta(_) | Input::Coefficient(_) => Self::BETA,
             Input::MassMatrix(_) => Self::MASS_MATRIX,
             Input::Rhs(_) => Self::RHS,
         })

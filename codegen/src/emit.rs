@@ -15,7 +15,7 @@ use crate::base_parameters::BaseParameters;
 use crate::expr::{ExprId, Graph, Input, Node};
 use crate::model::Model;
 use crate::robot::{DOF, Robot};
-use crate::terms::{MassMatrixMethod, Param, Selection, Shape, TracedFunction};
+use crate::terms::{CoefficientSet, MassMatrixMethod, Param, Selection, Shape, TracedFunction};
 
 /// Operation counts of one generated function after dead-code elimination.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -300,7 +300,7 @@ pub(crate) fn operation_nodes(graph: &Graph, outputs: &[ExprId]) -> Vec<Option<u
     operations
 }
 
-fn children(node: &Node) -> Vec<ExprId> {
+pub(crate) fn children(node: &Node) -> Vec<ExprId> {
     match *node {
         Node::Const(_) | Node::Var(_) => vec![],
         Node::Neg(a) | Node::Recip(a) => vec![a],
@@ -440,6 +440,10 @@ fn input_tokens(input: Input) -> TokenStream {
             let j = Literal::usize_unsuffixed(j as usize);
             quote!(b[#j])
         }
+        Input::Coefficient(i) => {
+            let i = Literal::usize_unsuffixed(i as usize);
+            quote!(k[#i])
+        }
     }
 }
 
@@ -507,6 +511,10 @@ fn emit_function(f: &TracedFunction) -> TokenStream {
             let w = Ident::new(width.constant(), Span::call_site());
             (quote!([[T; #w]; 6]), quote!([#(#rows),*]))
         }
+        Shape::Coefficients(set) => {
+            let count = Ident::new(set.constant(), Span::call_site());
+            (quote!([T; #count]), quote!([#(#out),*]))
+        }
         Shape::Pose => {
             let rows = out[..9].chunks(3).map(|r| quote!([#(#r),*]));
             let p = &out[9..];
@@ -522,6 +530,10 @@ fn emit_function(f: &TracedFunction) -> TokenStream {
         let n = Ident::new(p.name(), Span::call_site());
         match p {
             Param::Beta => quote!(#n: &[T; BASE_PARAMETERS]),
+            Param::Coefficients(set) => {
+                let count = Ident::new(set.constant(), Span::call_site());
+                quote!(#n: &[T; #count])
+            }
             Param::MassMatrix => quote!(#n: &[[T; 6]; 6]),
             _ => quote!(#n: &[T; 6]),
         }
@@ -594,6 +606,20 @@ fn emit_base_parameters(model: &Model, base: &BaseParameters) -> TokenStream {
             });
             quote!(pi[#il] #(#terms)*)
         });
+    let scales = base
+        .independent
+        .iter()
+        .zip(&base.grouping)
+        .map(|(&i, group)| {
+            let il = Literal::usize_unsuffixed(i);
+            let terms = group.iter().map(|&(d, k)| {
+                let dl = Literal::usize_unsuffixed(d);
+                let kl = float_literal(k.abs());
+                quote!(+ #kl * pi[#dl].abs())
+            });
+            quote!(pi[#il].abs() #(#terms)*)
+        });
+    let zero_ulps = float_literal(crate::terms::FOLDED_ZERO_ULPS);
     quote! {
         /// Number of standard parameters π: ten per link (m, m·c, inertia about the link
         /// origin), then armature, viscous and Coulomb friction per joint when the robot file
@@ -617,6 +643,15 @@ fn emit_base_parameters(model: &Model, base: &BaseParameters) -> TokenStream {
         pub fn base_parameters<T: Real>(pi: &[T; STANDARD_PARAMETERS]) -> [T; BASE_PARAMETERS] {
             [#(#beta),*]
         }
+        /// The size of each β_b's sum, |π_i| + Σ |k|·|π_d|: a β_b within
+        /// `FOLDED_ZERO_ULPS`·ε of it is the rounding of a combination that is exactly zero.
+        #[inline]
+        #[allow(clippy::approx_constant, clippy::excessive_precision)]
+        pub fn base_parameter_scales(pi: &[f64; STANDARD_PARAMETERS]) -> [f64; BASE_PARAMETERS] {
+            [#(#scales),*]
+        }
+        /// A |β_b| at or below this many ulps of its sum's size is taken as zero.
+        pub const FOLDED_ZERO_ULPS: f64 = #zero_ulps;
     }
 }
 
@@ -869,6 +904,16 @@ pub enum GenerateError {
         /// The non-finite value (inf, -inf or NaN).
         value: f64,
     },
+    /// Every generic point the parametric functions were traced at was degenerate: a number
+    /// that depends on the base parameters equalled another number, 0 or ±1 there.
+    #[error(
+        "{origin}: the parametric functions could not be traced: at every generic point tried, \
+         a number that depends on the base parameters coincided with another"
+    )]
+    DegenerateParameters {
+        /// Where the robot was read from.
+        origin: String,
+    },
     /// The emitted tokens do not parse as Rust: a bug in the emitter.
     #[error("{origin}: internal error: the generated tokens do not parse as Rust: {source}")]
     Syntax {
@@ -959,6 +1004,7 @@ pub fn generate_module(
             Input::Sin(_) => 0.6,
             Input::Cos(_) => 0.8,
             Input::Qd(_) | Input::Qdd(_) | Input::Tau(_) | Input::Beta(_) => 1.0,
+            Input::Coefficient(_) => 1.0,
             Input::CoulombTanh(_) => 0.5,
             // the identity, a mass matrix any solve handles
             Input::MassMatrix(k) => f64::from(u8::from((k as usize).is_multiple_of(DOF + 1))),
@@ -1006,7 +1052,32 @@ pub fn generate_module(
     tokens.extend(emit_friction(&model));
     // The parametric functions over the base parameters.
     tokens.extend(emit_base_parameters(&model, &base));
-    for f in crate::terms::trace_parametric(&model, &base)
+    let mut parametric = Vec::new();
+    for set in [CoefficientSet::General, CoefficientSet::Sparse] {
+        let functions = crate::terms::trace_parametric(&model, &base, set).ok_or_else(|| {
+            GenerateError::DegenerateParameters {
+                origin: robot.origin.clone(),
+            }
+        })?;
+        let count = Ident::new(set.constant(), Span::call_site());
+        let value = functions[0].outputs.len();
+        let doc = format!(
+            "Number of coefficients k that `{}` computes from β.",
+            set.function()
+        );
+        tokens.extend(quote! {
+            #[doc = #doc]
+            pub const #count: usize = #value;
+        });
+        parametric.extend(functions);
+    }
+    let support = crate::terms::sparse_support(&model, &base);
+    tokens.extend(quote! {
+        /// Which base parameters the sparse parametric functions (`…_ps`) take as they are
+        /// (true) and which as zero (false): the robot file's own non-zero β.
+        pub const SPARSE_BASE_PARAMETERS: [bool; BASE_PARAMETERS] = [#(#support),*];
+    });
+    for f in parametric
         .into_iter()
         .chain(crate::terms::trace_regressors(&model, &base))
     {

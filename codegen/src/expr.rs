@@ -10,8 +10,10 @@ use crate::fast_hash::FastMap as HashMap;
 use std::cell::RefCell;
 use std::ops::{Add, Mul, Neg, Sub};
 
+use crate::coefficients::{Coefficients, Numbers};
 use crate::poly::{Poly, PolyKey, TERM_LIMIT};
 use crate::scalar::Scalar;
+use std::rc::Rc;
 
 /// Index of a node in a [`Graph`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -37,6 +39,9 @@ pub enum Input {
     CoulombTanh(u8),
     /// M_ij of a mass matrix given as input, index 6·i + j (0-based row i, column j).
     MassMatrix(u8),
+    /// k_i, the i-th coefficient of the parametric functions (a function of β computed once per
+    /// β by `parametric_coefficients`, see [`crate::coefficients`]).
+    Coefficient(u16),
     /// b_j, the right-hand side of a solve M x = b.
     Rhs(u8),
 }
@@ -62,6 +67,8 @@ pub enum Node {
 #[derive(Default, Debug)]
 pub struct Graph {
     inner: RefCell<GraphInner>,
+    /// The record of β-dependent numbers this graph's constants belong to (parametric traces).
+    coefficients: Option<Rc<Coefficients>>,
 }
 
 #[derive(Default, Debug)]
@@ -80,6 +87,41 @@ impl Graph {
     /// An empty graph.
     pub fn new() -> Graph {
         Graph::default()
+    }
+
+    /// An empty graph whose folded constants are recorded in `coefficients` (a parametric
+    /// trace at the point β* the record holds).
+    pub fn with_coefficients(coefficients: Rc<Coefficients>) -> Graph {
+        Graph {
+            coefficients: Some(coefficients),
+            ..Graph::default()
+        }
+    }
+
+    /// An empty graph with this graph's record of coefficients, if any (the target of a
+    /// rewrite of this graph).
+    pub fn sibling(&self) -> Graph {
+        Graph {
+            coefficients: self.coefficients.clone(),
+            ..Graph::default()
+        }
+    }
+
+    /// The record of β-dependent numbers, for a parametric trace.
+    pub fn coefficients(&self) -> Option<&Coefficients> {
+        self.coefficients.as_deref()
+    }
+
+    /// Arithmetic on this graph's numbers (recording β-dependent results, if any).
+    pub fn numbers(&self) -> Numbers<'_> {
+        Numbers(self.coefficients.as_deref())
+    }
+
+    /// Creates `node` as it is, without canonicalising it (its operands must exist): for
+    /// rewrites that must keep a factored structure, such as the coefficient inputs of the
+    /// parametric functions.
+    pub fn add_verbatim(&self, node: Node) -> ExprId {
+        self.intern(node)
     }
 
     /// Number of nodes created so far.
@@ -150,12 +192,13 @@ impl Graph {
     /// The expansion of a node about to be created, `None` if it is an atom.
     fn expansion_of(&self, node: &Node) -> Option<Poly> {
         let f = |a: u32| self.sin_of_cos(a);
+        let n = self.numbers();
         let p = match *node {
             Node::Const(bits) => Poly::constant(f64::from_bits(bits)),
             Node::Var(_) | Node::Recip(_) => return None,
-            Node::Neg(a) => self.poly_of(a).neg(),
-            Node::Add(a, b) => self.poly_of(a).add(&self.poly_of(b), &f),
-            Node::Mul(a, b) => self.poly_of(a).mul(&self.poly_of(b), &f),
+            Node::Neg(a) => self.poly_of(a).neg(n),
+            Node::Add(a, b) => self.poly_of(a).add(&self.poly_of(b), &f, n),
+            Node::Mul(a, b) => self.poly_of(a).mul(&self.poly_of(b), &f, n),
         };
         if let Some(&(_, c)) = p.terms.iter().find(|(_, c)| !c.is_finite()) {
             // the expanded value overflows although no single constant did: same error
@@ -225,7 +268,7 @@ impl Graph {
 
     fn neg(&self, a: ExprId) -> ExprId {
         match self.node(a) {
-            Node::Const(bits) => self.constant(-f64::from_bits(bits)),
+            Node::Const(bits) => self.constant(self.numbers().neg(f64::from_bits(bits))),
             Node::Neg(x) => x,
             _ => self.intern(Node::Neg(a)),
         }
@@ -233,7 +276,7 @@ impl Graph {
 
     fn sum(&self, a: ExprId, b: ExprId) -> ExprId {
         match (self.constant_value(a), self.constant_value(b)) {
-            (Some(x), Some(y)) => return self.constant(x + y),
+            (Some(x), Some(y)) => return self.constant(self.numbers().add(x, y)),
             (Some(0.0), None) => return b,
             (None, Some(0.0)) => return a,
             _ => {}
@@ -255,7 +298,7 @@ impl Graph {
 
     fn product(&self, a: ExprId, b: ExprId) -> ExprId {
         match (self.constant_value(a), self.constant_value(b)) {
-            (Some(x), Some(y)) => return self.constant(x * y),
+            (Some(x), Some(y)) => return self.constant(self.numbers().mul(x, y)),
             (Some(x), None) => return self.scaled(x, b),
             (None, Some(y)) => return self.scaled(y, a),
             _ => {}
@@ -289,7 +332,7 @@ impl Graph {
             return self.neg(x);
         }
         if k < 0.0 {
-            let p = self.scaled(-k, x);
+            let p = self.scaled(self.numbers().neg(k), x);
             return self.neg(p);
         }
         match self.node(x) {
@@ -303,7 +346,7 @@ impl Graph {
                     Some(c) => (c, b),
                     None => (self.constant_value(b).unwrap_or(1.0), a),
                 };
-                self.scaled(k * c, y)
+                self.scaled(self.numbers().mul(k, c), y)
             }
             _ => {
                 let c = self.constant(k);
@@ -315,7 +358,7 @@ impl Graph {
 
     fn reciprocal(&self, a: ExprId) -> ExprId {
         match self.node(a) {
-            Node::Const(bits) => self.constant(1.0 / f64::from_bits(bits)),
+            Node::Const(bits) => self.constant(self.numbers().recip(f64::from_bits(bits))),
             Node::Neg(x) => {
                 let r = self.reciprocal(x);
                 self.neg(r)

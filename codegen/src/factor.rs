@@ -18,6 +18,7 @@
 use crate::fast_hash::FastMap as HashMap;
 use std::collections::BTreeMap;
 
+use crate::coefficients::Numbers;
 use crate::expr::{ExprId, Graph, Node};
 
 /// One term of a flattened sum: coefficient · Π factors (factors are ids in the new graph,
@@ -76,7 +77,7 @@ pub fn factor_sums(
     let mut rewriter = Rewriter {
         source,
         shared_scaled,
-        target: Graph::new(),
+        target: source.sibling(),
         uses,
         done: HashMap::default(),
     };
@@ -93,6 +94,11 @@ fn children(node: &Node) -> Vec<ExprId> {
 }
 
 impl Rewriter<'_> {
+    /// Arithmetic on coefficients (recording β-dependent ones in a parametric trace).
+    fn numbers(&self) -> Numbers<'_> {
+        self.target.numbers()
+    }
+
     /// The node `id` of the source graph, rebuilt in the target graph.
     fn rebuild(&mut self, id: ExprId) -> ExprId {
         if let Some(&done) = self.done.get(&id) {
@@ -108,7 +114,7 @@ impl Rewriter<'_> {
             Node::Add(..) | Node::Neg(_) | Node::Mul(..) => {
                 let mut terms = Vec::new();
                 self.collect_sum(id, 1.0, true, &mut terms);
-                let terms = merge_like_terms(terms);
+                let terms = merge_like_terms(terms, self.numbers());
                 self.build_sum(terms)
             }
         };
@@ -128,10 +134,16 @@ impl Rewriter<'_> {
                 self.collect_sum(a, sign, false, terms);
                 self.collect_sum(b, sign, false, terms);
             }
-            Node::Neg(a) if self.dissolves(id, root) => self.collect_sum(a, -sign, false, terms),
+            Node::Neg(a) if self.dissolves(id, root) => {
+                let negated = self.numbers().neg(sign);
+                self.collect_sum(a, negated, false, terms);
+            }
             Node::Mul(a, b) if self.dissolves(id, root) => match self.scaled_sum(a, b) {
                 // k·(x + y) used once, of a sum used once: its terms join this sum as k·x + k·y
-                Some((k, sum)) => self.collect_sum(sum, sign * k, false, terms),
+                Some((k, sum)) => {
+                    let scaled = self.numbers().mul(sign, k);
+                    self.collect_sum(sum, scaled, false, terms);
+                }
                 None => self.push_term(id, sign, root, terms),
             },
             _ => self.push_term(id, sign, root, terms),
@@ -164,13 +176,15 @@ impl Rewriter<'_> {
     /// Multiplies the factors of `id` into `term`.
     fn collect_product(&mut self, id: ExprId, root: bool, term: &mut Term) {
         match self.source.node(id) {
-            Node::Const(bits) => term.coefficient *= f64::from_bits(bits),
+            Node::Const(bits) => {
+                term.coefficient = self.numbers().mul(term.coefficient, f64::from_bits(bits));
+            }
             Node::Mul(a, b) if self.dissolves(id, root) => {
                 self.collect_product(a, false, term);
                 self.collect_product(b, false, term);
             }
             Node::Neg(a) if self.dissolves(id, root) => {
-                term.coefficient = -term.coefficient;
+                term.coefficient = self.numbers().neg(term.coefficient);
                 self.collect_product(a, false, term);
             }
             Node::Mul(a, b)
@@ -185,9 +199,12 @@ impl Rewriter<'_> {
                 let factor = self.rebuild(id);
                 // the rebuilt factor may itself have become a constant or a negation
                 match self.target.node(factor) {
-                    Node::Const(bits) => term.coefficient *= f64::from_bits(bits),
+                    Node::Const(bits) => {
+                        term.coefficient =
+                            self.numbers().mul(term.coefficient, f64::from_bits(bits));
+                    }
                     Node::Neg(x) => {
-                        term.coefficient = -term.coefficient;
+                        term.coefficient = self.numbers().neg(term.coefficient);
                         term.factors.push(x);
                     }
                     _ => term.factors.push(factor),
@@ -224,7 +241,7 @@ impl Rewriter<'_> {
                 let at = t.factors.iter().position(|&f| f == factor).unwrap_or(0);
                 t.factors.remove(at);
             }
-            let inner = self.build_sum(merge_like_terms(with));
+            let inner = self.build_sum(merge_like_terms(with, self.numbers()));
             let pulled = self.target.add(Node::Mul(factor, inner));
             let rest = self.build_sum(without);
             return self.target.add(Node::Add(pulled, rest));
@@ -232,7 +249,7 @@ impl Rewriter<'_> {
         // no shared factor: share an equal |coefficient| ≠ 1
         let mut by_coefficient: BTreeMap<u64, usize> = BTreeMap::new();
         for t in &terms {
-            let k = t.coefficient.abs();
+            let k = self.numbers().abs(t.coefficient);
             if k != 1.0 {
                 *by_coefficient.entry(k.to_bits()).or_default() += 1;
             }
@@ -274,12 +291,14 @@ impl Rewriter<'_> {
 
 /// Merges terms with equal factors by adding their coefficients; drops zero sums. Keeps the
 /// first occurrence's position, so the result is deterministic.
-fn merge_like_terms(terms: Vec<Term>) -> Vec<Term> {
+fn merge_like_terms(terms: Vec<Term>, numbers: Numbers<'_>) -> Vec<Term> {
     let mut index: HashMap<Vec<ExprId>, usize> = HashMap::default();
     let mut merged: Vec<Term> = Vec::new();
     for t in terms {
         match index.get(&t.factors) {
-            Some(&k) => merged[k].coefficient += t.coefficient,
+            Some(&k) => {
+                merged[k].coefficient = numbers.add(merged[k].coefficient, t.coefficient);
+            }
             None => {
                 index.insert(t.factors.clone(), merged.len());
                 merged.push(t);

@@ -8,6 +8,7 @@
 
 pub mod base_parameters;
 pub mod breakdown;
+pub mod coefficients;
 pub mod crba;
 pub mod diff;
 pub mod emit;

@@ -9,6 +9,8 @@
 
 use std::collections::BTreeMap;
 
+use crate::coefficients::Numbers;
+
 /// Largest number of terms a node's expansion may have before the node becomes an atom.
 pub const TERM_LIMIT: usize = 24;
 
@@ -56,16 +58,25 @@ impl Poly {
             .collect()
     }
 
-    /// −p.
-    pub fn neg(&self) -> Poly {
+    /// −p (`numbers` does the coefficient arithmetic).
+    pub fn neg(&self, numbers: Numbers<'_>) -> Poly {
         Poly {
-            terms: self.terms.iter().map(|(m, c)| (m.clone(), -c)).collect(),
+            terms: self
+                .terms
+                .iter()
+                .map(|(m, c)| (m.clone(), numbers.neg(*c)))
+                .collect(),
         }
     }
 
     /// p + q.
-    pub fn add(&self, other: &Poly, sin_of_cos: &impl Fn(u32) -> Option<u32>) -> Poly {
-        let mut acc = Accumulator::default();
+    pub fn add(
+        &self,
+        other: &Poly,
+        sin_of_cos: &impl Fn(u32) -> Option<u32>,
+        numbers: Numbers<'_>,
+    ) -> Poly {
+        let mut acc = Accumulator::new(numbers);
         for (m, c) in self.terms.iter().chain(&other.terms) {
             acc.push(m.clone(), *c);
         }
@@ -73,11 +84,16 @@ impl Poly {
     }
 
     /// p · q.
-    pub fn mul(&self, other: &Poly, sin_of_cos: &impl Fn(u32) -> Option<u32>) -> Poly {
-        let mut acc = Accumulator::default();
+    pub fn mul(
+        &self,
+        other: &Poly,
+        sin_of_cos: &impl Fn(u32) -> Option<u32>,
+        numbers: Numbers<'_>,
+    ) -> Poly {
+        let mut acc = Accumulator::new(numbers);
         for (ma, ca) in &self.terms {
             for (mb, cb) in &other.terms {
-                acc.push(multiply_monomials(ma, mb), ca * cb);
+                acc.push(multiply_monomials(ma, mb), numbers.mul(*ca, *cb));
             }
         }
         acc.finish(sin_of_cos)
@@ -127,15 +143,23 @@ fn multiply_monomials(a: &Monomial, b: &Monomial) -> Monomial {
 }
 
 /// Sums terms, reduces cos² → 1 − sin², and drops cancelled terms.
-#[derive(Default)]
-struct Accumulator {
+struct Accumulator<'a> {
     terms: BTreeMap<Monomial, (f64, f64)>,
+    numbers: Numbers<'a>,
 }
 
-impl Accumulator {
+impl<'a> Accumulator<'a> {
+    fn new(numbers: Numbers<'a>) -> Accumulator<'a> {
+        Accumulator {
+            terms: BTreeMap::new(),
+            numbers,
+        }
+    }
+
     fn push(&mut self, m: Monomial, c: f64) {
+        let numbers = self.numbers;
         let e = self.terms.entry(m).or_insert((0.0, 0.0));
-        e.0 += c;
+        e.0 = numbers.add(e.0, c);
         e.1 = e.1.max(c.abs());
     }
 
@@ -167,11 +191,12 @@ impl Accumulator {
                     rest[k].1 = e - 2;
                 }
                 let with_sin = multiply_monomials(&rest, &vec![(sin_id, 2)]);
+                let numbers = self.numbers;
                 let e1 = self.terms.entry(rest).or_insert((0.0, 0.0));
-                e1.0 += c;
+                e1.0 = numbers.add(e1.0, c);
                 e1.1 = e1.1.max(scale);
                 let e2 = self.terms.entry(with_sin).or_insert((0.0, 0.0));
-                e2.0 -= c;
+                e2.0 = numbers.add(e2.0, numbers.neg(c));
                 e2.1 = e2.1.max(scale);
             }
         }
@@ -199,9 +224,10 @@ mod tests {
     fn rotation_and_its_inverse_cancel() {
         let (s, c, x, y) = (Poly::atom(0), Poly::atom(1), Poly::atom(2), Poly::atom(3));
         let f = sin_of_cos;
-        let cx_sy = c.mul(&x, &f).add(&s.mul(&y, &f).neg(), &f);
-        let sx_cy = s.mul(&x, &f).add(&c.mul(&y, &f), &f);
-        let back = c.mul(&cx_sy, &f).add(&s.mul(&sx_cy, &f), &f);
+        let n = Numbers(None);
+        let cx_sy = c.mul(&x, &f, n).add(&s.mul(&y, &f, n).neg(n), &f, n);
+        let sx_cy = s.mul(&x, &f, n).add(&c.mul(&y, &f, n), &f, n);
+        let back = c.mul(&cx_sy, &f, n).add(&s.mul(&sx_cy, &f, n), &f, n);
         assert_eq!(back, x);
     }
 
@@ -209,7 +235,8 @@ mod tests {
     fn cosine_squared_is_reduced() {
         let (s, c) = (Poly::atom(0), Poly::atom(1));
         let f = sin_of_cos;
-        let one = c.mul(&c, &f).add(&s.mul(&s, &f), &f);
+        let n = Numbers(None);
+        let one = c.mul(&c, &f, n).add(&s.mul(&s, &f, n), &f, n);
         assert_eq!(one.as_constant(), Some(1.0));
     }
 }

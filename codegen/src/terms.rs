@@ -8,9 +8,10 @@
 //! * forward dynamics q̈ = M⁻¹(τ − h) with an unrolled tip-first UDUᵀ solve.
 
 use crate::base_parameters::BaseParameters;
+use crate::coefficients::Coefficients;
 use crate::crba;
 use crate::diff::Differentiator;
-use crate::expr::{ExprId, Graph, Input, Sym};
+use crate::expr::{ExprId, Graph, Input, Node, Sym};
 use crate::factor::SharedScaled;
 use crate::inertials::Inertials;
 use crate::kinematics;
@@ -21,6 +22,7 @@ use crate::rnea::{self, JointTrig, MomentForm, MomentForms};
 use crate::robot::DOF;
 use crate::scalar::Scalar;
 use crate::solve::solve_spd;
+use std::rc::Rc;
 
 /// A parameter of a generated function: each is `&[T; 6]`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -35,6 +37,9 @@ pub enum Param {
     Tau,
     /// Base parameters β (`&[T; BASE_PARAMETERS]`).
     Beta,
+    /// The coefficients k of one family of parametric functions (`&[T; K]`, K the set's
+    /// count constant).
+    Coefficients(CoefficientSet),
     /// A mass matrix M (`&[[T; 6]; 6]`, kg·m²).
     MassMatrix,
     /// The right-hand side b of M x = b.
@@ -50,6 +55,7 @@ impl Param {
             Param::Qdd => "qdd",
             Param::Tau => "tau",
             Param::Beta => "beta",
+            Param::Coefficients(_) => "k",
             Param::MassMatrix => "m",
             Param::Rhs => "b",
         }
@@ -69,6 +75,8 @@ pub enum Shape {
     Pose,
     /// `[[T; N]; 6]` (6·N outputs, row-major): a regressor, N parameters wide.
     Rows(RowWidth),
+    /// `[T; K]`: the coefficients of one family of parametric functions.
+    Coefficients(CoefficientSet),
 }
 
 /// The width of a regressor's rows.
@@ -86,6 +94,57 @@ impl RowWidth {
         match self {
             RowWidth::Standard => "STANDARD_PARAMETERS",
             RowWidth::Base => "BASE_PARAMETERS",
+        }
+    }
+}
+
+/// The two families of parametric functions, each with its own coefficients.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CoefficientSet {
+    /// `…_p` over `parametric_coefficients(β)`: any β.
+    General,
+    /// `…_ps` over `sparse_parametric_coefficients(β)`: β that is zero wherever the robot
+    /// file's own β is (`SPARSE_BASE_PARAMETERS` false), as perturbations that scale masses
+    /// and inertias keep it.
+    Sparse,
+}
+
+impl CoefficientSet {
+    /// The name of the generated constant that holds the number of coefficients.
+    pub fn constant(self) -> &'static str {
+        match self {
+            CoefficientSet::General => "PARAMETRIC_COEFFICIENTS",
+            CoefficientSet::Sparse => "SPARSE_PARAMETRIC_COEFFICIENTS",
+        }
+    }
+
+    /// The generated function that computes the coefficients from β.
+    pub fn function(self) -> &'static str {
+        match self {
+            CoefficientSet::General => "parametric_coefficients",
+            CoefficientSet::Sparse => "sparse_parametric_coefficients",
+        }
+    }
+
+    /// The name of parametric function `index` ([`PARAMETRIC_FUNCTIONS`] order) in this family.
+    fn name(self, index: usize) -> &'static str {
+        const GENERAL: [&str; 5] = [
+            "inverse_dynamics_p",
+            "mass_matrix_p",
+            "bias_p",
+            "mass_matrix_and_bias_p",
+            "forward_dynamics_p",
+        ];
+        const SPARSE: [&str; 5] = [
+            "inverse_dynamics_ps",
+            "mass_matrix_ps",
+            "bias_ps",
+            "mass_matrix_and_bias_ps",
+            "forward_dynamics_ps",
+        ];
+        match self {
+            CoefficientSet::General => GENERAL[index],
+            CoefficientSet::Sparse => SPARSE[index],
         }
     }
 }
@@ -200,12 +259,14 @@ fn traced(
     shape: Shape,
     build: impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
 ) -> Option<TracedFunction> {
-    traced_in(selection, name, doc, params, shape, None, build)
+    traced_in(selection, name, doc, params, shape, None, None, build)
 }
 
 /// [`traced`] with the link-moment forms given (`Some`) or chosen for `build` (`None`): each
 /// link's moment written through U, then per link the other way where that is shorter as
-/// emitted (one pass, links in order).
+/// emitted (one pass, links in order). With `coefficients`, the trace is parametric (its
+/// graphs record the β-dependent numbers there, see [`crate::coefficients`]).
+#[allow(clippy::too_many_arguments)]
 fn traced_in(
     selection: Selection,
     name: &'static str,
@@ -213,14 +274,15 @@ fn traced_in(
     params: Vec<Param>,
     shape: Shape,
     forms: Option<MomentForms>,
+    coefficients: Option<&Rc<Coefficients>>,
     build: impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
 ) -> Option<TracedFunction> {
     if selection == Selection::WithMassMatrix && !USES_MASS_MATRIX.contains(&name) {
         return None;
     }
     let (_, graph, outputs) = refactored(match forms {
-        Some(forms) => trace_in_form(&build, forms),
-        None => shortest_forms(&build).1,
+        Some(forms) => trace_in_form(&build, forms, coefficients),
+        None => shortest_forms(&build, coefficients).1,
     });
     Some(TracedFunction {
         name,
@@ -237,14 +299,16 @@ fn traced_in(
 #[allow(clippy::type_complexity)]
 fn shortest_forms(
     build: &impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
+    coefficients: Option<&Rc<Coefficients>>,
 ) -> (MomentForms, (Option<usize>, Graph, Vec<ExprId>)) {
     let mut forms = MomentForms::default();
-    let (fewest, mut graph, mut outputs) = trace_in_form(build, forms);
+    let (fewest, mut graph, mut outputs) = trace_in_form(build, forms, coefficients);
     if let Some(mut best) = fewest {
         for link in 0..DOF {
             let mut trial = forms;
             trial.0[link] = MomentForm::Separate;
-            if let (Some(total), other_graph, other_outputs) = trace_in_form(build, trial)
+            if let (Some(total), other_graph, other_outputs) =
+                trace_in_form(build, trial, coefficients)
                 && total < best
             {
                 (best, forms, graph, outputs) = (total, trial, other_graph, other_outputs);
@@ -261,8 +325,12 @@ fn shortest_forms(
 fn trace_in_form(
     build: &impl for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>,
     forms: MomentForms,
+    coefficients: Option<&Rc<Coefficients>>,
 ) -> (Option<usize>, Graph, Vec<ExprId>) {
-    let traced = Graph::new();
+    let traced = match coefficients {
+        Some(c) => Graph::with_coefficients(Rc::clone(c)),
+        None => Graph::new(),
+    };
     let outputs = build(&traced, forms);
     if traced.overflow().is_some() {
         return (None, traced, outputs);
@@ -315,13 +383,18 @@ fn refactored(
     best
 }
 
-/// The inertials over the base parameters: standard parameter `independent[b]` is the runtime
-/// input β_b, every other standard parameter is zero (its effect is carried by the β it is
-/// grouped into), so Newton–Euler over them gives τ = Y_b(q, q̇, q̈)·β (the parametric functions).
+/// The inertials over the base parameters at the point β* of `graph`'s coefficients:
+/// standard parameter `independent[b]` is the number β*_b (recorded as β_b), every other
+/// standard parameter is zero (its effect is carried by the β it is grouped into), so
+/// Newton–Euler over them gives τ = Y_b(q, q̇, q̈)·β* with every β-dependent number recorded
+/// (the parametric functions).
 fn base_inertials<'g>(graph: &'g Graph, base: &BaseParameters) -> Inertials<Sym<'g>> {
+    let coefficients = graph
+        .coefficients()
+        .expect("the parametric functions are traced with coefficients");
     let mut pi = vec![Sym::constant(graph, 0.0); base.layout.len()];
     for (b, &k) in base.independent.iter().enumerate() {
-        pi[k] = graph.sym(graph.var(Input::Beta(b as u8)));
+        pi[k] = Sym::constant(graph, coefficients.point(b));
     }
     Inertials::from_standard(graph, &pi)
 }
@@ -416,6 +489,7 @@ impl FixedParameters {
                     let (total, _, _) = trace_in_form(
                         &|g, _form| build(g, &constant_inertials(g, pi)),
                         MomentForms::default(),
+                        None,
                     );
                     total.unwrap_or(usize::MAX)
                 }),
@@ -589,74 +663,305 @@ pub fn trace_mass_matrix_solve(
     }
 }
 
-/// Traces the parametric functions (`…_p`, base parameters β as their first argument).
-pub fn trace_parametric(model: &Model, base: &BaseParameters) -> Vec<TracedFunction> {
-    use Param::*;
-    let all = Selection::All;
+/// Doc comments of the parametric functions, in [`CoefficientSet::name`] order.
+const PARAMETRIC_DOCS: [&str; 5] = [
+    "Inverse dynamics τ = Y_b(q, q̇, q̈)·β (N·m), by recursive Newton–Euler, for the coefficients \
+     k of base parameters β (`parametric_coefficients(β)` for `…_p`, \
+     `sparse_parametric_coefficients(β)` for `…_ps`).",
+    "Mass matrix M(q) (kg·m²), composite rigid body, for the coefficients k of base parameters β \
+     (`parametric_coefficients(β)` for `…_p`, `sparse_parametric_coefficients(β)` for `…_ps`).",
+    "h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m) for the coefficients k of base parameters β \
+     (`parametric_coefficients(β)` for `…_p`, `sparse_parametric_coefficients(β)` for `…_ps`).",
+    "M(q) (kg·m²) and h(q, q̇) (N·m) from one fused evaluation, for the coefficients k of base \
+     parameters β (`parametric_coefficients(β)` for `…_p`, `sparse_parametric_coefficients(β)` \
+     for `…_ps`).",
+    "Forward dynamics q̈ = M(q)⁻¹(τ − h(q, q̇)) (rad/s²), unrolled tip-first UDUᵀ solve, for the \
+     coefficients k of base parameters β (`parametric_coefficients(β)` for `…_p`, \
+     `sparse_parametric_coefficients(β)` for `…_ps`).",
+];
+
+/// The parametric functions of `set` as traced at one generic point β* (the point of
+/// `coefficients`), before their β-dependent numbers become coefficient inputs.
+fn trace_parametric_at(
+    model: &Model,
+    base: &BaseParameters,
+    set: CoefficientSet,
+    coefficients: &Rc<Coefficients>,
+) -> Vec<TracedFunction> {
+    use Param::{Q, Qd, Qdd, Tau};
+    let k = Param::Coefficients(set);
+    let c = Some(coefficients);
+    let traced = |index: usize,
+                  params,
+                  shape,
+                  build: &dyn for<'g> Fn(&'g Graph, MomentForms) -> Vec<ExprId>| {
+        let (name, doc) = (set.name(index), PARAMETRIC_DOCS[index]);
+        traced_in(Selection::All, name, doc, params, shape, None, c, build)
+    };
+    // the functions that contain M(q): both expansions, the shorter kept (as the fixed ones)
+    let either =
+        |index: usize,
+         params: Vec<Param>,
+         shape,
+         build: &dyn for<'g> Fn(&'g Graph, MomentForms, MassMatrixMethod) -> Vec<ExprId>| {
+            let mut best: Option<TracedFunction> = None;
+            for method in [
+                MassMatrixMethod::CompositeRigidBody,
+                MassMatrixMethod::Columns,
+            ] {
+                let candidate = traced(index, params.clone(), shape, &|g, form| {
+                    build(g, form, method)
+                });
+                let cost = |f: &TracedFunction| {
+                    crate::emit::operation_counts(&f.graph, &f.outputs).total()
+                };
+                best = match (best, candidate) {
+                    (Some(b), Some(c)) if cost(&c) < cost(&b) => Some(c),
+                    (Some(b), _) => Some(b),
+                    (None, c) => c,
+                };
+            }
+            best
+        };
+    fn mass<'g>(
+        model: &Model,
+        g: &'g Graph,
+        inertials: &Inertials<Sym<'g>>,
+        form: MomentForms,
+        method: MassMatrixMethod,
+    ) -> [[Sym<'g>; DOF]; DOF] {
+        mass_matrix_sym(model, inertials, g, &trig(g), method, form)
+    }
     [
-        traced(
-            all,
-            "inverse_dynamics_p",
-            "Inverse dynamics τ = Y_b(q, q̇, q̈)·β (N·m) for base parameters β, by recursive Newton–Euler over them.",
-            vec![Beta, Q, Qd, Qdd],
-            Shape::Vector,
-            |g, form| newton_euler_outputs(model, g, &base_inertials(g, base), form, Torque::InverseDynamics),
-        ),
-        traced(
-            all,
-            "mass_matrix_p",
-            "Mass matrix M(q) (kg·m²) for base parameters β, composite rigid body.",
-            vec![Beta, Q],
-            Shape::Matrix,
-            |g, _form| {
-                let inertials = base_inertials(g, base);
-                flatten(&crba::mass_matrix_with(model, &inertials, g, &trig(g)))
-            },
-        ),
-        traced(
-            all,
-            "bias_p",
-            "h(q, q̇) = C(q, q̇)q̇ + g(q) (N·m) for base parameters β.",
-            vec![Beta, Q, Qd],
-            Shape::Vector,
-            |g, form| newton_euler_outputs(model, g, &base_inertials(g, base), form, Torque::Bias),
-        ),
-        traced(
-            all,
-            "mass_matrix_and_bias_p",
-            "M(q) (kg·m²) and h(q, q̇) (N·m) for base parameters β, from one fused evaluation.",
-            vec![Beta, Q, Qd],
+        traced(0, vec![k, Q, Qd, Qdd], Shape::Vector, &|g, form| {
+            newton_euler_outputs(
+                model,
+                g,
+                &base_inertials(g, base),
+                form,
+                Torque::InverseDynamics,
+            )
+        }),
+        either(1, vec![k, Q], Shape::Matrix, &|g, form, method| {
+            flatten(&mass(model, g, &base_inertials(g, base), form, method))
+        }),
+        traced(2, vec![k, Q, Qd], Shape::Vector, &|g, form| {
+            newton_euler_outputs(model, g, &base_inertials(g, base), form, Torque::Bias)
+        }),
+        either(
+            3,
+            vec![k, Q, Qd],
             Shape::MatrixAndVector,
-            |g, form| {
+            &|g, form, method| {
                 let inertials = base_inertials(g, base);
-                let t = trig(g);
-                let qd = inputs(g, Input::Qd);
-                let mut out = flatten(&crba::mass_matrix_with(model, &inertials, g, &t));
-                out.extend(ids(&rnea::inverse_dynamics_with(model, &inertials, g, &t, &qd, &zeros(g), true, form)));
+                let mut out = flatten(&mass(model, g, &inertials, form, method));
+                out.extend(newton_euler_outputs(
+                    model,
+                    g,
+                    &inertials,
+                    form,
+                    Torque::Bias,
+                ));
                 out
             },
         ),
-        traced(
-            all,
-            "forward_dynamics_p",
-            "Forward dynamics q̈ = M(q)⁻¹(τ − h(q, q̇)) (rad/s²) for base parameters β, unrolled tip-first UDUᵀ solve.",
-            vec![Beta, Q, Qd, Tau],
-            Shape::Vector,
-            |g, form| {
-                let inertials = base_inertials(g, base);
-                let t = trig(g);
-                let qd = inputs(g, Input::Qd);
-                let tau = inputs(g, Input::Tau);
-                let m = crba::mass_matrix_with(model, &inertials, g, &t);
-                let h = rnea::inverse_dynamics_with(model, &inertials, g, &t, &qd, &zeros(g), true, form);
-                let rhs: [Sym<'_>; DOF] = std::array::from_fn(|i| tau[i] - h[i]);
-                ids(&solve_spd(g, &m, &rhs))
-            },
-        ),
+        either(4, vec![k, Q, Qd, Tau], Shape::Vector, &|g, form, method| {
+            let inertials = base_inertials(g, base);
+            let tau = inputs(g, Input::Tau);
+            let m = mass(model, g, &inertials, form, method);
+            let h = newton_euler_outputs(model, g, &inertials, form, Torque::Bias);
+            let rhs: [Sym<'_>; DOF] = std::array::from_fn(|i| tau[i] - g.sym(h[i]));
+            ids(&solve_spd(g, &m, &rhs))
+        }),
     ]
     .into_iter()
     .flatten()
     .collect()
+}
+
+/// Seeds of the generic points tried by [`trace_parametric`], in order.
+const PARAMETRIC_POINT_SEEDS: [u64; 4] = [1, 2, 3, 4];
+
+/// Which base parameters the sparse parametric functions take as non-zero: those the robot
+/// file's own β has non-zero (as folded into the fixed functions, [`folded_base_parameters`]).
+pub fn sparse_support(model: &Model, base: &BaseParameters) -> Vec<bool> {
+    folded_base_parameters(model, base)
+        .iter()
+        .map(|&b| b != 0.0)
+        .collect()
+}
+
+/// A generic point β* near the nominal base parameters: β*_b = β_b·(1 + 0.3·u_b) with u_b
+/// pseudo-random in (−1, 1) (`seed`), where β_b = 0 the number 0.01·(1 + 0.3·u_b) for
+/// [`CoefficientSet::General`] and 0 for [`CoefficientSet::Sparse`]; so that no number of the
+/// trace equals another, 0 or ±1 by accident.
+fn generic_point(model: &Model, base: &BaseParameters, set: CoefficientSet, seed: u64) -> Vec<f64> {
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    folded_base_parameters(model, base)
+        .into_iter()
+        .map(|b| {
+            let scatter = 1.0 + 0.3 * next();
+            match (b == 0.0, set) {
+                (false, _) => b * scatter,
+                (true, CoefficientSet::General) => 0.01 * scatter,
+                (true, CoefficientSet::Sparse) => 0.0,
+            }
+        })
+        .collect()
+}
+
+/// Traces one family of parametric functions: `parametric_coefficients(β) -> k` (or the
+/// sparse one: the numbers of the functions that depend on β, computed once per β) first,
+/// then the functions over k, which have the arithmetic of the fixed functions at a generic
+/// point (see [`crate::coefficients`]). `None` if every generic point tried was degenerate (a
+/// number that depends on β equalled another, 0 or ±1 there), which the generator reports.
+pub fn trace_parametric(
+    model: &Model,
+    base: &BaseParameters,
+    set: CoefficientSet,
+) -> Option<Vec<TracedFunction>> {
+    PARAMETRIC_POINT_SEEDS.iter().find_map(|&seed| {
+        let point = generic_point(model, base, set, seed);
+        let coefficients = Rc::new(Coefficients::new(point));
+        let functions = trace_parametric_at(model, base, set, &coefficients);
+        let probe = generic_point(model, base, set, seed + 1000);
+        if !conflicts_vanish(&coefficients, &probe) {
+            return None;
+        }
+        let mut slots = CoefficientSlots::default();
+        let functions: Vec<TracedFunction> = functions
+            .into_iter()
+            .map(|f| with_coefficient_inputs(f, &coefficients, &mut slots))
+            .collect();
+        let (graph, outputs) = crate::factor::factor_sums(
+            coefficients.graph(),
+            &slots.expressions,
+            SharedScaled::Kept,
+        );
+        let mut all = vec![TracedFunction {
+            name: set.function(),
+            doc: "The coefficients k of one family of parametric functions for base parameters β \
+                  (`BASE_PARAMETERS` long): the numbers of those functions that depend on β, to \
+                  compute once per β (`parametric_coefficients` for the `…_p` functions, any β; \
+                  `sparse_parametric_coefficients` for the `…_ps` functions, β zero where \
+                  `SPARSE_BASE_PARAMETERS` is false).",
+            params: vec![Param::Beta],
+            shape: Shape::Coefficients(set),
+            graph,
+            outputs,
+        }];
+        all.extend(functions);
+        Some(all)
+    })
+}
+
+/// Whether every pair of expressions recorded under one number (see
+/// [`Coefficients::conflicts`]) agrees at the second point `probe` (to 1e-9 relative, or
+/// 1e-12·max |β| absolute).
+fn conflicts_vanish(coefficients: &Coefficients, probe: &[f64]) -> bool {
+    let conflicts = coefficients.conflicts();
+    if conflicts.is_empty() {
+        return true;
+    }
+    let values = coefficients.graph().evaluate(|input| match input {
+        Input::Beta(b) => probe[b as usize],
+        _ => f64::NAN,
+    });
+    // rounding residues of combinations that are exactly zero (|x| ~ ε·|β|) differ at random
+    let floor = 1e-12 * probe.iter().fold(0.0f64, |m, b| m.max(b.abs()));
+    conflicts.iter().all(|&(a, b)| {
+        let (x, y) = (values[a.0 as usize], values[b.0 as usize]);
+        (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + floor
+    })
+}
+
+/// The coefficient inputs of the parametric functions: their expressions over β, in slot
+/// order, and the slot of each.
+#[derive(Default)]
+struct CoefficientSlots {
+    expressions: Vec<ExprId>,
+    slot: std::collections::HashMap<ExprId, u16>,
+}
+
+impl CoefficientSlots {
+    fn of(&mut self, expression: ExprId) -> u16 {
+        let next = self.expressions.len();
+        *self.slot.entry(expression).or_insert_with(|| {
+            self.expressions.push(expression);
+            u16::try_from(next).expect("fewer than 65536 coefficients")
+        })
+    }
+}
+
+/// `f` with each β-dependent number an input k_i (`Input::Coefficient`); a negated unshared
+/// product of one, −(k·y), becomes (−k)·y, as the emitter writes a negated constant multiple.
+fn with_coefficient_inputs(
+    f: TracedFunction,
+    coefficients: &Coefficients,
+    slots: &mut CoefficientSlots,
+) -> TracedFunction {
+    let nodes = f.graph.nodes();
+    let mut uses = vec![0u32; nodes.len()];
+    for o in &f.outputs {
+        uses[o.0 as usize] += 1;
+    }
+    for node in &nodes {
+        for c in crate::emit::children(node) {
+            uses[c.0 as usize] += 1;
+        }
+    }
+    let graph = Graph::new();
+    let numbers = crate::coefficients::Numbers(Some(coefficients));
+    let mut input = |graph: &Graph, value: f64| -> Option<ExprId> {
+        coefficients
+            .expression(value)
+            .map(|e| graph.var(Input::Coefficient(slots.of(e))))
+    };
+    let mut map: Vec<ExprId> = Vec::with_capacity(nodes.len());
+    for node in &nodes {
+        let m = |id: ExprId| map[id.0 as usize];
+        let scaled = |a: ExprId| match nodes[a.0 as usize] {
+            Node::Mul(x, y) if uses[a.0 as usize] == 1 => {
+                match (nodes[x.0 as usize], nodes[y.0 as usize]) {
+                    (Node::Const(bits), _) => Some((f64::from_bits(bits), y)),
+                    (_, Node::Const(bits)) => Some((f64::from_bits(bits), x)),
+                    _ => None,
+                }
+            }
+            _ => None,
+        };
+        let built = match *node {
+            Node::Const(bits) => {
+                let value = f64::from_bits(bits);
+                input(&graph, value).unwrap_or_else(|| graph.constant(value))
+            }
+            Node::Var(v) => graph.var(v),
+            Node::Neg(a) => match scaled(a) {
+                Some((k, y)) if coefficients.expression(k).is_some() => {
+                    let negated = numbers.neg(k);
+                    let k = input(&graph, negated).expect("−k of a coefficient is one");
+                    graph.add_verbatim(Node::Mul(k, m(y)))
+                }
+                _ => graph.add_verbatim(Node::Neg(m(a))),
+            },
+            Node::Add(a, b) => graph.add_verbatim(Node::Add(m(a), m(b))),
+            Node::Mul(a, b) => graph.add_verbatim(Node::Mul(m(a), m(b))),
+            Node::Recip(a) => graph.add_verbatim(Node::Recip(m(a))),
+        };
+        map.push(built);
+    }
+    let outputs = f.outputs.iter().map(|o| map[o.0 as usize]).collect();
+    TracedFunction {
+        graph,
+        outputs,
+        ..f
+    }
 }
 
 /// The P columns of the regressor as traced expressions: the link columns by Newton–Euler,
@@ -694,12 +999,15 @@ pub fn trace_regressors(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
     let all = Selection::All;
     let p = base.layout.len();
     // one choice of moment forms for both, so every base column is a column of Y bit for bit
-    let (forms, _) = shortest_forms(&|g, form| {
-        rows_of(
-            &regressor_columns(model, g, form),
-            &(0..p).collect::<Vec<_>>(),
-        )
-    });
+    let (forms, _) = shortest_forms(
+        &|g, form| {
+            rows_of(
+                &regressor_columns(model, g, form),
+                &(0..p).collect::<Vec<_>>(),
+            )
+        },
+        None,
+    );
     [
         traced_in(
             all,
@@ -709,6 +1017,7 @@ pub fn trace_regressors(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             vec![Q, Qd, Qdd],
             Shape::Rows(RowWidth::Standard),
             Some(forms),
+            None,
             |g, form| rows_of(&regressor_columns(model, g, form), &(0..p).collect::<Vec<_>>()),
         ),
         traced_in(
@@ -719,6 +1028,7 @@ pub fn trace_regressors(model: &Model, base: &BaseParameters) -> Vec<TracedFunct
             vec![Q, Qd, Qdd],
             Shape::Rows(RowWidth::Base),
             Some(forms),
+            None,
             |g, form| rows_of(&regressor_columns(model, g, form), &base.independent),
         ),
     ]

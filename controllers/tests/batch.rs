@@ -147,45 +147,72 @@ fn every_law_over_lanes_equals_the_scalar_law_with_the_fixed_model() {
 }
 
 /// β of lane k: the nominal β with every entry scaled by 1 + 0.1·sin(k + j).
-fn perturbed_beta(robot: GeneratedRobot, k: usize) -> Vec<f64> {
+/// β of `robot` perturbed for lane `k`: every entry scaled by 1 ± 0.1, so that the zeros of the
+/// robot file stay (the sparse parametric family), or with `general` also those zeros made
+/// 1e-3·(1 + k) (the general family).
+fn perturbed_beta(robot: GeneratedRobot, k: usize, general: bool) -> Vec<f64> {
     robot
         .nominal_base_parameters()
         .iter()
         .enumerate()
-        .map(|(j, b)| b * (1.0 + 0.1 * ((k + j) as f64).sin()))
+        .map(|(j, &b)| match (b == 0.0, general) {
+            (true, true) => 1e-3 * (1 + k) as f64,
+            _ => b * (1.0 + 0.1 * ((k + j) as f64).sin()),
+        })
         .collect()
 }
 
-fn beta_lanes<T: Lane>(robot: GeneratedRobot) -> BaseParameterLanes<T> {
-    let per_lane: Vec<Vec<f64>> = (0..T::LANES).map(|k| perturbed_beta(robot, k)).collect();
-    let packed: Vec<T> = (0..robot.base_parameter_count())
-        .map(|j| T::from_lanes(|k| per_lane[k][j]))
+/// Lane k: the set of `perturbed_beta(robot, k, general)`; the general family built from β
+/// lanes (`BaseParameterLanes::new`), the sparse one from the scalar sets.
+fn beta_lanes<T: Lane>(robot: GeneratedRobot, general: bool) -> BaseParameterLanes<T> {
+    let per_lane: Vec<Vec<f64>> = (0..T::LANES)
+        .map(|k| perturbed_beta(robot, k, general))
         .collect();
-    BaseParameterLanes::new(robot, &packed).unwrap()
+    if general {
+        let packed: Vec<T> = (0..robot.base_parameter_count())
+            .map(|j| T::from_lanes(|k| per_lane[k][j]))
+            .collect();
+        BaseParameterLanes::new(robot, &packed).unwrap()
+    } else {
+        let sets: Vec<BaseParameterSet> = per_lane
+            .iter()
+            .map(|beta| robot.base_parameter_set(beta).unwrap())
+            .collect();
+        let sets: Vec<&BaseParameterSet> = sets.iter().collect();
+        let lanes = BaseParameterLanes::from_sets(&sets, |f| T::from_lanes(f)).unwrap();
+        assert!(lanes.is_sparse());
+        lanes
+    }
 }
 
 #[test]
 fn every_law_over_lanes_equals_the_scalar_law_with_a_beta_per_lane() {
     for robot in [GeneratedRobot::Ur5, GeneratedRobot::Ur10e] {
-        let scalar = |k: usize| -> BaseParameterSet {
-            robot.base_parameter_set(&perturbed_beta(robot, k)).unwrap()
-        };
-        for (c, config) in every_config().iter().enumerate() {
-            if config.law().is_open_loop() {
-                continue;
+        for general in [false, true] {
+            let scalar = |k: usize| -> BaseParameterSet {
+                let set = robot
+                    .base_parameter_set(&perturbed_beta(robot, k, general))
+                    .unwrap();
+                assert_eq!(set.is_sparse(), !general);
+                set
+            };
+            for (c, config) in every_config().iter().enumerate() {
+                if config.law().is_open_loop() {
+                    continue;
+                }
+                assert_lanes_equal_scalar::<f64x4, _, _>(
+                    config,
+                    beta_lanes::<f64x4>(robot, general),
+                    scalar,
+                    70 + c as u64,
+                );
+                assert_lanes_equal_scalar::<f64x8, _, _>(
+                    config,
+                    beta_lanes::<f64x8>(robot, general),
+                    scalar,
+                    90 + c as u64,
+                );
             }
-            assert_lanes_equal_scalar::<f64x4, _, _>(
-                config,
-                beta_lanes::<f64x4>(robot),
-                scalar,
-                70 + c as u64,
-            );
-            assert_lanes_equal_scalar::<f64x8, _, _>(
-                config,
-                beta_lanes::<f64x8>(robot),
-                scalar,
-                90 + c as u64,
-            );
         }
     }
 }

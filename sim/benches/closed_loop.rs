@@ -1,6 +1,8 @@
 //! Closed-loop throughput of each controller on the `paper` scenario at 1 kHz (ZOH + RK4,
 //! metrics included, no file output): one iteration simulates 1 s, so the reported time per
-//! iteration is the inverse of the real-time factor (e.g. 0.5 ms ⇔ 2000× real time).
+//! iteration is the inverse of the real-time factor (e.g. 0.5 ms ⇔ 2000× real time). The
+//! `_mismatch` and `_payload` groups do the same for those scenarios, whose plants run on the
+//! parametric generated code.
 //!
 //! The batched groups run 4 or 8 such runs in SIMD lanes per iteration (`simulate_batch`):
 //! criterion's throughput (elements/s) is then the aggregate real-time factor of one core —
@@ -31,6 +33,26 @@ fn closed_loop(c: &mut Criterion) {
         });
     }
     group.finish();
+
+    // the scenarios whose plant differs from the controllers' model: the parametric code
+    for name in ["mismatch", "payload"] {
+        let mut varied = Scenario::load(name).expect("built-in scenario");
+        varied.duration = 1.0;
+        let simulation = Simulation::new(&varied).expect("built-in scenario builds");
+        let mut group = c.benchmark_group(format!("closed_loop_1s_at_1kHz_{name}"));
+        for run in &varied.compare {
+            let mut controller = simulation.build_controller(run).expect("preset builds");
+            group.bench_function(run.label.as_str(), |b| {
+                b.iter(|| {
+                    let r = simulation
+                        .run_with(run, controller.as_mut(), &mut NoSink, &mut |_| {})
+                        .expect("runs");
+                    black_box(r.metrics.rms_error)
+                })
+            });
+        }
+        group.finish();
+    }
 
     // eight perturbed plants: link masses and inertias scaled by 1 ± 0.15
     let perturbed: Vec<Simulation> = (0..8)

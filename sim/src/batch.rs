@@ -65,19 +65,14 @@ impl<T: Lane> LaneModel<T> {
                 .then_some(LaneModel::Generated(*robot)),
             RigidBodyModel::Parametric(set) => {
                 let robot = set.robot();
-                let mut betas = Vec::with_capacity(T::LANES);
+                let mut sets = Vec::with_capacity(T::LANES);
                 for k in 0..T::LANES {
                     match models.get(k).unwrap_or(first) {
-                        RigidBodyModel::Parametric(b) if b.robot() == robot => {
-                            betas.push(b.values())
-                        }
+                        RigidBodyModel::Parametric(b) if b.robot() == robot => sets.push(&**b),
                         _ => return None,
                     }
                 }
-                let packed: Vec<T> = (0..robot.base_parameter_count())
-                    .map(|j| T::from_lanes(|k| betas[k][j]))
-                    .collect();
-                BaseParameterLanes::new(robot, &packed)
+                BaseParameterLanes::from_sets(&sets, |lane| T::from_lanes(lane))
                     .ok()
                     .map(LaneModel::Parametric)
             }

@@ -20,6 +20,21 @@ pub type LaneFn1 = fn(&[V6]) -> Vec<V6>;
 /// (M, h) over lanes.
 pub type LaneMatrixAndBias = fn(&[V6], &[V6]) -> Vec<(M6, V6)>;
 
+/// One family of parametric generated functions of a robot, over β.
+#[derive(Clone, Copy)]
+pub struct Parametric {
+    /// τ(β; q, q̇, q̈).
+    pub inverse_dynamics: fn(&[f64], &V6, &V6, &V6) -> V6,
+    /// M(β; q).
+    pub mass_matrix: fn(&[f64], &V6) -> M6,
+    /// h(β; q, q̇).
+    pub bias: fn(&[f64], &V6, &V6) -> V6,
+    /// (M, h)(β; q, q̇).
+    pub mass_matrix_and_bias: fn(&[f64], &V6, &V6) -> (M6, V6),
+    /// q̈(β; q, q̇, τ).
+    pub forward_dynamics: fn(&[f64], &V6, &V6, &V6) -> V6,
+}
+
 /// The generated functions of one robot file, instantiated for `f64`.
 #[derive(Clone, Copy)]
 pub struct GeneratedRobot {
@@ -53,16 +68,12 @@ pub struct GeneratedRobot {
     pub nominal_base_parameters: &'static [f64],
     /// β(π).
     pub base_parameters: fn(&[f64]) -> Vec<f64>,
-    /// τ(β; q, q̇, q̈).
-    pub inverse_dynamics_p: fn(&[f64], &V6, &V6, &V6) -> V6,
-    /// M(β; q).
-    pub mass_matrix_p: fn(&[f64], &V6) -> M6,
-    /// h(β; q, q̇).
-    pub bias_p: fn(&[f64], &V6, &V6) -> V6,
-    /// (M, h)(β; q, q̇).
-    pub mass_matrix_and_bias_p: fn(&[f64], &V6, &V6) -> (M6, V6),
-    /// q̈(β; q, q̇, τ).
-    pub forward_dynamics_p: fn(&[f64], &V6, &V6, &V6) -> V6,
+    /// The parametric functions: the general family (`…_p`, any β) and the sparse one (`…_ps`,
+    /// β zero where `sparse_base_parameters` is false), each computing its coefficients from β
+    /// on every call.
+    pub parametric: [Parametric; 2],
+    /// Which β the sparse family takes as they are (`SPARSE_BASE_PARAMETERS`).
+    pub sparse_base_parameters: &'static [bool],
     /// Y(q, q̇, q̈) as its rows (6 × P).
     pub regressor: fn(&V6, &V6, &V6) -> Vec<Vec<f64>>,
     /// Y_b(q, q̇, q̈) as its rows (6 × B).

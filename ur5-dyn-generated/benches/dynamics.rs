@@ -2,8 +2,8 @@
 //!
 //! "generated" is the flat code of this crate; "recursive" is `codegen::NumericModel`, the
 //! optimised numeric Newton–Euler / composite-rigid-body reference on fixed-size arrays.
-//! The `parametric_*` groups compare the parametric functions (base parameters β at run time)
-//! with the fixed ones. The `lanes_*` groups evaluate 8 states per iteration as 8 scalar calls,
+//! The `parametric_*` groups compare the parametric functions (their coefficients of β
+//! computed once at run time, both families) with the fixed ones. The `lanes_*` groups evaluate 8 states per iteration as 8 scalar calls,
 //! 2 calls over `wide::f64x4` and 1 over `wide::f64x8` (states packed into lanes beforehand),
 //! so the time per iteration divided by 8 is the time per state. Run: `cargo bench -p
 //! ur5-dyn-generated --bench dynamics` (add `-- parametric` or `-- lanes` for those groups only).
@@ -50,22 +50,7 @@ fn bench_two<R>(
     first: impl Fn(&State) -> R,
     second: impl Fn(&State) -> R,
 ) {
-    let mut group = c.benchmark_group(name);
-    let mut i = 0usize;
-    group.bench_function(labels.0, |b| {
-        b.iter(|| {
-            i = (i + 1) % STATES;
-            black_box(first(black_box(&states[i])))
-        })
-    });
-    let mut i = 0usize;
-    group.bench_function(labels.1, |b| {
-        b.iter(|| {
-            i = (i + 1) % STATES;
-            black_box(second(black_box(&states[i])))
-        })
-    });
-    group.finish();
+    bench_each(c, name, states, &[(labels.0, &first), (labels.1, &second)]);
 }
 
 /// Generated versus recursive.
@@ -86,55 +71,108 @@ fn bench_pair<R>(
     );
 }
 
-/// Parametric (base parameters β at run time, here the nominal β) versus fixed generated code:
-/// groups `parametric_NAME`, functions `fixed` and `parametric`.
+/// A labelled implementation of a function of a state.
+type Implementation<'a, R> = (&'a str, &'a dyn Fn(&State) -> R);
+
+/// Implementations of one function, one criterion function per `(label, implementation)`, in
+/// one group.
+fn bench_each<R>(
+    c: &mut Criterion,
+    name: &str,
+    states: &[State],
+    implementations: &[Implementation<'_, R>],
+) {
+    let mut group = c.benchmark_group(name);
+    for (label, f) in implementations {
+        let mut i = 0usize;
+        group.bench_function(*label, |b| {
+            b.iter(|| {
+                i = (i + 1) % STATES;
+                black_box(f(black_box(&states[i])))
+            })
+        });
+    }
+    group.finish();
+}
+
+/// Parametric (coefficients of the nominal β computed once, beforehand) versus fixed generated
+/// code: groups `parametric_NAME`, functions `fixed`, `general` (`…_p`) and `sparse`
+/// (`…_ps`); and the once-per-β cost, group `parametric_coefficients`.
 fn parametric(c: &mut Criterion) {
     let s = states();
-    let b = &ur5::NOMINAL_BASE_PARAMETERS;
-    let pair = |c: &mut Criterion,
-                name: &str,
-                f: &dyn Fn(&State) -> [f64; 6],
-                p: &dyn Fn(&State) -> [f64; 6]| {
-        bench_two(
-            c,
-            &format!("parametric_{name}"),
-            ("fixed", "parametric"),
-            &s,
-            f,
-            p,
-        )
-    };
-    pair(
+    let beta = &ur5::NOMINAL_BASE_PARAMETERS;
+    let k = &ur5::parametric_coefficients::<f64>(beta);
+    let ks = &ur5::sparse_parametric_coefficients::<f64>(beta);
+    bench_each(
         c,
-        "inverse_dynamics",
-        &|x| ur5::inverse_dynamics(&x.q, &x.qd, &x.qdd),
-        &|x| ur5::inverse_dynamics_p(black_box(b), &x.q, &x.qd, &x.qdd),
+        "parametric_inverse_dynamics",
+        &s,
+        &[
+            ("fixed", &|x| ur5::inverse_dynamics(&x.q, &x.qd, &x.qdd)),
+            ("general", &|x| {
+                ur5::inverse_dynamics_p(black_box(k), &x.q, &x.qd, &x.qdd)
+            }),
+            ("sparse", &|x| {
+                ur5::inverse_dynamics_ps(black_box(ks), &x.q, &x.qd, &x.qdd)
+            }),
+        ],
     );
-    pair(c, "bias", &|x| ur5::bias(&x.q, &x.qd), &|x| {
-        ur5::bias_p(black_box(b), &x.q, &x.qd)
-    });
-    pair(
+    bench_each(
         c,
-        "forward_dynamics",
-        &|x| ur5::forward_dynamics(&x.q, &x.qd, &x.tau),
-        &|x| ur5::forward_dynamics_p(black_box(b), &x.q, &x.qd, &x.tau),
+        "parametric_bias",
+        &s,
+        &[
+            ("fixed", &|x| ur5::bias(&x.q, &x.qd)),
+            ("general", &|x| ur5::bias_p(black_box(k), &x.q, &x.qd)),
+            ("sparse", &|x| ur5::bias_ps(black_box(ks), &x.q, &x.qd)),
+        ],
     );
-    bench_two(
+    bench_each(
+        c,
+        "parametric_forward_dynamics",
+        &s,
+        &[
+            ("fixed", &|x| ur5::forward_dynamics(&x.q, &x.qd, &x.tau)),
+            ("general", &|x| {
+                ur5::forward_dynamics_p(black_box(k), &x.q, &x.qd, &x.tau)
+            }),
+            ("sparse", &|x| {
+                ur5::forward_dynamics_ps(black_box(ks), &x.q, &x.qd, &x.tau)
+            }),
+        ],
+    );
+    bench_each(
         c,
         "parametric_mass_matrix",
-        ("fixed", "parametric"),
         &s,
-        |x| ur5::mass_matrix(&x.q),
-        |x| ur5::mass_matrix_p(black_box(b), &x.q),
+        &[
+            ("fixed", &|x| ur5::mass_matrix(&x.q)),
+            ("general", &|x| ur5::mass_matrix_p(black_box(k), &x.q)),
+            ("sparse", &|x| ur5::mass_matrix_ps(black_box(ks), &x.q)),
+        ],
     );
-    bench_two(
+    bench_each(
         c,
         "parametric_mass_matrix_and_bias",
-        ("fixed", "parametric"),
         &s,
-        |x| ur5::mass_matrix_and_bias(&x.q, &x.qd),
-        |x| ur5::mass_matrix_and_bias_p(black_box(b), &x.q, &x.qd),
+        &[
+            ("fixed", &|x| ur5::mass_matrix_and_bias(&x.q, &x.qd)),
+            ("general", &|x| {
+                ur5::mass_matrix_and_bias_p(black_box(k), &x.q, &x.qd)
+            }),
+            ("sparse", &|x| {
+                ur5::mass_matrix_and_bias_ps(black_box(ks), &x.q, &x.qd)
+            }),
+        ],
     );
+    let mut group = c.benchmark_group("parametric_coefficients");
+    group.bench_function("general", |b| {
+        b.iter(|| ur5::parametric_coefficients::<f64>(black_box(beta)))
+    });
+    group.bench_function("sparse", |b| {
+        b.iter(|| ur5::sparse_parametric_coefficients::<f64>(black_box(beta)))
+    });
+    group.finish();
 }
 
 /// The same arm generated from `robots/ur5.urdf` versus from `robots/ur5.toml`: groups

@@ -23,7 +23,9 @@
 //! | `forward_kinematics(q)` | flange (R, p) in the base frame, p in m |
 //! | `friction(qd)` | F_v q̇ + F_c tanh(q̇/v_s), N·m (zero for the UR files) |
 //! | `base_parameters(pi)` | base parameters β(π) of standard parameters π (`STANDARD_PARAMETERS` long) |
-//! | `inverse_dynamics_p(beta, q, qd, qdd)`, `mass_matrix_p(beta, q)`, `bias_p(beta, q, qd)`, `mass_matrix_and_bias_p(beta, q, qd)`, `forward_dynamics_p(beta, q, qd, tau)` | the same dynamics for base parameters β (`BASE_PARAMETERS` long) given at run time: a perturbed plant without regenerating code |
+//! | `parametric_coefficients(beta)` | the coefficients k (`PARAMETRIC_COEFFICIENTS` long) of base parameters β (`BASE_PARAMETERS` long): the numbers of the parametric functions that depend on β, computed once per β |
+//! | `inverse_dynamics_p(k, q, qd, qdd)`, `mass_matrix_p(k, q)`, `bias_p(k, q, qd)`, `mass_matrix_and_bias_p(k, q, qd)`, `forward_dynamics_p(k, q, qd, tau)` | the same dynamics for any β given at run time through its k: a perturbed plant without regenerating code |
+//! | `sparse_parametric_coefficients(beta)`, `inverse_dynamics_ps(k, …)`, `mass_matrix_ps`, `bias_ps`, `mass_matrix_and_bias_ps`, `forward_dynamics_ps` | the same for β that is zero wherever the robot file's is (`SPARSE_BASE_PARAMETERS`), as scaled masses and inertias keep it: the arithmetic of the fixed functions, within 3–12 % of their operation counts |
 //!
 //! `NOMINAL_BASE_PARAMETERS` is β of the robot file, `BASE_PARAMETER_GROUPING` the grouping as
 //! text and `STANDARD_PARAMETER_NAMES`/`BASE_PARAMETER_NAMES` name the entries (see
@@ -33,8 +35,10 @@
 //! (`robots/ur10e.toml` → [`ur10e`], `robots/ur5-paper.toml` → [`ur5_paper`]), and
 //! [`GeneratedRobot`] is one dispatch type over all of them: its name, file, limits, base
 //! parameters and every dynamics function, so that callers name no robot in their code
-//! (`GeneratedRobot::from_name("ur10e")`). [`BaseParameterSet`] carries β of one robot for the
-//! parametric functions. Adding an arm is dropping a file into `robots/`; editing or adding a file
+//! (`GeneratedRobot::from_name("ur10e")`). [`BaseParameterSet`] carries β of one robot with the
+//! coefficients of the parametric family that fits it (the sparse one when β keeps the file's
+//! zeros up to rounding, else the general one), computed once; [`BaseParameterLanes`] the same
+//! for a batch of β over SIMD lanes. Adding an arm is dropping a file into `robots/`; editing or adding a file
 //! regenerates the code on the next build.
 //!
 //! [`paper`] (= [`ur5_paper`]) is the fitted parameter set that reproduces the study's
@@ -65,7 +69,7 @@ pub use real::{Real, sin_cos_f64, sin_cos6_f64, sin_cos6_f64x4x2};
 include!(concat!(env!("OUT_DIR"), "/registry_generated.rs"));
 
 mod registry;
-pub use registry::{BaseParameterLanes, BaseParameterLengthError};
+pub use registry::{BaseParameterLanes, BaseParameterLengthError, ParametricValues};
 
 /// The fitted set that reproduces the study's printed gravity torque (`robots/ur5-paper.toml`);
 /// use it only to reproduce the study. The same module as [`ur5_paper`].

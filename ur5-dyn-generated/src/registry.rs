@@ -114,12 +114,15 @@ impl GeneratedRobot {
         for_robot!(self, m => &m::NOMINAL_BASE_PARAMETERS)
     }
 
-    /// β of the robot file's own parameters.
+    /// β of the robot file's own parameters (the sparse family fits them by construction).
     pub fn nominal_base_parameter_set(self) -> BaseParameterSet {
-        beta_of!(self, m => m::NOMINAL_BASE_PARAMETERS)
+        beta_of!(self, m, beta => m::NOMINAL_BASE_PARAMETERS; fits_sparse(&beta, &m::SPARSE_BASE_PARAMETERS, None))
     }
 
-    /// β(π) of standard parameters `pi` (this robot's layout, `standard_parameter_count` long).
+    /// β(π) of standard parameters `pi` (this robot's layout, `standard_parameter_count` long),
+    /// with the sparse family's coefficients if every β_b that the robot file has zero is zero
+    /// here up to the rounding of its sum (`FOLDED_ZERO_ULPS`), as scaling masses and inertias
+    /// keeps it; else the general family's.
     ///
     /// # Errors
     /// [`BaseParameterLengthError`] if `pi` has another length.
@@ -129,10 +132,18 @@ impl GeneratedRobot {
             expected: self.standard_parameter_count(),
             found: pi.len(),
         };
-        Ok(beta_of!(self, m => m::base_parameters::<f64>(pi.try_into().map_err(|_| error)?)))
+        Ok(
+            beta_of!(self, m, beta => m::base_parameters::<f64>(pi.try_into().map_err(|_| error)?);
+            fits_sparse(&beta, &m::SPARSE_BASE_PARAMETERS, Some((
+                &m::base_parameter_scales(pi.try_into().expect("the length was checked")),
+                m::FOLDED_ZERO_ULPS,
+            )))),
+        )
     }
 
-    /// β given directly (`base_parameter_count` long), e.g. an identified estimate.
+    /// β given directly (`base_parameter_count` long), e.g. an identified estimate: the sparse
+    /// family's coefficients if β is exactly zero wherever the robot file's β is, else the
+    /// general family's.
     ///
     /// # Errors
     /// [`BaseParameterLengthError`] if `beta` has another length.
@@ -145,7 +156,10 @@ impl GeneratedRobot {
             expected: self.base_parameter_count(),
             found: beta.len(),
         };
-        Ok(beta_of!(self, m => beta.try_into().map_err(|_| error)?))
+        Ok(
+            beta_of!(self, m, values => beta.try_into().map_err(|_| error)?;
+            fits_sparse(&values, &m::SPARSE_BASE_PARAMETERS, None)),
+        )
     }
 
     /// The base regressor Y_b(q, q̇, q̈) (N·m per unit parameter, 6 × B) written row-major into
@@ -247,28 +261,119 @@ impl GeneratedRobot {
     }
 }
 
+/// Whether β fits the sparse parametric functions: every β_b outside `support` is zero, or with
+/// `scales` (the size of each β_b's sum and the ulps allowed) within rounding of zero.
+fn fits_sparse<const B: usize>(
+    beta: &[f64; B],
+    support: &[bool; B],
+    scales: Option<(&[f64; B], f64)>,
+) -> bool {
+    (0..B).all(|b| {
+        support[b]
+            || match scales {
+                Some((size, ulps)) => beta[b].abs() <= ulps * f64::EPSILON * size[b],
+                None => beta[b] == 0.0,
+            }
+    })
+}
+
+/// β of one robot and the coefficients k of the family of parametric functions that fits it,
+/// computed once: the sparse family (`…_ps`) when β is zero wherever the robot file's is, else
+/// the general one (`…_p`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParametricValues<const B: usize> {
+    beta: [f64; B],
+    sparse: bool,
+    /// The general family's k in the first K entries; the rest zero.
+    general: [f64; crate::MAX_PARAMETRIC_COEFFICIENTS],
+    /// The sparse family's k in the first K entries if `sparse`; the rest (or all) zero.
+    sparse_coefficients: [f64; crate::MAX_PARAMETRIC_COEFFICIENTS],
+}
+
+impl<const B: usize> ParametricValues<B> {
+    /// β with the coefficients of the general family, and of the sparse one if `sparse`.
+    pub fn new<const KS: usize, const KG: usize>(
+        beta: [f64; B],
+        sparse: bool,
+        sparse_coefficients: fn(&[f64; B]) -> [f64; KS],
+        general_coefficients: fn(&[f64; B]) -> [f64; KG],
+    ) -> Self {
+        let mut general = [0.0; crate::MAX_PARAMETRIC_COEFFICIENTS];
+        general[..KG].copy_from_slice(&general_coefficients(&beta));
+        let mut sparse_k = [0.0; crate::MAX_PARAMETRIC_COEFFICIENTS];
+        if sparse {
+            sparse_k[..KS].copy_from_slice(&sparse_coefficients(&beta));
+        }
+        Self {
+            beta,
+            sparse,
+            general,
+            sparse_coefficients: sparse_k,
+        }
+    }
+
+    /// The first K coefficients of the family `sparse` says (K ≤ the maximum by construction
+    /// of the constant).
+    #[inline(always)]
+    fn coefficients<const K: usize>(&self) -> &[f64; K] {
+        let all = if self.sparse {
+            &self.sparse_coefficients
+        } else {
+            &self.general
+        };
+        all.first_chunk::<K>()
+            .expect("every family's K is at most MAX_PARAMETRIC_COEFFICIENTS")
+    }
+}
+
+/// `parametric!(p, m, k => sparse, general)`: `sparse` with `k` the sparse family's
+/// coefficients of `p` if it holds them, else `general` with the general family's.
+macro_rules! parametric {
+    ($p:expr, $m:ident, $k:ident => $sparse:expr, $general:expr) => {
+        if $p.sparse {
+            let $k = $p.coefficients::<{ $m::SPARSE_PARAMETRIC_COEFFICIENTS }>();
+            $sparse
+        } else {
+            let $k = $p.coefficients::<{ $m::PARAMETRIC_COEFFICIENTS }>();
+            $general
+        }
+    };
+}
+
 impl BaseParameterSet {
     /// The values β (B of them).
     pub fn values(&self) -> &[f64] {
-        for_beta!(self, _m, b => &b[..])
+        for_beta!(self, _m, p => &p.beta[..])
+    }
+
+    /// Whether the sparse parametric functions (`…_ps`, β zero wherever the robot file's is)
+    /// evaluate these β; else the general ones (`…_p`).
+    pub fn is_sparse(&self) -> bool {
+        for_beta!(self, _m, p => p.sparse)
     }
 
     /// τ = M q̈ + C q̇ + g at these β (N·m).
     #[inline]
     pub fn inverse_dynamics(&self, q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6]) -> [f64; 6] {
-        for_beta!(self, m, b => m::inverse_dynamics_p::<f64>(b, q, qd, qdd))
+        for_beta!(self, m, p => parametric!(p, m, k =>
+            m::inverse_dynamics_ps::<f64>(k, q, qd, qdd),
+            m::inverse_dynamics_p::<f64>(k, q, qd, qdd)))
     }
 
     /// M(q) at these β (kg·m²).
     #[inline]
     pub fn mass_matrix(&self, q: &[f64; 6]) -> [[f64; 6]; 6] {
-        for_beta!(self, m, b => m::mass_matrix_p::<f64>(b, q))
+        for_beta!(self, m, p => parametric!(p, m, k =>
+            m::mass_matrix_ps::<f64>(k, q),
+            m::mass_matrix_p::<f64>(k, q)))
     }
 
     /// h(q, q̇) at these β (N·m).
     #[inline]
     pub fn bias(&self, q: &[f64; 6], qd: &[f64; 6]) -> [f64; 6] {
-        for_beta!(self, m, b => m::bias_p::<f64>(b, q, qd))
+        for_beta!(self, m, p => parametric!(p, m, k =>
+            m::bias_ps::<f64>(k, q, qd),
+            m::bias_p::<f64>(k, q, qd)))
     }
 
     /// g(q) = h(q, 0) at these β (N·m).
@@ -288,13 +393,17 @@ impl BaseParameterSet {
     /// (M, h) from one fused evaluation at these β (kg·m², N·m).
     #[inline]
     pub fn mass_matrix_and_bias(&self, q: &[f64; 6], qd: &[f64; 6]) -> ([[f64; 6]; 6], [f64; 6]) {
-        for_beta!(self, m, b => m::mass_matrix_and_bias_p::<f64>(b, q, qd))
+        for_beta!(self, m, p => parametric!(p, m, k =>
+            m::mass_matrix_and_bias_ps::<f64>(k, q, qd),
+            m::mass_matrix_and_bias_p::<f64>(k, q, qd)))
     }
 
     /// q̈ = M⁻¹(τ − h) at these β (rad/s²).
     #[inline]
     pub fn forward_dynamics(&self, q: &[f64; 6], qd: &[f64; 6], tau: &[f64; 6]) -> [f64; 6] {
-        for_beta!(self, m, b => m::forward_dynamics_p::<f64>(b, q, qd, tau))
+        for_beta!(self, m, p => parametric!(p, m, k =>
+            m::forward_dynamics_ps::<f64>(k, q, qd, tau),
+            m::forward_dynamics_p::<f64>(k, q, qd, tau)))
     }
 
     /// Flange pose (kinematics only: β does not enter).
@@ -339,16 +448,19 @@ impl GeneratedRobot {
 }
 
 /// Base parameters of several models of one compiled-in robot, one model per lane of `T`
-/// (e.g. a batch of perturbed plants, each lane its own β), for the parametric generated code.
+/// (e.g. a batch of perturbed plants, each lane its own β), as the coefficients of the
+/// parametric generated code, computed once: the sparse family's when every lane's β fits it,
+/// else the general family's.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BaseParameterLanes<T> {
     robot: GeneratedRobot,
-    /// β in the first B entries; the rest unused.
-    beta: [T; crate::MAX_BASE_PARAMETERS],
+    sparse: bool,
+    /// k in the first K entries (K of the family); the rest unused.
+    coefficients: [T; crate::MAX_PARAMETRIC_COEFFICIENTS],
 }
 
 impl<T: Real> BaseParameterLanes<T> {
-    /// β of `robot` with entry j's lanes `beta[j]`.
+    /// β of `robot` with entry j's lanes `beta[j]`, for the general family (any β).
     ///
     /// # Errors
     /// [`BaseParameterLengthError`] unless `beta.len()` is the robot's B.
@@ -361,9 +473,56 @@ impl<T: Real> BaseParameterLanes<T> {
                 found: beta.len(),
             });
         }
-        let mut all = [T::lit(0.0); crate::MAX_BASE_PARAMETERS];
-        all[..expected].copy_from_slice(beta);
-        Ok(Self { robot, beta: all })
+        let mut coefficients = [T::lit(0.0); crate::MAX_PARAMETRIC_COEFFICIENTS];
+        for_robot!(robot, m => {
+            let beta: &[T; m::BASE_PARAMETERS] = beta.try_into().expect("length checked");
+            coefficients[..m::PARAMETRIC_COEFFICIENTS]
+                .copy_from_slice(&m::parametric_coefficients::<T>(beta));
+        });
+        Ok(Self {
+            robot,
+            sparse: false,
+            coefficients,
+        })
+    }
+
+    /// The models of `sets`, lane k of `T` that of `sets[k]` (all of one robot, at least one
+    /// set): `pack(f)` makes the lane value whose lane k is `f(k)` for each lane of `T`. The
+    /// sparse family's coefficients if every set holds them, else the general family's
+    /// (computed from each set's β).
+    ///
+    /// # Errors
+    /// [`BaseParameterLengthError`] (with `found` = 0) if `sets` is empty or its robots differ.
+    pub fn from_sets(
+        sets: &[&BaseParameterSet],
+        pack: impl Fn(&mut dyn FnMut(usize) -> f64) -> T,
+    ) -> Result<Self, BaseParameterLengthError> {
+        let robot = sets.first().map_or(GeneratedRobot::ALL[0], |s| s.robot());
+        if sets.is_empty() || sets.iter().any(|s| s.robot() != robot) {
+            return Err(BaseParameterLengthError {
+                robot,
+                expected: robot.base_parameter_count(),
+                found: 0,
+            });
+        }
+        let sparse = sets.iter().all(|s| s.is_sparse());
+        let mut coefficients = [T::lit(0.0); crate::MAX_PARAMETRIC_COEFFICIENTS];
+        for_robot!(robot, m => {
+            let count = if sparse {
+                m::SPARSE_PARAMETRIC_COEFFICIENTS
+            } else {
+                m::PARAMETRIC_COEFFICIENTS
+            };
+            let last = sets.len() - 1;
+            for (i, c) in coefficients[..count].iter_mut().enumerate() {
+                *c = pack(&mut |lane| sets[lane.min(last)].stored_coefficients(sparse)[i]);
+            }
+        });
+        Ok(Self {
+            robot,
+            sparse,
+            coefficients,
+        })
     }
 
     /// The robot.
@@ -371,31 +530,49 @@ impl<T: Real> BaseParameterLanes<T> {
         self.robot
     }
 
+    /// Whether the lanes evaluate the sparse family (`…_ps`).
+    pub fn is_sparse(&self) -> bool {
+        self.sparse
+    }
+
     /// (M, h) of every lane's state at that lane's β (kg·m², N·m).
     #[inline]
     pub fn mass_matrix_and_bias(&self, q: &[T; 6], qd: &[T; 6]) -> ([[T; 6]; 6], [T; 6]) {
-        for_robot!(self.robot, m => m::mass_matrix_and_bias_p::<T>(self.beta_of::<{ m::BASE_PARAMETERS }>(), q, qd))
+        for_robot!(self.robot, m => parametric!(self, m, k =>
+            m::mass_matrix_and_bias_ps::<T>(k, q, qd),
+            m::mass_matrix_and_bias_p::<T>(k, q, qd)))
     }
 
     /// q̈ = M⁻¹(τ − h) of every lane's state at that lane's β (rad/s²).
     #[inline]
     pub fn forward_dynamics(&self, q: &[T; 6], qd: &[T; 6], tau: &[T; 6]) -> [T; 6] {
-        for_robot!(self.robot, m => m::forward_dynamics_p::<T>(self.beta_of::<{ m::BASE_PARAMETERS }>(), q, qd, tau))
+        for_robot!(self.robot, m => parametric!(self, m, k =>
+            m::forward_dynamics_ps::<T>(k, q, qd, tau),
+            m::forward_dynamics_p::<T>(k, q, qd, tau)))
     }
 
     /// τ = M q̈ + C q̇ + g of every lane's state at that lane's β (N·m).
     #[inline]
     pub fn inverse_dynamics(&self, q: &[T; 6], qd: &[T; 6], qdd: &[T; 6]) -> [T; 6] {
-        for_robot!(self.robot, m => m::inverse_dynamics_p::<T>(self.beta_of::<{ m::BASE_PARAMETERS }>(), q, qd, qdd))
+        for_robot!(self.robot, m => parametric!(self, m, k =>
+            m::inverse_dynamics_ps::<T>(k, q, qd, qdd),
+            m::inverse_dynamics_p::<T>(k, q, qd, qdd)))
     }
 
-    /// The first `B` entries as the array the parametric functions take (`B` ≤ the maximum by
-    /// construction of the constant).
+    /// The first `K` coefficients (K ≤ the maximum by construction of the constant).
     #[inline(always)]
-    fn beta_of<const B: usize>(&self) -> &[T; B] {
-        self.beta
-            .first_chunk::<B>()
-            .expect("every robot's B is at most MAX_BASE_PARAMETERS")
+    fn coefficients<const K: usize>(&self) -> &[T; K] {
+        self.coefficients
+            .first_chunk::<K>()
+            .expect("every family's K is at most MAX_PARAMETRIC_COEFFICIENTS")
+    }
+}
+
+impl BaseParameterSet {
+    /// The stored coefficients of the sparse family (only if [`BaseParameterSet::is_sparse`])
+    /// or of the general one.
+    fn stored_coefficients(&self, sparse: bool) -> &[f64] {
+        for_beta!(self, _m, p => if sparse { &p.sparse_coefficients[..] } else { &p.general[..] })
     }
 }
 
