@@ -33,12 +33,17 @@ pub struct Coefficients {
 }
 
 impl Coefficients {
-    /// A record whose inputs β_b are the numbers `point[b]` (distinct, non-zero, not ±1).
+    /// A record whose inputs β_b are the numbers `point[b]` (distinct and not ±1; a zero entry
+    /// is a β taken as zero, not an input).
     pub fn new(point: Vec<f64>) -> Coefficients {
         let graph = Graph::new();
         let mut expressions = HashMap::default();
         let mut conflicts = Vec::new();
         for (b, &v) in point.iter().enumerate() {
+            if v == 0.0 {
+                // a β the trace takes as zero (the sparse family) is the number 0, no input
+                continue;
+            }
             let var = graph.var(Input::Beta(b as u8));
             if let Some(previous) = expressions.insert(v.to_bits(), var) {
                 conflicts.push((previous, var));

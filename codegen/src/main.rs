@@ -80,21 +80,32 @@ fn run(args: &Args) -> Result<()> {
             st.standard_parameters,
             st.grouping
         );
-        text += &format!("{:<22} operation counts\n", "function");
+        let width = module
+            .stats
+            .functions
+            .iter()
+            .map(|(name, _, _)| name.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max(22);
+        text += &format!("{:<width$} operation counts\n", "function");
         for (name, counts, method) in &module.stats.functions {
             let via = match method {
                 codegen::terms::MassMatrixMethod::CompositeRigidBody => "",
                 codegen::terms::MassMatrixMethod::Columns => "  (M by columns)",
             };
-            text += &format!("{name:<22} {counts}   total {:>5}{via}\n", counts.total());
+            text += &format!(
+                "{name:<width$} {counts}   total {:>5}{via}\n",
+                counts.total()
+            );
         }
         text += &format!(
-            "\n{:<22} operations by the inputs they read (sin/cos of q implied)\n",
+            "\n{:<width$} operations by the inputs they read (sin/cos of q implied)\n",
             "function"
         );
         for ((name, _, _), by_inputs) in module.stats.functions.iter().zip(&module.stats.by_inputs)
         {
-            text += &format!("{name:<22} {by_inputs}\n");
+            text += &format!("{name:<width$} {by_inputs}\n");
         }
         write_stdout(&mut stdout, &text)?;
     }

@@ -176,3 +176,83 @@ fn operations_by_input_class_add_up_and_follow_each_function_inputs() {
     let (_, tau) = by("inverse_dynamics");
     assert!(tau.count(|c| c.reads_acceleration()) >= 6);
 }
+
+/// The parametric functions over coefficients (UR5): the sparse family (`…_ps`, β with the
+/// file's zeros) has the arithmetic of the fixed functions, within 15 % of their operation
+/// counts; the general family (`…_p`) pays for the products with β that the file has zero but
+/// stays within 2.5×; neither reads β itself (only the coefficients k), and
+/// `sparse_parametric_coefficients` reads exactly the β that `SPARSE_BASE_PARAMETERS` keeps.
+#[test]
+fn the_parametric_families_cost_what_the_fixed_functions_do_plus_the_file_s_zeros() {
+    let module = generate();
+    let total = |name: &str| {
+        module
+            .stats
+            .functions
+            .iter()
+            .find(|f| f.0 == name)
+            .unwrap_or_else(|| panic!("{name} generated"))
+            .1
+            .total()
+    };
+    for name in [
+        "inverse_dynamics",
+        "mass_matrix",
+        "bias",
+        "mass_matrix_and_bias",
+        "forward_dynamics",
+    ] {
+        let (fixed, sparse, general) = (
+            total(name),
+            total(&format!("{name}_ps")),
+            total(&format!("{name}_p")),
+        );
+        assert!(
+            sparse as f64 <= 1.15 * fixed as f64,
+            "{name}: sparse {sparse} vs fixed {fixed}"
+        );
+        assert!(
+            sparse <= general && general as f64 <= 2.5 * fixed as f64,
+            "{name}: general {general} vs sparse {sparse}, fixed {fixed}"
+        );
+    }
+    let source = &module.source;
+    let body = |name: &str| {
+        let start = source
+            .find(&format!("pub fn {name}<"))
+            .unwrap_or_else(|| panic!("{name} emitted"));
+        let end = source[start + 1..]
+            .find("pub fn ")
+            .map_or(source.len(), |e| start + 1 + e);
+        &source[start..end]
+    };
+    for name in [
+        "inverse_dynamics_p",
+        "forward_dynamics_ps",
+        "mass_matrix_ps",
+    ] {
+        assert!(!body(name).contains("beta["), "{name} reads only k");
+        assert!(body(name).contains("k["), "{name} reads k");
+    }
+    let support_start = source
+        .find("pub const SPARSE_BASE_PARAMETERS")
+        .expect("support emitted");
+    let support: Vec<bool> = source[support_start..]
+        .split_once('=')
+        .and_then(|(_, rest)| rest.split_once(';'))
+        .map(|(list, _)| list)
+        .expect("an array")
+        .split(|c: char| !c.is_alphabetic())
+        .filter(|w| !w.is_empty())
+        .map(|w| w == "true")
+        .collect();
+    assert_eq!(support.len(), 36);
+    assert!(support.iter().any(|&kept| !kept), "the UR5 file has zeros");
+    let sparse = body("sparse_parametric_coefficients");
+    let general = body("parametric_coefficients");
+    for (b, &kept) in support.iter().enumerate() {
+        let read = format!("beta[{b}]");
+        assert_eq!(sparse.contains(&read), kept, "sparse family and β{}", b + 1);
+        assert!(general.contains(&read), "general family reads β{}", b + 1);
+    }
+}

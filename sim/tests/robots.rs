@@ -368,3 +368,32 @@ fn a_campaign_names_its_robot_once_at_the_top() {
         assert!(err.contains("robot") && err.contains("top-level"), "{err}");
     }
 }
+
+/// The built-in scenarios whose plant is varied run on the parametric generated code, and on the
+/// family the variation allows: masses and inertias scaled (`mismatch`) and a payload on the
+/// flange axis (`payload`) keep the robot file's zero base parameters (the sparse family, with
+/// the fixed code's arithmetic); a centre of mass moved off the axes needs the general family.
+#[test]
+fn varied_plants_run_on_the_parametric_family_their_variation_allows() {
+    use sim::model::RigidBodyModel;
+    let family = |scenario: &Scenario| match &Simulation::new(scenario).unwrap().plant().model {
+        RigidBodyModel::Parametric(set) => Some(set.is_sparse()),
+        _ => None,
+    };
+    for name in ["mismatch", "payload"] {
+        let scenario = Scenario::load(name).unwrap();
+        assert_eq!(family(&scenario), Some(true), "{name}");
+    }
+    let mut off_axis = Scenario::load("payload").unwrap();
+    off_axis.payload.as_mut().expect("a payload").com = [0.02, 0.0, 0.05];
+    assert_eq!(
+        family(&off_axis),
+        Some(false),
+        "payload off the flange axis"
+    );
+    assert_eq!(
+        family(&Scenario::load("paper").unwrap()),
+        None,
+        "nominal plant: fixed code"
+    );
+}
