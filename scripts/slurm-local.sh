@@ -39,14 +39,27 @@ pid_of() {
 	echo "$pid"
 }
 
-# stop NAME PIDFILE: SIGTERM, wait up to 30 s, then SIGKILL.
+# alive NAME PID: the process PID is running and is NAME (not a zombie).
+alive() {
+	[[ $(cat "/proc/$2/comm" 2>/dev/null) == "$1" ]] || return 1
+	[[ $(ps -o stat= -p "$2" 2>/dev/null) != Z* ]]
+}
+
+# stop NAME PIDFILE: SIGTERM, wait up to 30 s, then SIGKILL (its children too). The wait
+# watches the process, not the pid file: a daemon may remove its pid file before it has
+# exited (a slurmctld of an earlier local run once outlived `down`).
 stop() {
 	local pid i
 	if pid=$(pid_of "$1" "$2"); then
 		log "stopping $1 (pid $pid)"
 		kill -TERM "$pid" 2>/dev/null || true
-		for ((i = 0; i < 300; i++)); do pid_of "$1" "$2" >/dev/null || break; sleep 0.1; done
-		pid_of "$1" "$2" >/dev/null && { log "$1 ignored SIGTERM; SIGKILL"; kill -KILL "$pid"; sleep 0.5; }
+		for ((i = 0; i < 300; i++)); do alive "$1" "$pid" || break; sleep 0.1; done
+		if alive "$1" "$pid"; then
+			log "$1 ignored SIGTERM; SIGKILL"
+			pkill -KILL -P "$pid" 2>/dev/null || true
+			kill -KILL "$pid" 2>/dev/null || true
+			sleep 0.5
+		fi
 	fi
 	rm -f "$2"
 }

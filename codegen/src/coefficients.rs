@@ -33,8 +33,8 @@ pub struct Coefficients {
 }
 
 impl Coefficients {
-    /// A record whose inputs β_b are the numbers `point[b]` (distinct and not ±1; a zero entry
-    /// is a β taken as zero, not an input).
+    /// A record whose inputs β_b are the numbers `point[b]`; a zero entry is a β taken as zero,
+    /// not an input. Entries that are equal or ±1 are recorded as conflicts (a degenerate point).
     pub fn new(point: Vec<f64>) -> Coefficients {
         let graph = Graph::new();
         let mut expressions = HashMap::default();
@@ -47,6 +47,10 @@ impl Coefficients {
             let var = graph.var(Input::Beta(b as u8));
             if let Some(previous) = expressions.insert(v.to_bits(), var) {
                 conflicts.push((previous, var));
+            }
+            if v.abs() == 1.0 {
+                // the graphs fold ±1 structurally: β_b would be lost
+                conflicts.push((var, graph.constant(v)));
             }
         }
         Coefficients {

@@ -300,6 +300,22 @@ pub(crate) fn operation_nodes(graph: &Graph, outputs: &[ExprId]) -> Vec<Option<u
     operations
 }
 
+/// Which nodes of `nodes` (topologically ordered) the `outputs` reach.
+pub(crate) fn reachable(nodes: &[Node], outputs: &[ExprId]) -> Vec<bool> {
+    let mut reached = vec![false; nodes.len()];
+    for o in outputs {
+        reached[o.0 as usize] = true;
+    }
+    for i in (0..nodes.len()).rev() {
+        if reached[i] {
+            for c in children(&nodes[i]) {
+                reached[c.0 as usize] = true;
+            }
+        }
+    }
+    reached
+}
+
 pub(crate) fn children(node: &Node) -> Vec<ExprId> {
     match *node {
         Node::Const(_) | Node::Var(_) => vec![],
@@ -586,39 +602,36 @@ fn emit_base_parameters(model: &Model, base: &BaseParameters) -> TokenStream {
     let names = base.independent.iter().map(|&k| base.layout.name(k));
     let standard_names = (0..base.layout.len()).map(|k| base.layout.name(k));
     let grouping = base.describe();
-    let beta = base
-        .independent
-        .iter()
-        .zip(&base.grouping)
-        .map(|(&i, group)| {
-            let il = Literal::usize_unsuffixed(i);
-            // ±1 written as a plain sum or difference: the same bits as acc + (±1·π_d)
-            let terms = group.iter().map(|&(d, k)| {
-                let dl = Literal::usize_unsuffixed(d);
-                if k == 1.0 {
-                    quote!(+ pi[#dl])
-                } else if k == -1.0 {
-                    quote!(- pi[#dl])
-                } else {
-                    let kl = float_literal(k);
-                    quote!(+ T::lit(#kl) * pi[#dl])
-                }
-            });
-            quote!(pi[#il] #(#terms)*)
-        });
-    let scales = base
-        .independent
-        .iter()
-        .zip(&base.grouping)
-        .map(|(&i, group)| {
-            let il = Literal::usize_unsuffixed(i);
-            let terms = group.iter().map(|&(d, k)| {
-                let dl = Literal::usize_unsuffixed(d);
-                let kl = float_literal(k.abs());
-                quote!(+ #kl * pi[#dl].abs())
-            });
-            quote!(pi[#il].abs() #(#terms)*)
-        });
+    // one expression per β_b: `head(π_i)` then `term(π_d, k)` for each grouped π_d
+    let sums = |head: &dyn Fn(&Literal) -> TokenStream,
+                term: &dyn Fn(&Literal, f64) -> TokenStream| {
+        base.independent
+            .iter()
+            .zip(&base.grouping)
+            .map(|(&i, group)| {
+                let head = head(&Literal::usize_unsuffixed(i));
+                let terms = group
+                    .iter()
+                    .map(|&(d, k)| term(&Literal::usize_unsuffixed(d), k));
+                quote!(#head #(#terms)*)
+            })
+            .collect::<Vec<_>>()
+    };
+    // ±1 written as a plain sum or difference: the same bits as acc + (±1·π_d)
+    let beta = sums(&|i| quote!(pi[#i]), &|d, k| {
+        if k == 1.0 {
+            quote!(+ pi[#d])
+        } else if k == -1.0 {
+            quote!(- pi[#d])
+        } else {
+            let kl = float_literal(k);
+            quote!(+ T::lit(#kl) * pi[#d])
+        }
+    });
+    let scales = sums(&|i| quote!(pi[#i].abs()), &|d, k| {
+        let kl = float_literal(k.abs());
+        quote!(+ #kl * pi[#d].abs())
+    });
     let zero_ulps = float_literal(crate::terms::FOLDED_ZERO_ULPS);
     quote! {
         /// Number of standard parameters π: ten per link (m, m·c, inertia about the link
@@ -930,6 +943,31 @@ pub fn format_tokens(tokens: TokenStream) -> Result<String, syn::Error> {
     Ok(prettyplease::unparse(&file))
 }
 
+/// Products of non-constant terms are not folded, so each function is also evaluated once at a
+/// generic state: a robot whose numbers overflow there is not representable in f64. `Err` holds
+/// the first non-finite output.
+fn check_finite(f: &TracedFunction) -> Result<(), f64> {
+    let values = f.graph.evaluate(|input| match input {
+        Input::Sin(_) => 0.6,
+        Input::Cos(_) => 0.8,
+        Input::Qd(_) | Input::Qdd(_) | Input::Tau(_) | Input::Beta(_) => 1.0,
+        Input::Coefficient(_) => 1.0,
+        Input::CoulombTanh(_) => 0.5,
+        // the identity, a mass matrix any solve handles
+        Input::MassMatrix(k) => f64::from(u8::from((k as usize).is_multiple_of(DOF + 1))),
+        Input::Rhs(_) => 1.0,
+    });
+    match f
+        .outputs
+        .iter()
+        .map(|o| values[o.0 as usize])
+        .find(|v| !v.is_finite())
+    {
+        Some(value) => Err(value),
+        None => Ok(()),
+    }
+}
+
 /// Random states the base parameters are found from (see [`crate::base_parameters`]).
 pub const BASE_PARAMETER_STATES: usize = 60;
 /// Their seed.
@@ -998,26 +1036,7 @@ pub fn generate_module(
         if let Some(value) = f.graph.overflow() {
             return Err(overflow(f.name, value));
         }
-        // Products of non-constant terms are not folded, so also evaluate each function once at
-        // a generic state: a robot whose numbers overflow there is not representable in f64.
-        let values = f.graph.evaluate(|input| match input {
-            Input::Sin(_) => 0.6,
-            Input::Cos(_) => 0.8,
-            Input::Qd(_) | Input::Qdd(_) | Input::Tau(_) | Input::Beta(_) => 1.0,
-            Input::Coefficient(_) => 1.0,
-            Input::CoulombTanh(_) => 0.5,
-            // the identity, a mass matrix any solve handles
-            Input::MassMatrix(k) => f64::from(u8::from((k as usize).is_multiple_of(DOF + 1))),
-            Input::Rhs(_) => 1.0,
-        });
-        if let Some(value) = f
-            .outputs
-            .iter()
-            .map(|o| values[o.0 as usize])
-            .find(|v| !v.is_finite())
-        {
-            return Err(overflow(f.name, value));
-        }
+        check_finite(f).map_err(|value| overflow(f.name, value))?;
     }
     let limits = robot.joints.iter().flat_map(|j| {
         let p = j.position_limit.unwrap_or([0.0; 2]);
@@ -1054,11 +1073,20 @@ pub fn generate_module(
     tokens.extend(emit_base_parameters(&model, &base));
     let mut parametric = Vec::new();
     for set in [CoefficientSet::General, CoefficientSet::Sparse] {
-        let functions = crate::terms::trace_parametric(&model, &base, set).ok_or_else(|| {
-            GenerateError::DegenerateParameters {
-                origin: robot.origin.clone(),
-            }
-        })?;
+        let functions =
+            crate::terms::trace_parametric(&model, &base, set).map_err(|e| match e {
+                crate::terms::ParametricTraceError::Degenerate => {
+                    GenerateError::DegenerateParameters {
+                        origin: robot.origin.clone(),
+                    }
+                }
+                crate::terms::ParametricTraceError::Overflow { function, value } => {
+                    overflow(function, value)
+                }
+            })?;
+        for f in &functions {
+            check_finite(f).map_err(|value| overflow(f.name, value))?;
+        }
         let count = Ident::new(set.constant(), Span::call_site());
         let value = functions[0].outputs.len();
         let doc = format!(

@@ -791,59 +791,81 @@ pub fn sparse_support(model: &Model, base: &BaseParameters) -> Vec<bool> {
         .collect()
 }
 
-/// A generic point β* near the nominal base parameters: β*_b = β_b·(1 + 0.3·u_b) with u_b
-/// pseudo-random in (−1, 1) (`seed`), where β_b = 0 the number 0.01·(1 + 0.3·u_b) for
-/// [`CoefficientSet::General`] and 0 for [`CoefficientSet::Sparse`]; so that no number of the
-/// trace equals another, 0 or ±1 by accident.
+/// A generic point β*: β*_b = 0.3 + 1.4·u_b with u_b pseudo-random in [0, 1) (`seed`), except
+/// that a β the robot file has zero is 0 for [`CoefficientSet::Sparse`]. The magnitudes do not
+/// copy the nominal ones: a tiny nominal β (the UR5 paper set has 1e-25) added to an O(1)
+/// coefficient would vanish in f64, and its β-dependence with it. So no number of the trace
+/// equals another, 0 or ±1, or absorbs another, by accident.
 fn generic_point(model: &Model, base: &BaseParameters, set: CoefficientSet, seed: u64) -> Vec<f64> {
     let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03;
     let mut next = move || {
         state = state
             .wrapping_mul(6_364_136_223_846_793_005)
             .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        (state >> 11) as f64 / (1u64 << 53) as f64
     };
-    folded_base_parameters(model, base)
+    sparse_support(model, base)
         .into_iter()
-        .map(|b| {
-            let scatter = 1.0 + 0.3 * next();
-            match (b == 0.0, set) {
-                (false, _) => b * scatter,
-                (true, CoefficientSet::General) => 0.01 * scatter,
-                (true, CoefficientSet::Sparse) => 0.0,
+        .map(|kept| {
+            let value = 0.3 + 1.4 * next();
+            match (kept, set) {
+                (false, CoefficientSet::Sparse) => 0.0,
+                _ => value,
             }
         })
         .collect()
 }
 
+/// Why [`trace_parametric`] failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParametricTraceError {
+    /// Every generic point tried was degenerate (a number that depends on β equalled another,
+    /// 0 or ±1 there).
+    Degenerate,
+    /// Constant folding in `function` produced the non-finite `value`.
+    Overflow {
+        /// The parametric function.
+        function: &'static str,
+        /// The non-finite value.
+        value: f64,
+    },
+}
+
 /// Traces one family of parametric functions: `parametric_coefficients(β) -> k` (or the
 /// sparse one: the numbers of the functions that depend on β, computed once per β) first,
 /// then the functions over k, which have the arithmetic of the fixed functions at a generic
-/// point (see [`crate::coefficients`]). `None` if every generic point tried was degenerate (a
-/// number that depends on β equalled another, 0 or ±1 there), which the generator reports.
+/// point (see [`crate::coefficients`]). Only coefficients some function reads are kept.
+///
+/// # Errors
+/// [`ParametricTraceError`]: every generic point tried was degenerate, or folding overflowed.
 pub fn trace_parametric(
     model: &Model,
     base: &BaseParameters,
     set: CoefficientSet,
-) -> Option<Vec<TracedFunction>> {
-    PARAMETRIC_POINT_SEEDS.iter().find_map(|&seed| {
+) -> Result<Vec<TracedFunction>, ParametricTraceError> {
+    for &seed in &PARAMETRIC_POINT_SEEDS {
         let point = generic_point(model, base, set, seed);
         let coefficients = Rc::new(Coefficients::new(point));
         let functions = trace_parametric_at(model, base, set, &coefficients);
-        let probe = generic_point(model, base, set, seed + 1000);
-        if !conflicts_vanish(&coefficients, &probe) {
-            return None;
+        if let Some((function, value)) = functions
+            .iter()
+            .find_map(|f| f.graph.overflow().map(|v| (f.name, v)))
+        {
+            return Err(ParametricTraceError::Overflow { function, value });
         }
         let mut slots = CoefficientSlots::default();
         let functions: Vec<TracedFunction> = functions
             .into_iter()
             .map(|f| with_coefficient_inputs(f, &coefficients, &mut slots))
             .collect();
-        let (graph, outputs) = crate::factor::factor_sums(
-            coefficients.graph(),
-            &slots.expressions,
-            SharedScaled::Kept,
-        );
+        // after the rewrite, which records the negated coefficients it uses too
+        let probe = generic_point(model, base, set, seed + 1000);
+        if !conflicts_vanish(&coefficients, &probe) {
+            continue;
+        }
+        let (functions, read) = only_read_coefficients(functions, &slots.expressions);
+        let (graph, outputs) =
+            crate::factor::factor_sums(coefficients.graph(), &read, SharedScaled::Kept);
         let mut all = vec![TracedFunction {
             name: set.function(),
             doc: "The coefficients k of one family of parametric functions for base parameters β \
@@ -857,8 +879,67 @@ pub fn trace_parametric(
             outputs,
         }];
         all.extend(functions);
-        Some(all)
-    })
+        return Ok(all);
+    }
+    Err(ParametricTraceError::Degenerate)
+}
+
+/// `functions` with their coefficient inputs renumbered so that only those some output reaches
+/// remain, and the expressions of those, in the new order.
+fn only_read_coefficients(
+    functions: Vec<TracedFunction>,
+    expressions: &[ExprId],
+) -> (Vec<TracedFunction>, Vec<ExprId>) {
+    let mut read = vec![false; expressions.len()];
+    for f in &functions {
+        let nodes = f.graph.nodes();
+        for (i, reached) in crate::emit::reachable(&nodes, &f.outputs)
+            .into_iter()
+            .enumerate()
+        {
+            if let (true, Node::Var(Input::Coefficient(k))) = (reached, nodes[i]) {
+                read[k as usize] = true;
+            }
+        }
+    }
+    let mut renumbered = vec![None; expressions.len()];
+    let mut kept = Vec::new();
+    for (k, &r) in read.iter().enumerate() {
+        if r {
+            renumbered[k] = Some(u16::try_from(kept.len()).expect("fewer than 65536 coefficients"));
+            kept.push(expressions[k]);
+        }
+    }
+    let functions = functions
+        .into_iter()
+        .map(|f| {
+            let graph = Graph::new();
+            let mut map: Vec<ExprId> = Vec::new();
+            for node in f.graph.nodes() {
+                let m = |id: ExprId| map[id.0 as usize];
+                map.push(match node {
+                    Node::Var(Input::Coefficient(k)) => match renumbered[k as usize] {
+                        Some(k) => graph.var(Input::Coefficient(k)),
+                        // unread: a placeholder no output reaches
+                        None => graph.constant(0.0),
+                    },
+                    Node::Const(bits) => graph.constant(f64::from_bits(bits)),
+                    Node::Var(v) => graph.var(v),
+                    Node::Neg(a) => graph.add_verbatim(Node::Neg(m(a))),
+                    Node::Add(a, b) => graph.add_verbatim(Node::Add(m(a), m(b))),
+                    Node::Mul(a, b) => graph.add_verbatim(Node::Mul(m(a), m(b))),
+                    Node::Recip(a) => graph.add_verbatim(Node::Recip(m(a))),
+                });
+            }
+            let outputs = f.outputs.iter().map(|o| map[o.0 as usize]).collect();
+            TracedFunction {
+                graph,
+                outputs,
+                ..f
+            }
+        })
+        .collect();
+    (functions, kept)
 }
 
 /// Whether every pair of expressions recorded under one number (see
@@ -907,11 +988,12 @@ fn with_coefficient_inputs(
     slots: &mut CoefficientSlots,
 ) -> TracedFunction {
     let nodes = f.graph.nodes();
+    let reached = crate::emit::reachable(&nodes, &f.outputs);
     let mut uses = vec![0u32; nodes.len()];
     for o in &f.outputs {
         uses[o.0 as usize] += 1;
     }
-    for node in &nodes {
+    for (node, _) in nodes.iter().zip(&reached).filter(|(_, r)| **r) {
         for c in crate::emit::children(node) {
             uses[c.0 as usize] += 1;
         }

@@ -226,13 +226,18 @@ fn the_parametric_families_cost_what_the_fixed_functions_do_plus_the_file_s_zero
             .map_or(source.len(), |e| start + 1 + e);
         &source[start..end]
     };
-    for name in [
-        "inverse_dynamics_p",
-        "forward_dynamics_ps",
-        "mass_matrix_ps",
+    for function in [
+        "inverse_dynamics",
+        "mass_matrix",
+        "bias",
+        "mass_matrix_and_bias",
+        "forward_dynamics",
     ] {
-        assert!(!body(name).contains("beta["), "{name} reads only k");
-        assert!(body(name).contains("k["), "{name} reads k");
+        for suffix in ["p", "ps"] {
+            let name = format!("{function}_{suffix}");
+            assert!(!body(&name).contains("beta["), "{name} reads only k");
+            assert!(body(&name).contains("k["), "{name} reads k");
+        }
     }
     let support_start = source
         .find("pub const SPARSE_BASE_PARAMETERS")

@@ -146,7 +146,6 @@ fn every_law_over_lanes_equals_the_scalar_law_with_the_fixed_model() {
     }
 }
 
-/// β of lane k: the nominal β with every entry scaled by 1 + 0.1·sin(k + j).
 /// β of `robot` perturbed for lane `k`: every entry scaled by 1 ± 0.1, so that the zeros of the
 /// robot file stay (the sparse parametric family), or with `general` also those zeros made
 /// 1e-3·(1 + k) (the general family).

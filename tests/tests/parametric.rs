@@ -135,7 +135,7 @@ fn a_plant_with_centres_of_mass_moved_through_the_general_family_equals_its_nume
     }
     assert!(
         moved >= ROBOTS.len() / 2,
-        "the payload makes a β non-zero that the file has zero for most robot files ({moved})"
+        "the payload makes a β non-zero that the file has zero for at least half the robot files ({moved})"
     );
 }
 
@@ -213,6 +213,93 @@ fn the_registry_uses_the_sparse_family_only_where_it_fits() {
         if let Some(b) = file.sparse_base_parameters.iter().position(|&kept| !kept) {
             beta[b] = 1e-3;
             assert!(!robot.base_parameter_set(&beta).unwrap().is_sparse());
+        }
+    }
+}
+
+/// Random standard parameters near the file's (every entry × (1 ± 0.2) plus ± 0.01, so that
+/// the file's zeros and its tiny values — `ur5-paper` has a product of inertia of 1e-25 — move
+/// too): the general family at β(π) equals numeric Newton–Euler and composite-rigid-body over π
+/// (τ, h, M to 1e-11 relative; q̈ through the residual M q̈ + h − τ, 1e-9 of its terms' size);
+/// the sparse family does at the π whose β the file has zero are moved to zero (the head π_i of
+/// each such β_b lowered by β_b).
+#[test]
+fn both_families_at_random_parameters_equal_newton_euler_over_those_parameters() {
+    use codegen::rnea::{JointTrig, MomentForms, inverse_dynamics_with};
+    for r in ROBOTS {
+        let robot = r.robot();
+        let model = codegen::Model::new(&robot);
+        let base = codegen::base_parameters::BaseParameters::find(
+            &model,
+            codegen::emit::BASE_PARAMETER_STATES,
+            codegen::emit::BASE_PARAMETER_SEED,
+        )
+        .unwrap();
+        let mut rng = TestRng::new(0xA11);
+        for trial in 0..4 {
+            let mut pi: Vec<f64> = standard_parameters(&model)
+                .iter()
+                .map(|&p| p * (1.0 + rng.uniform(-0.2, 0.2)) + rng.uniform(-0.01, 0.01))
+                .collect();
+            let mut beta = (r.base_parameters)(&pi);
+            let (family, name) = if trial % 2 == 0 {
+                (&r.parametric[0], "general")
+            } else {
+                for (b, &kept) in r.sparse_base_parameters.iter().enumerate() {
+                    if !kept {
+                        pi[base.independent[b]] -= beta[b];
+                    }
+                }
+                beta = (r.base_parameters)(&pi);
+                (&r.parametric[1], "sparse")
+            };
+            let inertials = codegen::inertials::Inertials::<f64>::from_standard((), &pi);
+            let mut worst = 0.0f64;
+            for _ in 0..200 {
+                let q = rng.vector(std::f64::consts::PI);
+                let qd = rng.vector(2.0);
+                let qdd = rng.vector(5.0);
+                let trig = JointTrig {
+                    sin: q.map(f64::sin),
+                    cos: q.map(f64::cos),
+                };
+                let newton_euler = |qd: &[f64; 6], qdd: &[f64; 6]| {
+                    let forms = MomentForms::default();
+                    inverse_dynamics_with(&model, &inertials, (), &trig, qd, qdd, true, forms)
+                };
+                let tau = newton_euler(&qd, &qdd);
+                let h = newton_euler(&qd, &[0.0; 6]);
+                let m = codegen::crba::mass_matrix_with(&model, &inertials, (), &trig);
+                worst = worst
+                    .max(relative_error(
+                        &(family.inverse_dynamics)(&beta, &q, &qd, &qdd),
+                        &tau,
+                    ))
+                    .max(relative_error(&(family.bias)(&beta, &q, &qd), &h))
+                    .max(relative_error(
+                        (family.mass_matrix)(&beta, &q).as_flattened(),
+                        m.as_flattened(),
+                    ));
+                let qdd_p = (family.forward_dynamics)(&beta, &q, &qd, &tau);
+                for i in 0..6 {
+                    let terms: f64 = (0..6).map(|j| (m[i][j] * qdd_p[j]).abs()).sum::<f64>()
+                        + h[i].abs()
+                        + tau[i].abs();
+                    let residual: f64 =
+                        (0..6).map(|j| m[i][j] * qdd_p[j]).sum::<f64>() + h[i] - tau[i];
+                    assert!(
+                        residual.abs() <= 1e-9 * terms,
+                        "{} {name}: M q̈ + h − τ = {residual:e} on joint {}",
+                        r.file,
+                        i + 1
+                    );
+                }
+            }
+            assert!(
+                worst < 1e-11,
+                "{} {name}: vs Newton–Euler over π {worst:e}",
+                r.file
+            );
         }
     }
 }

@@ -25,7 +25,7 @@
 //! | `base_parameters(pi)` | base parameters β(π) of standard parameters π (`STANDARD_PARAMETERS` long) |
 //! | `parametric_coefficients(beta)` | the coefficients k (`PARAMETRIC_COEFFICIENTS` long) of base parameters β (`BASE_PARAMETERS` long): the numbers of the parametric functions that depend on β, computed once per β |
 //! | `inverse_dynamics_p(k, q, qd, qdd)`, `mass_matrix_p(k, q)`, `bias_p(k, q, qd)`, `mass_matrix_and_bias_p(k, q, qd)`, `forward_dynamics_p(k, q, qd, tau)` | the same dynamics for any β given at run time through its k: a perturbed plant without regenerating code |
-//! | `sparse_parametric_coefficients(beta)`, `inverse_dynamics_ps(k, …)`, `mass_matrix_ps`, `bias_ps`, `mass_matrix_and_bias_ps`, `forward_dynamics_ps` | the same for β that is zero wherever the robot file's is (`SPARSE_BASE_PARAMETERS`), as scaled masses and inertias keep it: the arithmetic of the fixed functions, within 3–12 % of their operation counts |
+//! | `sparse_parametric_coefficients(beta)`, `inverse_dynamics_ps(k, …)`, `mass_matrix_ps`, `bias_ps`, `mass_matrix_and_bias_ps`, `forward_dynamics_ps` | the same for β that is zero wherever the robot file's is (`SPARSE_BASE_PARAMETERS`), as scaled masses and inertias keep it: the arithmetic of the fixed functions, within 2–12 % of their operation counts |
 //!
 //! `NOMINAL_BASE_PARAMETERS` is β of the robot file, `BASE_PARAMETER_GROUPING` the grouping as
 //! text and `STANDARD_PARAMETER_NAMES`/`BASE_PARAMETER_NAMES` name the entries (see

@@ -116,7 +116,9 @@ impl GeneratedRobot {
 
     /// β of the robot file's own parameters (the sparse family fits them by construction).
     pub fn nominal_base_parameter_set(self) -> BaseParameterSet {
-        beta_of!(self, m, beta => m::NOMINAL_BASE_PARAMETERS; fits_sparse(&beta, &m::SPARSE_BASE_PARAMETERS, None))
+        // the support is the nominal β's non-zero entries as the fixed code folds them (rounding
+        // residues of exact zeros taken as zero), so the sparse family fits by construction
+        beta_of!(self, m, beta => m::NOMINAL_BASE_PARAMETERS; true)
     }
 
     /// β(π) of standard parameters `pi` (this robot's layout, `standard_parameter_count` long),
@@ -291,8 +293,9 @@ pub struct ParametricValues<const B: usize> {
 }
 
 impl<const B: usize> ParametricValues<B> {
-    /// β with the coefficients of the general family, and of the sparse one if `sparse`.
-    pub fn new<const KS: usize, const KG: usize>(
+    /// β with the coefficients of the general family, and of the sparse one if `sparse` (which
+    /// the caller has checked: crate-internal, so a set cannot claim a family β does not fit).
+    pub(crate) fn new<const KS: usize, const KG: usize>(
         beta: [f64; B],
         sparse: bool,
         sparse_coefficients: fn(&[f64; B]) -> [f64; KS],
@@ -487,9 +490,10 @@ impl<T: Real> BaseParameterLanes<T> {
     }
 
     /// The models of `sets`, lane k of `T` that of `sets[k]` (all of one robot, at least one
-    /// set): `pack(f)` makes the lane value whose lane k is `f(k)` for each lane of `T`. The
-    /// sparse family's coefficients if every set holds them, else the general family's
-    /// (computed from each set's β).
+    /// set): `pack(f)` makes the lane value whose lane k is `f(k)` for each lane of `T`; lanes
+    /// beyond the last set repeat it, and sets beyond the lanes `pack` asks for are not used.
+    /// The sparse family's coefficients if every set holds them, else the general family's
+    /// (every set holds those).
     ///
     /// # Errors
     /// [`BaseParameterLengthError`] (with `found` = 0) if `sets` is empty or its robots differ.
