@@ -913,30 +913,14 @@ fn only_read_coefficients(
     let functions = functions
         .into_iter()
         .map(|f| {
-            let graph = Graph::new();
-            let mut map: Vec<ExprId> = Vec::new();
-            for node in f.graph.nodes() {
-                let m = |id: ExprId| map[id.0 as usize];
-                map.push(match node {
-                    Node::Var(Input::Coefficient(k)) => match renumbered[k as usize] {
-                        Some(k) => graph.var(Input::Coefficient(k)),
-                        // unread: a placeholder no output reaches
-                        None => graph.constant(0.0),
-                    },
-                    Node::Const(bits) => graph.constant(f64::from_bits(bits)),
-                    Node::Var(v) => graph.var(v),
-                    Node::Neg(a) => graph.add_verbatim(Node::Neg(m(a))),
-                    Node::Add(a, b) => graph.add_verbatim(Node::Add(m(a), m(b))),
-                    Node::Mul(a, b) => graph.add_verbatim(Node::Mul(m(a), m(b))),
-                    Node::Recip(a) => graph.add_verbatim(Node::Recip(m(a))),
-                });
-            }
-            let outputs = f.outputs.iter().map(|o| map[o.0 as usize]).collect();
-            TracedFunction {
-                graph,
-                outputs,
-                ..f
-            }
+            rebuilt_verbatim(f, |graph, node, _| match node {
+                Node::Var(Input::Coefficient(k)) => Some(match renumbered[k as usize] {
+                    Some(k) => graph.var(Input::Coefficient(k)),
+                    // unread: a placeholder no output reaches
+                    None => graph.constant(0.0),
+                }),
+                _ => None,
+            })
         })
         .collect();
     (functions, kept)
@@ -998,43 +982,59 @@ fn with_coefficient_inputs(
             uses[c.0 as usize] += 1;
         }
     }
-    let graph = Graph::new();
     let numbers = crate::coefficients::Numbers(Some(coefficients));
     let mut input = |graph: &Graph, value: f64| -> Option<ExprId> {
         coefficients
             .expression(value)
             .map(|e| graph.var(Input::Coefficient(slots.of(e))))
     };
-    let mut map: Vec<ExprId> = Vec::with_capacity(nodes.len());
-    for node in &nodes {
-        let m = |id: ExprId| map[id.0 as usize];
-        let scaled = |a: ExprId| match nodes[a.0 as usize] {
-            Node::Mul(x, y) if uses[a.0 as usize] == 1 => {
-                match (nodes[x.0 as usize], nodes[y.0 as usize]) {
-                    (Node::Const(bits), _) => Some((f64::from_bits(bits), y)),
-                    (_, Node::Const(bits)) => Some((f64::from_bits(bits), x)),
-                    _ => None,
-                }
+    let scaled = |a: ExprId| match nodes[a.0 as usize] {
+        Node::Mul(x, y) if uses[a.0 as usize] == 1 => {
+            match (nodes[x.0 as usize], nodes[y.0 as usize]) {
+                (Node::Const(bits), _) => Some((f64::from_bits(bits), y)),
+                (_, Node::Const(bits)) => Some((f64::from_bits(bits), x)),
+                _ => None,
+            }
+        }
+        _ => None,
+    };
+    rebuilt_verbatim(f, |graph, node, map| match node {
+        Node::Const(bits) => input(graph, f64::from_bits(bits)),
+        Node::Neg(a) => match scaled(a) {
+            Some((k, y)) if coefficients.expression(k).is_some() => {
+                let negated = numbers.neg(k);
+                let k = input(graph, negated).expect("−k of a coefficient is one");
+                Some(graph.add_verbatim(Node::Mul(k, map[y.0 as usize])))
             }
             _ => None,
-        };
-        let built = match *node {
-            Node::Const(bits) => {
-                let value = f64::from_bits(bits);
-                input(&graph, value).unwrap_or_else(|| graph.constant(value))
-            }
-            Node::Var(v) => graph.var(v),
-            Node::Neg(a) => match scaled(a) {
-                Some((k, y)) if coefficients.expression(k).is_some() => {
-                    let negated = numbers.neg(k);
-                    let k = input(&graph, negated).expect("−k of a coefficient is one");
-                    graph.add_verbatim(Node::Mul(k, m(y)))
+        },
+        _ => None,
+    })
+}
+
+/// `f` rebuilt node by node into a new graph without canonicalising (so a factored structure
+/// stays as it is): `special(graph, node, map)` builds a node its own way (`Some`, `map` giving
+/// the new ids of the nodes before it); every other node is copied with its operands mapped.
+fn rebuilt_verbatim(
+    f: TracedFunction,
+    mut special: impl FnMut(&Graph, Node, &[ExprId]) -> Option<ExprId>,
+) -> TracedFunction {
+    let graph = Graph::new();
+    let mut map: Vec<ExprId> = Vec::with_capacity(f.graph.len());
+    for node in f.graph.nodes() {
+        let built = match special(&graph, node, &map) {
+            Some(id) => id,
+            None => {
+                let m = |id: ExprId| map[id.0 as usize];
+                match node {
+                    Node::Const(bits) => graph.constant(f64::from_bits(bits)),
+                    Node::Var(v) => graph.var(v),
+                    Node::Neg(a) => graph.add_verbatim(Node::Neg(m(a))),
+                    Node::Add(a, b) => graph.add_verbatim(Node::Add(m(a), m(b))),
+                    Node::Mul(a, b) => graph.add_verbatim(Node::Mul(m(a), m(b))),
+                    Node::Recip(a) => graph.add_verbatim(Node::Recip(m(a))),
                 }
-                _ => graph.add_verbatim(Node::Neg(m(a))),
-            },
-            Node::Add(a, b) => graph.add_verbatim(Node::Add(m(a), m(b))),
-            Node::Mul(a, b) => graph.add_verbatim(Node::Mul(m(a), m(b))),
-            Node::Recip(a) => graph.add_verbatim(Node::Recip(m(a))),
+            }
         };
         map.push(built);
     }
