@@ -51,6 +51,8 @@ pub trait Lane: Real + PartialEq {
     fn lane(self, k: usize) -> f64;
     /// A value whose lane `k` is `f(k)`.
     fn from_lanes(f: impl FnMut(usize) -> f64) -> Self;
+    /// The mask as bits: bit `k` is set when lane `k` of `mask` is true.
+    fn mask_bits(mask: Self::Mask) -> u32;
 }
 
 /// `2^52 + 1023`: adding it to an integer-valued `k` leaves `k + 1023` in the low mantissa bits.
@@ -123,6 +125,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn from_lanes(mut f: impl FnMut(usize) -> f64) -> Self {
         f(0)
+    }
+    #[inline(always)]
+    fn mask_bits(mask: bool) -> u32 {
+        u32::from(mask)
     }
 }
 
@@ -197,6 +203,10 @@ macro_rules! wide_lane {
             #[inline(always)]
             fn from_lanes(f: impl FnMut(usize) -> f64) -> Self {
                 <$lanes>::new(core::array::from_fn(f))
+            }
+            #[inline(always)]
+            fn mask_bits(mask: Self) -> u32 {
+                mask.to_bitmask()
             }
         }
     };
@@ -374,6 +384,10 @@ impl Lane for JointLanes {
             wide::f64x4::new([lanes[4], lanes[5], lanes[6], lanes[7]]),
         ])
     }
+    #[inline(always)]
+    fn mask_bits(mask: JointMask) -> u32 {
+        mask.0[0].to_bitmask() | (mask.0[1].to_bitmask() << 4)
+    }
 }
 
 /// `x` in lanes 0–5 of a [`Joints`]; lanes 6 and 7 repeat joint 1 (a valid value of every
@@ -418,5 +432,31 @@ impl<T: Lane> Spread<T> for OneJoint {
     #[inline(always)]
     fn spread(&self, x: &[f64; crate::DOF]) -> T {
         T::lit(x[self.0])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Lane k of `0, 1, 2, …` against `threshold`: the mask of `k < threshold`.
+    fn below<T: Lane>(threshold: f64) -> u32 {
+        T::mask_bits(T::from_lanes(|k| k as f64).lt(T::lit(threshold)))
+    }
+
+    #[test]
+    fn mask_bits_set_bit_k_for_a_true_lane_k() {
+        for threshold in 0..=9 {
+            let t = f64::from(threshold);
+            // lanes 0 … threshold − 1 are below it
+            let expected = |lanes: u32| (1u32 << threshold.min(lanes)) - 1;
+            assert_eq!(below::<f64>(t), expected(1), "f64, {t}");
+            assert_eq!(below::<wide::f64x4>(t), expected(4), "f64x4, {t}");
+            assert_eq!(below::<wide::f64x8>(t), expected(8), "f64x8, {t}");
+            assert_eq!(below::<JointLanes>(t), expected(8), "JointLanes, {t}");
+        }
+        // NaN compares false in every lane
+        let nan = wide::f64x8::splat(f64::NAN);
+        assert_eq!(<wide::f64x8 as Lane>::mask_bits(nan.eq(nan)), 0);
     }
 }

@@ -5,9 +5,10 @@
 //! and a [`ControllerRun`] — through the digital closed loop at once: the controller
 //! ([`LaneController`]) and the plant's RK4 integration ([`LaneModel`]) evaluate every lane in
 //! one SIMD pass, and so do the metrics when the members share one metrics configuration
-//! ([`LaneMetrics`], else each run pushes its own samples); the reference, the sensor,
-//! saturation, the computation delay and the disturbance and friction torques stay per run
-//! (scalar, the code the single run uses). Every operation on a lane is the single run's, so
+//! ([`LaneMetrics`], else each run pushes its own samples), and so do saturation, the
+//! computation delay and the divergence check (each lane at its own run's limits); the
+//! reference, the sensor and the disturbance and friction torques stay per run (scalar, the
+//! code the single run uses). Every operation on a lane is the single run's, so
 //! each member's result equals its [`Simulation::run`] result bit for bit
 //! (`sim/tests/batch.rs`); only the wall-time facts differ (a member's wall time is the batch's
 //! divided by its members).
@@ -22,7 +23,6 @@
 //! laws, energy recording, a model only the numeric reference evaluates) return
 //! [`NotBatchable`] and run alone.
 
-use std::collections::VecDeque;
 use std::time::Instant;
 
 use controllers::{
@@ -223,7 +223,6 @@ struct RunState<'a> {
     sim: &'a Simulation,
     run: &'a ControllerRun,
     sensor: Sensor,
-    delay: VecDeque<[f64; DOF]>,
     metrics: MetricsAccumulator,
     facts: RunFacts,
     x0: [f64; STATE],
@@ -317,7 +316,6 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                 sim,
                 run: m.run,
                 sensor: Sensor::new(sc.sensor, sc.seed, period),
-                delay: sim.initial_delay_queue(&x0),
                 metrics: MetricsAccumulator::new(metrics_configs[k].clone()),
                 facts: RunFacts {
                     substeps: Some(substeps),
@@ -330,6 +328,8 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         })
         .collect();
     let mut x: [T; STATE] = std::array::from_fn(|i| T::from_lanes(|k| lanes[k].x0[i]));
+    let mut delay = LaneDelay::new(&lanes);
+    let limits = LaneLimits::new(&lanes);
     // Lanes with one metrics configuration (a campaign over plants) accumulate their metrics
     // together, lane-wise; otherwise each run pushes its own samples.
     let mut lane_metrics = metrics_configs
@@ -353,27 +353,22 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
     let start = Instant::now();
     // each run's true (q, q̇) at this sample instant
     let mut true_state = [([0.0; DOF], [0.0; DOF]); MAX_LANES];
-    let mut applied: [[f64; DOF]; MAX_LANES] = [[0.0; DOF]; MAX_LANES];
     let mut references = [Reference::default(); MAX_LANES];
     let mut desired = [[0.0; 3]; MAX_LANES];
     let mut feed_forward = [[0.0; DOF]; MAX_LANES];
     let mut reference_terms = [ReferenceTerms::default(); MAX_LANES];
     let mut measured = [JointState::default(); MAX_LANES];
-    let mut clipped_lanes = [false; MAX_LANES];
     for k in 0..=n_steps {
         let t = k as f64 * period;
         let last = k >= n_steps;
         for (l, lane) in lanes.iter_mut().enumerate() {
+            // a shared reference is computed in lane 0 only and read from there
             if !shared || l == 0 {
                 let r = lane.sim.trajectory().sample(t);
                 let terms = reference_terms[l].update(lane.sim.nominal(), &r);
                 references[l] = r;
                 desired[l] = terms.flange_desired;
                 feed_forward[l] = terms.tau_ff;
-            } else {
-                references[l] = references[0];
-                desired[l] = desired[0];
-                feed_forward[l] = feed_forward[0];
             }
             if ideal_sensors && lane_metrics.is_some() {
                 continue;
@@ -412,12 +407,10 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         };
         let command = controller.torque(&state, &reference);
         let signals = controller.signals();
+        let (limited, unclipped) = limits.saturate(&command);
+        let applied = delay.delayed(limited);
+        let clipped_bits = !T::mask_bits(unclipped);
         for (l, lane) in lanes.iter_mut().enumerate() {
-            let sim = lane.sim;
-            let tau_command = std::array::from_fn(|i| command[i].lane(l));
-            let (limited, clipped) = sim.plant().saturate(&tau_command);
-            applied[l] = sim.delayed(&mut lane.delay, limited);
-            clipped_lanes[l] = clipped;
             if lane.stop.is_some() {
                 continue;
             }
@@ -427,14 +420,15 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             if lane_metrics.is_some() {
                 continue;
             }
-            let reference = references[l];
+            let source = if shared { 0 } else { l };
+            let clipped = clipped_bits & (1 << l) != 0;
             let sample = Sample {
                 t,
                 q: true_state[l].0,
                 qd: true_state[l].1,
-                reference,
-                tau: applied[l],
-                tau_command,
+                reference: references[source],
+                tau: std::array::from_fn(|i| applied[i].lane(l)),
+                tau_command: std::array::from_fn(|i| command[i].lane(l)),
                 signals: ControllerSignals {
                     s: std::array::from_fn(|i| signals.s[i].lane(l)),
                     s_dot: std::array::from_fn(|i| signals.s_dot[i].lane(l)),
@@ -445,28 +439,30 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
                     model: None,
                 },
                 flange: std::array::from_fn(|i| flange[i].lane(l)),
-                flange_desired: desired[l],
+                flange_desired: desired[source],
                 energy: None,
             };
-            lane.metrics
-                .push(&metric_sample(&sample, feed_forward[l], clipped, !last));
+            lane.metrics.push(&metric_sample(
+                &sample,
+                feed_forward[source],
+                clipped,
+                !last,
+            ));
         }
         if let Some(metrics) = &mut lane_metrics {
-            let pack = |v: &[[f64; DOF]; MAX_LANES]| -> [T; DOF] {
-                std::array::from_fn(|i| T::from_lanes(|l| v[l][i]))
-            };
             // ‖p − p_d‖ in the single run's order of operations
             let d: [T; 3] = std::array::from_fn(|i| flange[i] - gather(&|l| desired[l][i]));
             metrics.push(&LaneMetricSample {
                 t,
                 e: std::array::from_fn(|i| reference.q[i] - x[i]),
-                tau: pack(&applied),
+                tau: applied,
                 tau_command: command,
                 tau_ff: std::array::from_fn(|i| gather(&|l| feed_forward[l][i])),
                 s: signals.s,
                 k1: signals.k1,
                 cartesian_error: (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(),
-                saturated: T::from_lanes(|l| f64::from(u8::from(clipped_lanes[l]))),
+                // 1 where a joint was clipped, as the single run's flag
+                saturated: T::select(unclipped, T::lit(0.0), T::lit(1.0)),
                 applied: !last,
             });
         }
@@ -474,7 +470,7 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             break;
         }
         // the plant over [t, t + T) with each lane's held torque
-        let tau: [T; DOF] = std::array::from_fn(|i| T::from_lanes(|l| applied[l][i]));
+        let tau = applied;
         let lanes_ref = &lanes;
         // τ + τ_d(t) − τ_f(q̇) of every lane, each run's own disturbance and friction
         let net_torque = |tt: f64, qd: &[T; DOF]| -> [T; DOF] {
@@ -518,6 +514,8 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             rk4_substeps(&mut f, t, &x, period, substeps)
         };
         let t_next = t + period;
+        // lanes the lane-wise check cannot clear get the single run's check, which names why
+        let suspect_bits = !T::mask_bits(limits.within(&x));
         for (l, lane) in lanes.iter_mut().enumerate() {
             if lane.stop.is_some() {
                 continue;
@@ -525,8 +523,13 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             lane.facts.plant_steps += u64::from(substeps);
             lane.facts.rhs_evaluations += 4 * u64::from(substeps);
             lane.facts.model_reuses += u64::from(key.reuses_model);
-            let xl: [f64; STATE] = std::array::from_fn(|i| x[i].lane(l));
-            if let Some(reason) = lane.sim.divergence(&xl, t_next) {
+            let diverged = (suspect_bits & (1 << l) != 0)
+                .then(|| {
+                    let xl: [f64; STATE] = std::array::from_fn(|i| x[i].lane(l));
+                    lane.sim.divergence(&xl, t_next)
+                })
+                .flatten();
+            if let Some(reason) = diverged {
                 lane.stop = Some(reason);
             } else if lane.sim.interrupted() {
                 lane.stop = Some(StopReason::Interrupted { t: lane.t_reached });
@@ -571,4 +574,216 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
         })
         .collect();
     Ok(results)
+}
+
+/// Saturation limits and divergence thresholds of every lane, each its own run's.
+struct LaneLimits<T: Lane> {
+    /// τ_max per joint (N·m), +∞ in lanes whose plant does not saturate.
+    effort: [T; DOF],
+    /// Lanes whose plant does not saturate.
+    unsaturated: T::Mask,
+    /// `divergence-factor` × velocity limit per joint (rad/s).
+    speed: [T; DOF],
+}
+
+impl<T: Lane> LaneLimits<T> {
+    fn new(lanes: &[RunState<'_>]) -> Self {
+        let saturates = |l: usize| lanes[l].sim.plant().saturation;
+        let thresholds: Vec<[f64; DOF]> = lanes
+            .iter()
+            .map(|lane| lane.sim.divergence_thresholds())
+            .collect();
+        Self {
+            effort: std::array::from_fn(|i| {
+                T::from_lanes(|l| {
+                    if saturates(l) {
+                        lanes[l].sim.plant().effort_limit[i]
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+            }),
+            unsaturated: T::from_lanes(|l| f64::from(u8::from(!saturates(l)))).eq(T::lit(1.0)),
+            speed: std::array::from_fn(|i| T::from_lanes(|l| thresholds[l][i])),
+        }
+    }
+
+    /// `clamp(τ, −τ_max, τ_max)` lane-wise (the single run's `Plant::saturate`: NaN passes
+    /// through) and the mask of lanes none of whose joints changed (NaN counts as changed in a
+    /// saturating plant, as there; a plant without saturation is never clipped).
+    #[inline]
+    fn saturate(&self, command: &[T; DOF]) -> ([T; DOF], T::Mask) {
+        let mut all = T::lit(0.0).eq(T::lit(0.0));
+        let limited = std::array::from_fn(|i| {
+            let (c, limit) = (command[i], self.effort[i]);
+            let v = T::select(c.lt(-limit), -limit, T::select(c.gt(limit), limit, c));
+            all = all & v.eq(c);
+            v
+        });
+        (limited, self.unsaturated | all)
+    }
+
+    /// The lanes whose state is finite with every |q̇ᵢ| within its threshold: for them the
+    /// single run's divergence check finds nothing (a lane outside may still pass it).
+    #[inline]
+    fn within(&self, x: &[T; STATE]) -> T::Mask {
+        let infinity = T::lit(f64::INFINITY);
+        let mut ok = infinity.eq(infinity);
+        for i in 0..DOF {
+            let (q, speed) = (x[i].abs(), x[DOF + i].abs());
+            // |x| < ∞ is false for ±∞ and NaN
+            ok = ok
+                & q.lt(infinity)
+                & speed.lt(infinity)
+                & (speed.lt(self.speed[i]) | speed.eq(self.speed[i]));
+        }
+        ok
+    }
+}
+
+/// The computation delay of every lane: the torque limited `delay-samples` samples ago, from
+/// each run's initial hold torques (the single run's queue, as a ring over lanes).
+struct LaneDelay<T> {
+    ring: Vec<[T; DOF]>,
+    next: usize,
+}
+
+impl<T: Lane> LaneDelay<T> {
+    fn new(lanes: &[RunState<'_>]) -> Self {
+        let queues: Vec<_> = lanes
+            .iter()
+            .map(|lane| lane.sim.initial_delay_queue(&lane.x0))
+            .collect();
+        let samples = queues.first().map_or(0, |q| q.len());
+        Self {
+            ring: (0..samples)
+                .map(|j| std::array::from_fn(|i| T::from_lanes(|l| queues[l][j][i])))
+                .collect(),
+            next: 0,
+        }
+    }
+
+    /// The torque to apply now, given this sample's `limited` torque (N·m).
+    #[inline]
+    fn delayed(&mut self, limited: [T; DOF]) -> [T; DOF] {
+        match self.ring.get_mut(self.next) {
+            None => limited,
+            Some(slot) => {
+                let out = std::mem::replace(slot, limited);
+                self.next = (self.next + 1) % self.ring.len();
+                out
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::Plant;
+    use wide::f64x4;
+
+    /// Awkward torques and states: NaN, ±∞, ±0, values at, just inside and beyond a limit.
+    const SPECIAL: [f64; 10] = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        0.0,
+        -0.0,
+        10.0,
+        -10.0,
+        9.999_999_999_999_998,
+        -10.000_000_000_000_002,
+        1e300,
+    ];
+
+    fn plant(saturation: bool) -> Plant {
+        Plant {
+            model: RigidBodyModel::Generated(GeneratedRobot::Ur5),
+            friction: None,
+            disturbance: Disturbance::None,
+            effort_limit: [10.0, 10.0, 10.0, 5.0, 5.0, 5.0],
+            saturation,
+        }
+    }
+
+    #[test]
+    fn lane_saturation_is_each_plants_saturate() {
+        // lanes 0 and 2 saturate, 1 and 3 do not
+        let plants = [plant(true), plant(false), plant(true), plant(false)];
+        let limits = LaneLimits::<f64x4> {
+            effort: std::array::from_fn(|i| {
+                f64x4::from_lanes(|l| {
+                    let p = &plants[l];
+                    if p.saturation {
+                        p.effort_limit[i]
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+            }),
+            unsaturated: f64x4::from_lanes(|l| f64::from(u8::from(!plants[l].saturation)))
+                .eq(f64x4::splat(1.0)),
+            speed: [f64x4::splat(1.0); DOF],
+        };
+        for a in 0..SPECIAL.len() {
+            for b in 0..SPECIAL.len() {
+                // lane l's command: SPECIAL values rotated per lane and joint
+                let tau = |l: usize| -> [f64; DOF] {
+                    std::array::from_fn(|i| SPECIAL[(a + b * i + l) % SPECIAL.len()])
+                };
+                let command = std::array::from_fn(|i| f64x4::from_lanes(|l| tau(l)[i]));
+                let (limited, unclipped) = limits.saturate(&command);
+                let unclipped = <f64x4 as Lane>::mask_bits(unclipped);
+                for (l, p) in plants.iter().enumerate() {
+                    let (expected, clipped) = p.saturate(&tau(l));
+                    for i in 0..DOF {
+                        assert_eq!(limited[i].lane(l).to_bits(), expected[i].to_bits());
+                    }
+                    assert_eq!(unclipped & (1 << l) == 0, clipped, "lane {l}: {:?}", tau(l));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_within_their_limits_are_those_the_single_check_clears() {
+        let mut scenario = crate::config::Scenario::load("paper").unwrap();
+        scenario.divergence_factor = 0.5;
+        let sim = Simulation::new(&scenario).unwrap();
+        let thresholds = sim.divergence_thresholds();
+        let limits = LaneLimits::<f64x4> {
+            effort: [f64x4::splat(f64::INFINITY); DOF],
+            unsaturated: f64x4::splat(1.0).eq(f64x4::splat(1.0)),
+            speed: thresholds.map(f64x4::splat),
+        };
+        let value = |k: usize, i: usize| match k % 6 {
+            0 => SPECIAL[k % SPECIAL.len()],
+            1 => thresholds[i % DOF],
+            2 => -thresholds[i % DOF],
+            3 => thresholds[i % DOF] * (1.0 + f64::EPSILON),
+            _ => 0.1 * (k + i) as f64,
+        };
+        let mut suspects = 0;
+        for k in 0..400 {
+            let state = |l: usize| -> [f64; STATE] {
+                std::array::from_fn(|i| {
+                    if (i + l + k) % 7 == 0 {
+                        value(k + l, i)
+                    } else {
+                        0.01
+                    }
+                })
+            };
+            let x = std::array::from_fn(|i| f64x4::from_lanes(|l| state(l)[i]));
+            let ok = <f64x4 as Lane>::mask_bits(limits.within(&x));
+            for l in 0..4 {
+                let stops = sim.divergence(&state(l), 0.0).is_some();
+                // exact: no lane the single check stops is cleared, and no other is suspected
+                assert_eq!(ok & (1 << l) == 0, stops, "{:?}", state(l));
+                suspects += u32::from(stops);
+            }
+        }
+        assert!(suspects > 100, "{suspects} diverging states");
+    }
 }

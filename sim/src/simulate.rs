@@ -1372,6 +1372,12 @@ pub(crate) fn metric_sample(
 }
 
 impl Simulation {
+    /// The joint speeds (rad/s) beyond which [`Simulation::divergence`] stops the run:
+    /// `divergence-factor` × each joint's velocity limit.
+    pub(crate) fn divergence_thresholds(&self) -> [f64; DOF] {
+        std::array::from_fn(|i| self.scenario.divergence_factor * self.velocity_limit[i])
+    }
+
     /// Why the run must stop at t (s) with plant state `x`, if it must: a non-finite state or a
     /// joint speed beyond `divergence-factor` × its limit.
     pub(crate) fn divergence(&self, x: &[f64; STATE], t: f64) -> Option<StopReason> {
@@ -1380,8 +1386,9 @@ impl Simulation {
                 return Some(StopReason::NonFinite { t, joint: i + 1 });
             }
         }
+        let thresholds = self.divergence_thresholds();
         for i in 0..DOF {
-            let threshold = self.scenario.divergence_factor * self.velocity_limit[i];
+            let threshold = thresholds[i];
             if x[DOF + i].abs() > threshold {
                 return Some(StopReason::VelocityLimit {
                     t,

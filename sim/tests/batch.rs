@@ -191,6 +191,33 @@ fn the_nominal_plant_in_lanes_equals_its_single_run() {
 }
 
 #[test]
+fn saturating_and_unsaturated_plants_in_lanes_equal_their_single_runs() {
+    // the study's move in 1 s: the commands reach the effort limits; every other lane's plant
+    // clamps them, the others only count the violations
+    let sims: Vec<Simulation> = (0..8)
+        .map(|k| {
+            let mut s = perturbed(k, 0.6, "saturation");
+            s.saturation = k % 2 == 0;
+            Simulation::new(&s).unwrap()
+        })
+        .collect();
+    let run = sims[0].scenario().compare[1].clone();
+    let saturated: Vec<u64> = sims
+        .iter()
+        .map(|sim| {
+            let r = sim.run(&run, &mut NoSink, &mut |_| {}).unwrap();
+            r.metrics.saturated_samples
+        })
+        .collect();
+    for (k, n) in saturated.iter().enumerate() {
+        // clipping happens in the saturating lanes and only there
+        assert_eq!(*n > 0, k % 2 == 0, "lane {k}: {n} clipped samples");
+    }
+    assert_batches_equal_single_runs::<f64x8>(&sims, 8);
+    assert_batches_equal_single_runs::<f64x4>(&sims, 3);
+}
+
+#[test]
 fn a_diverging_lane_stops_as_alone_and_the_others_go_on() {
     let mut sims: Vec<Simulation> = (0..4)
         .map(|k| Simulation::new(&perturbed(k, 1.0, "paper")).unwrap())
