@@ -768,7 +768,7 @@ mod tests {
         for k in 0..400 {
             let state = |l: usize| -> [f64; STATE] {
                 std::array::from_fn(|i| {
-                    if (i + l + k) % 7 == 0 {
+                    if (i + l + k).is_multiple_of(7) {
                         value(k + l, i)
                     } else {
                         0.01
