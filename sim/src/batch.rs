@@ -37,7 +37,7 @@ use crate::integrate::{rk4_substeps, rk4_substeps_from_slope};
 use crate::mass_solve::accelerations;
 use crate::metrics::{LaneMetricSample, LaneMetrics, MetricsAccumulator};
 use crate::model::RigidBodyModel;
-use crate::plant::{Disturbance, STATE, Sensor, split, stack_state};
+use crate::plant::{Disturbance, Plant, STATE, Sensor, split, stack_state};
 use crate::simulate::{
     ReferenceTerms, RunFacts, RunResult, Sample, Simulation, StopReason, metric_sample,
 };
@@ -523,12 +523,12 @@ pub fn simulate_batch<T: Lane>(members: &[BatchMember<'_>]) -> Result<Vec<RunRes
             lane.facts.plant_steps += u64::from(substeps);
             lane.facts.rhs_evaluations += 4 * u64::from(substeps);
             lane.facts.model_reuses += u64::from(key.reuses_model);
-            let diverged = (suspect_bits & (1 << l) != 0)
-                .then(|| {
-                    let xl: [f64; STATE] = std::array::from_fn(|i| x[i].lane(l));
-                    lane.sim.divergence(&xl, t_next)
-                })
-                .flatten();
+            let diverged = if suspect_bits & (1 << l) != 0 {
+                let xl: [f64; STATE] = std::array::from_fn(|i| x[i].lane(l));
+                lane.sim.divergence(&xl, t_next)
+            } else {
+                None
+            };
             if let Some(reason) = diverged {
                 lane.stop = Some(reason);
             } else if lane.sim.interrupted() {
@@ -583,28 +583,37 @@ struct LaneLimits<T: Lane> {
     /// Lanes whose plant does not saturate.
     unsaturated: T::Mask,
     /// `divergence-factor` × velocity limit per joint (rad/s).
-    speed: [T; DOF],
+    divergence_speed: [T; DOF],
+}
+
+/// A mask with every lane true.
+#[inline(always)]
+fn all_lanes<T: Lane>() -> T::Mask {
+    T::lit(0.0).eq(T::lit(0.0))
 }
 
 impl<T: Lane> LaneLimits<T> {
     fn new(lanes: &[RunState<'_>]) -> Self {
-        let saturates = |l: usize| lanes[l].sim.plant().saturation;
-        let thresholds: Vec<[f64; DOF]> = lanes
-            .iter()
-            .map(|lane| lane.sim.divergence_thresholds())
-            .collect();
+        Self::of(|l| (lanes[l].sim.plant(), lanes[l].sim.divergence_thresholds()))
+    }
+
+    /// The limits of lane l's plant and its divergence thresholds (rad/s), `lane(l)`.
+    fn of<'p>(lane: impl Fn(usize) -> (&'p Plant, [f64; DOF])) -> Self {
+        let lanes: Vec<(&Plant, [f64; DOF])> = (0..T::LANES).map(lane).collect();
         Self {
             effort: std::array::from_fn(|i| {
                 T::from_lanes(|l| {
-                    if saturates(l) {
-                        lanes[l].sim.plant().effort_limit[i]
+                    let (plant, _) = lanes[l];
+                    if plant.saturation {
+                        plant.effort_limit[i]
                     } else {
                         f64::INFINITY
                     }
                 })
             }),
-            unsaturated: T::from_lanes(|l| f64::from(u8::from(!saturates(l)))).eq(T::lit(1.0)),
-            speed: std::array::from_fn(|i| T::from_lanes(|l| thresholds[l][i])),
+            unsaturated: T::from_lanes(|l| f64::from(u8::from(!lanes[l].0.saturation)))
+                .eq(T::lit(1.0)),
+            divergence_speed: std::array::from_fn(|i| T::from_lanes(|l| lanes[l].1[i])),
         }
     }
 
@@ -613,7 +622,7 @@ impl<T: Lane> LaneLimits<T> {
     /// saturating plant, as there; a plant without saturation is never clipped).
     #[inline]
     fn saturate(&self, command: &[T; DOF]) -> ([T; DOF], T::Mask) {
-        let mut all = T::lit(0.0).eq(T::lit(0.0));
+        let mut all = all_lanes::<T>();
         let limited = std::array::from_fn(|i| {
             let (c, limit) = (command[i], self.effort[i]);
             let v = T::select(c.lt(-limit), -limit, T::select(c.gt(limit), limit, c));
@@ -628,21 +637,22 @@ impl<T: Lane> LaneLimits<T> {
     #[inline]
     fn within(&self, x: &[T; STATE]) -> T::Mask {
         let infinity = T::lit(f64::INFINITY);
-        let mut ok = infinity.eq(infinity);
+        let mut ok = all_lanes::<T>();
         for i in 0..DOF {
             let (q, speed) = (x[i].abs(), x[DOF + i].abs());
             // |x| < ∞ is false for ±∞ and NaN
             ok = ok
                 & q.lt(infinity)
                 & speed.lt(infinity)
-                & (speed.lt(self.speed[i]) | speed.eq(self.speed[i]));
+                & (speed.lt(self.divergence_speed[i]) | speed.eq(self.divergence_speed[i]));
         }
         ok
     }
 }
 
 /// The computation delay of every lane: the torque limited `delay-samples` samples ago, from
-/// each run's initial hold torques (the single run's queue, as a ring over lanes).
+/// each run's initial hold torques (the single run's queue as a ring over samples, each slot
+/// holding every lane's torque).
 struct LaneDelay<T> {
     ring: Vec<[T; DOF]>,
     next: usize,
@@ -680,7 +690,6 @@ impl<T: Lane> LaneDelay<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plant::Plant;
     use wide::f64x4;
 
     /// Awkward torques and states: NaN, ±∞, ±0, values at, just inside and beyond a limit.
@@ -711,21 +720,7 @@ mod tests {
     fn lane_saturation_is_each_plants_saturate() {
         // lanes 0 and 2 saturate, 1 and 3 do not
         let plants = [plant(true), plant(false), plant(true), plant(false)];
-        let limits = LaneLimits::<f64x4> {
-            effort: std::array::from_fn(|i| {
-                f64x4::from_lanes(|l| {
-                    let p = &plants[l];
-                    if p.saturation {
-                        p.effort_limit[i]
-                    } else {
-                        f64::INFINITY
-                    }
-                })
-            }),
-            unsaturated: f64x4::from_lanes(|l| f64::from(u8::from(!plants[l].saturation)))
-                .eq(f64x4::splat(1.0)),
-            speed: [f64x4::splat(1.0); DOF],
-        };
+        let limits = LaneLimits::<f64x4>::of(|l| (&plants[l], [1.0; DOF]));
         for a in 0..SPECIAL.len() {
             for b in 0..SPECIAL.len() {
                 // lane l's command: SPECIAL values rotated per lane and joint
@@ -748,20 +743,22 @@ mod tests {
 
     #[test]
     fn lanes_within_their_limits_are_those_the_single_check_clears() {
-        let mut scenario = crate::config::Scenario::load("paper").unwrap();
-        scenario.divergence_factor = 0.5;
-        let sim = Simulation::new(&scenario).unwrap();
-        let thresholds = sim.divergence_thresholds();
-        let limits = LaneLimits::<f64x4> {
-            effort: [f64x4::splat(f64::INFINITY); DOF],
-            unsaturated: f64x4::splat(1.0).eq(f64x4::splat(1.0)),
-            speed: thresholds.map(f64x4::splat),
-        };
-        let value = |k: usize, i: usize| match k % 6 {
-            0 => SPECIAL[k % SPECIAL.len()],
-            1 => thresholds[i % DOF],
-            2 => -thresholds[i % DOF],
-            3 => thresholds[i % DOF] * (1.0 + f64::EPSILON),
+        // each lane its own thresholds: divergence factor 0.5·(l + 1)
+        let lane_sims: Vec<Simulation> = (0..4)
+            .map(|l| {
+                let mut scenario = crate::config::Scenario::load("paper").unwrap();
+                scenario.divergence_factor = 0.5 * (l + 1) as f64;
+                Simulation::new(&scenario).unwrap()
+            })
+            .collect();
+        let plant = plant(true);
+        let thresholds = |l: usize| lane_sims[l].divergence_thresholds();
+        let limits = LaneLimits::<f64x4>::of(|l| (&plant, thresholds(l)));
+        let value = |k: usize, l: usize, i: usize| match k % 6 {
+            0 => SPECIAL[(k / 6) % SPECIAL.len()],
+            1 => thresholds(l)[i % DOF],
+            2 => -thresholds(l)[i % DOF],
+            3 => thresholds(l)[i % DOF].next_up(),
             _ => 0.1 * (k + i) as f64,
         };
         let mut suspects = 0;
@@ -769,7 +766,7 @@ mod tests {
             let state = |l: usize| -> [f64; STATE] {
                 std::array::from_fn(|i| {
                     if (i + l + k).is_multiple_of(7) {
-                        value(k + l, i)
+                        value(k + l, l, i)
                     } else {
                         0.01
                     }
@@ -778,7 +775,7 @@ mod tests {
             let x = std::array::from_fn(|i| f64x4::from_lanes(|l| state(l)[i]));
             let ok = <f64x4 as Lane>::mask_bits(limits.within(&x));
             for l in 0..4 {
-                let stops = sim.divergence(&state(l), 0.0).is_some();
+                let stops = lane_sims[l].divergence(&state(l), 0.0).is_some();
                 // exact: no lane the single check stops is cleared, and no other is suspected
                 assert_eq!(ok & (1 << l) == 0, stops, "{:?}", state(l));
                 suspects += u32::from(stops);

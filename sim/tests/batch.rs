@@ -1,8 +1,8 @@
 //! Batched closed loops against single runs: every member of a batch gets, bit for bit, the
 //! metrics, stop reason and counters of its own `Simulation::run`, for every law, 4 and 8
 //! lanes, full and partial batches, perturbed plants (parametric code, a β per lane), sensor
-//! noise, disturbances, friction, members with their own metric settings and a run that diverges
-//! while the others go on.
+//! noise, disturbances, friction, saturating and non-saturating plants, members with their own
+//! metric settings and a run that diverges while the others go on.
 
 use sim::batch::{BatchMember, NotBatchable, batch_key, simulate_batch};
 use sim::config::{ControllerRun, DisturbanceSpec, Mismatch, Scenario};
@@ -215,6 +215,17 @@ fn saturating_and_unsaturated_plants_in_lanes_equal_their_single_runs() {
     }
     assert_batches_equal_single_runs::<f64x8>(&sims, 8);
     assert_batches_equal_single_runs::<f64x4>(&sims, 3);
+    // and with each run's own metric settings (each pushes its own samples, the clipped flag
+    // read per lane)
+    let own_metrics: Vec<Simulation> = (0..8)
+        .map(|k| {
+            let mut s = perturbed(k, 0.6, "saturation");
+            s.saturation = k % 2 == 0;
+            s.window_start = 0.05 * k as f64;
+            Simulation::new(&s).unwrap()
+        })
+        .collect();
+    assert_batches_equal_single_runs::<f64x8>(&own_metrics, 8);
 }
 
 #[test]
