@@ -586,7 +586,8 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         );
     } else {
         eprintln!(
-            "campaign `{name}`: {} runs done now, {} resumed, {} of {} did not complete; {:.1} s wall,          {:.0} simulated s per wall s",
+            "campaign `{name}`: {} runs done now, {} resumed, {} of {} did not complete; {:.2} s \
+             wall, {:.0} simulated s per wall s",
             outcome.runs_done,
             outcome.runs_skipped,
             outcome.runs_failed,
