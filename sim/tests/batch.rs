@@ -194,13 +194,21 @@ fn the_nominal_plant_in_lanes_equals_its_single_run() {
 fn saturating_and_unsaturated_plants_in_lanes_equal_their_single_runs() {
     // the study's move in 1 s: the commands reach the effort limits; every other lane's plant
     // clamps them, the others only count the violations
-    let sims: Vec<Simulation> = (0..8)
-        .map(|k| {
-            let mut s = perturbed(k, 0.6, "saturation");
-            s.saturation = k % 2 == 0;
-            Simulation::new(&s).unwrap()
-        })
-        .collect();
+    // eight perturbed plants, every other one saturating; `own_window`: each run its own metric
+    // window, so each pushes its own samples and the clipped flag is read per lane
+    let plants = |own_window: bool| -> Vec<Simulation> {
+        (0..8)
+            .map(|k| {
+                let mut s = perturbed(k, 0.6, "saturation");
+                s.saturation = k % 2 == 0;
+                if own_window {
+                    s.window_start = 0.05 * k as f64;
+                }
+                Simulation::new(&s).unwrap()
+            })
+            .collect()
+    };
+    let sims = plants(false);
     let run = sims[0].scenario().compare[1].clone();
     let saturated: Vec<u64> = sims
         .iter()
@@ -215,16 +223,7 @@ fn saturating_and_unsaturated_plants_in_lanes_equal_their_single_runs() {
     }
     assert_batches_equal_single_runs::<f64x8>(&sims, 8);
     assert_batches_equal_single_runs::<f64x4>(&sims, 3);
-    // and with each run's own metric settings (each pushes its own samples, the clipped flag
-    // read per lane)
-    let own_metrics: Vec<Simulation> = (0..8)
-        .map(|k| {
-            let mut s = perturbed(k, 0.6, "saturation");
-            s.saturation = k % 2 == 0;
-            s.window_start = 0.05 * k as f64;
-            Simulation::new(&s).unwrap()
-        })
-        .collect();
+    let own_metrics = plants(true);
     assert_batches_equal_single_runs::<f64x8>(&own_metrics, 8);
 }
 
